@@ -1,0 +1,2 @@
+//! Echelon's control law.
+pub mod config;

@@ -1,0 +1,2 @@
+//! The simulated world of Echelon.
+pub use echelon_control::config::ConfigError;
