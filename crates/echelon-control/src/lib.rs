@@ -1,2 +1,17 @@
-//! Echelon's control law.
+//! Echelon's control law: the blocks of Ma, Gong & Wang (Drones 2024) and the controllers
+//! built from them. Pure computation: no I/O, and step functions do not allocate.
+//!
+//! Section numbers (§N) refer to the project's implementation specification of the paper.
+pub mod adaptive;
+pub mod bound;
 pub mod config;
+pub mod controller;
+pub mod filter;
+pub mod guidance;
+pub mod math;
+pub mod proposed;
+pub mod rbf;
+pub mod trigger;
+
+pub use controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+pub use proposed::{ProposedController, ProposedParams};

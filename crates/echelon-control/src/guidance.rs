@@ -1,0 +1,393 @@
+//! Predefined-performance guidance (§7): path-frame errors, the barrier helper Φ, the desired
+//! heading ψ_d and the desired speed u_d, with the implementation guards of §7.7.
+
+use crate::bound::PerformanceBound;
+use crate::config::{require_non_negative, require_positive, ConfigError};
+use core::f64::consts::PI;
+use serde::{Deserialize, Serialize};
+
+/// How Φ behaves once |e| leaves the inner half of the bound (§7.7, A7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GuidanceMode {
+    /// The printed law: sin(π e²/b²) everywhere; |e| → √2·b is a stable trap once |e| > b.
+    #[default]
+    Paper,
+    /// [OPT] sin(π e²/b²) replaced by 1 when π e²/b² > π/2, giving ż = −k/π out there.
+    Robust,
+}
+
+/// Where the follower's desired point is and how it moves (§7.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetPoint {
+    /// Desired position x_i,d = x_j + Δx_ij [m].
+    pub x: f64,
+    /// Desired position y_i,d = y_j + Δy_ij [m].
+    pub y: f64,
+    /// Course of the desired point ψ_ij,d [rad] (A1).
+    pub course: f64,
+    /// Course rate ψ̇_ij,d [rad/s], used only with frame rotation on.
+    pub course_rate: f64,
+    /// Speed of the desired point U_ij,d [m/s] (A2).
+    pub speed: f64,
+}
+
+/// Planar kinematic state the guidance needs from the follower.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlanarPose {
+    /// Position x [m].
+    pub x: f64,
+    /// Position y [m].
+    pub y: f64,
+    /// Heading ψ [rad].
+    pub psi: f64,
+    /// Speed u [m/s].
+    pub u: f64,
+}
+
+/// Guidance parameters (§7.5, §7.7, §15.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GuidanceParams {
+    /// Cross-track gain k_y [1/s]. Default 1.01.
+    pub k_y: f64,
+    /// Along-track gain k_v [1/s]. Default 1.1.
+    pub k_v: f64,
+    /// Bound on the along-track error b_x(t). Default 2 + 40 e^{−0.2t} m.
+    pub bound_x: PerformanceBound,
+    /// Bound on the cross-track error b_y(t). Default 2 + 40 e^{−0.2t} m.
+    pub bound_y: PerformanceBound,
+    /// `paper` (default) or `robust` (A7).
+    pub mode: GuidanceMode,
+    /// [OPT] Add the frame-rotation terms dropped by the paper (A5). Default false.
+    pub frame_rotation: bool,
+    /// Floor on the speed dividing Φ_y in the arcsin [m/s] (A6). Default 0.5.
+    pub u_min: f64,
+    /// Clip of the arcsin argument, in (0, 1] (A6). Default 0.99.
+    pub asin_clip: f64,
+    /// Floor on cos β in the speed law (A6). Default 0.1.
+    pub cos_beta_min: f64,
+    /// Lower saturation of u_d [m/s]. Default 0.
+    pub u_d_min: f64,
+    /// Upper saturation of u_d [m/s]. Default 60.
+    pub u_d_max: f64,
+}
+
+impl Default for GuidanceParams {
+    fn default() -> Self {
+        Self {
+            k_y: 1.01,
+            k_v: 1.1,
+            bound_x: PerformanceBound::default(),
+            bound_y: PerformanceBound::default(),
+            mode: GuidanceMode::Paper,
+            frame_rotation: false,
+            u_min: 0.5,
+            asin_clip: 0.99,
+            cos_beta_min: 0.1,
+            u_d_min: 0.0,
+            u_d_max: 60.0,
+        }
+    }
+}
+
+impl GuidanceParams {
+    /// Checks gains, bounds and guards; the gains must also beat 2·sup|ḃ/b| (§7.6, A9).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("k_y", self.k_y)?;
+        require_positive("k_v", self.k_v)?;
+        self.bound_x.validate().map_err(|e| e.within("bound_x"))?;
+        self.bound_y.validate().map_err(|e| e.within("bound_y"))?;
+        for (name, k, bound) in [
+            ("k_y", self.k_y, &self.bound_y),
+            ("k_v", self.k_v, &self.bound_x),
+        ] {
+            let need = 2.0 * bound.max_relative_rate();
+            if k <= need {
+                return Err(ConfigError::new(
+                    name,
+                    format!("must exceed 2·sup|ḃ/b| = {need:.4} for the barrier to contract (got {k})"),
+                ));
+            }
+        }
+        require_positive("u_min", self.u_min)?;
+        if !(self.asin_clip > 0.0 && self.asin_clip <= 1.0) {
+            return Err(ConfigError::new(
+                "asin_clip",
+                format!("must lie in (0, 1] (got {})", self.asin_clip),
+            ));
+        }
+        if !(self.cos_beta_min > 0.0 && self.cos_beta_min <= 1.0) {
+            return Err(ConfigError::new(
+                "cos_beta_min",
+                format!("must lie in (0, 1] (got {})", self.cos_beta_min),
+            ));
+        }
+        require_non_negative("u_d_min", self.u_d_min)?;
+        require_positive("u_d_max", self.u_d_max)?;
+        if self.u_d_max <= self.u_d_min {
+            return Err(ConfigError::new(
+                "u_d_max",
+                format!("must exceed u_d_min = {} (got {})", self.u_d_min, self.u_d_max),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Everything the guidance computed at one instant (for recording and the inner loops).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GuidanceOutput {
+    /// Along-track error e_x [m] (§7.2); > 0 means ahead of the slot.
+    pub e_x: f64,
+    /// Cross-track error e_y [m] (§7.2); > 0 means left of the path.
+    pub e_y: f64,
+    /// b_x(t) [m].
+    pub b_x: f64,
+    /// b_y(t) [m].
+    pub b_y: f64,
+    /// Φ(e_x, …, k_v) [m/s].
+    pub phi_x: f64,
+    /// Φ(e_y, …, k_y) [m/s].
+    pub phi_y: f64,
+    /// β = ψ_ij,d − ψ [rad].
+    pub beta: f64,
+    /// Desired heading ψ_d (§7.5) [rad], in (course − π/2, course + π/2).
+    pub psi_d: f64,
+    /// Desired speed u_d (§7.5) [m/s], after the guards.
+    pub u_d: f64,
+}
+
+/// Below this |e|/b, Φ uses its series form (ḃ/b − k/2)·e to avoid 0/0 (§7.5).
+const PHI_SERIES_THRESHOLD: f64 = 1e-6;
+
+/// The barrier helper Φ(e, b, ḃ, k) = ḃe/b − (k b²/(2πe))·sin(πe²/b²) (§7.5), or its robust
+/// variant (§7.7). Continuous at e = 0 with Φ(0) = 0.
+pub fn barrier_phi(e: f64, b: f64, b_dot: f64, k: f64, mode: GuidanceMode) -> f64 {
+    let ratio = e / b;
+    if ratio.abs() < PHI_SERIES_THRESHOLD {
+        return (b_dot / b - 0.5 * k) * e;
+    }
+    let angle = PI * ratio * ratio;
+    let s = match mode {
+        GuidanceMode::Robust if angle > 0.5 * PI => 1.0,
+        _ => angle.sin(),
+    };
+    b_dot * ratio - k * b * s / (2.0 * PI * ratio)
+}
+
+/// Path-frame errors [e_x, e_y] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
+pub fn path_frame_errors(pose: &PlanarPose, target: &TargetPoint, sin_c: f64, cos_c: f64) -> (f64, f64) {
+    let dx = pose.x - target.x;
+    let dy = pose.y - target.y;
+    (cos_c * dx + sin_c * dy, -sin_c * dx + cos_c * dy)
+}
+
+/// Computes the errors, bounds and the desired heading and speed at time `t` (§7.5, §7.7).
+pub fn compute(params: &GuidanceParams, t: f64, pose: &PlanarPose, target: &TargetPoint) -> GuidanceOutput {
+    let (sin_c, cos_c) = target.course.sin_cos();
+    let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
+    let bx = params.bound_x.at(t);
+    let by = params.bound_y.at(t);
+    let phi_x = barrier_phi(e_x, bx.b, bx.b_dot, params.k_v, params.mode);
+    let phi_y = barrier_phi(e_y, by.b, by.b_dot, params.k_y, params.mode);
+
+    let (lateral, longitudinal) = if params.frame_rotation {
+        (
+            phi_y + target.course_rate * e_x,
+            target.speed + phi_x - target.course_rate * e_y,
+        )
+    } else {
+        (phi_y, target.speed + phi_x)
+    };
+
+    let clip = params.asin_clip;
+    let argument = (lateral / pose.u.max(params.u_min)).clamp(-clip, clip);
+    let psi_d = target.course + argument.asin();
+
+    let beta = target.course - pose.psi;
+    let cos_beta = beta.cos().max(params.cos_beta_min);
+    let u_d = (longitudinal / cos_beta).clamp(params.u_d_min, params.u_d_max);
+
+    GuidanceOutput {
+        e_x,
+        e_y,
+        b_x: bx.b,
+        b_y: by.b,
+        phi_x,
+        phi_y,
+        beta,
+        psi_d,
+        u_d,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phi_is_continuous_at_zero_with_series_slope() {
+        let (b, bd, k) = (10.0, -1.5, 1.01);
+        let slope = bd / b - 0.5 * k;
+        for mode in [GuidanceMode::Paper, GuidanceMode::Robust] {
+            assert_eq!(barrier_phi(0.0, b, bd, k, mode), 0.0);
+            for &e in &[1e-9, 1e-6 * b * 0.999, 1e-6 * b * 1.001, 1e-4, 1e-3, -1e-3] {
+                let phi = barrier_phi(e, b, bd, k, mode);
+                assert!((phi / e - slope).abs() < 1e-5, "e={e}: {} vs {slope}", phi / e);
+            }
+        }
+    }
+
+    #[test]
+    fn phi_is_odd() {
+        for k in 1..100 {
+            let e = k as f64 * 0.37;
+            for mode in [GuidanceMode::Paper, GuidanceMode::Robust] {
+                let a = barrier_phi(e, 20.0, -2.0, 1.1, mode);
+                let b = barrier_phi(-e, 20.0, -2.0, 1.1, mode);
+                assert_eq!(a, -b);
+            }
+        }
+    }
+
+    /// Integrates ė = Φ(e, b(t), ḃ(t), k) (ideal inner loops) with RK4.
+    fn ideal_error_run(e0: f64, mode: GuidanceMode, horizon: f64) -> Vec<(f64, f64, f64)> {
+        let bound = PerformanceBound::default();
+        let k = 1.01;
+        let h = 1e-3;
+        let f = |t: f64, e: f64| {
+            let bv = bound.at(t);
+            barrier_phi(e, bv.b, bv.b_dot, k, mode)
+        };
+        let mut out = Vec::new();
+        let (mut t, mut e) = (0.0, e0);
+        while t < horizon {
+            out.push((t, e, bound.at(t).b));
+            let k1 = f(t, e);
+            let k2 = f(t + h / 2.0, e + h / 2.0 * k1);
+            let k3 = f(t + h / 2.0, e + h / 2.0 * k2);
+            let k4 = f(t + h, e + h * k3);
+            e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            t += h;
+        }
+        out
+    }
+
+    #[test]
+    fn ideal_kinematics_follow_the_z_equation() {
+        // §21.2 test 2: z = e²/b² obeys ż = −(k/π) sin(πz), so z decreases inside the bound.
+        let run = ideal_error_run(30.0, GuidanceMode::Paper, 20.0);
+        let k = 1.01;
+        let mut prev_z = f64::INFINITY;
+        for w in run.windows(2) {
+            let (t0, e0, b0) = w[0];
+            let (t1, e1, b1) = w[1];
+            let z0 = (e0 / b0).powi(2);
+            let z1 = (e1 / b1).powi(2);
+            assert!(z0 < 1.0 && z0 <= prev_z + 1e-15, "z must shrink: {z0} at {t0}");
+            let zdot = (z1 - z0) / (t1 - t0);
+            let zm = 0.5 * (z0 + z1);
+            let predicted = -(k / PI) * (PI * zm).sin();
+            assert!((zdot - predicted).abs() < 1e-4 * (1.0 + predicted.abs()), "t={t0}");
+            prev_z = z0;
+        }
+        // |e|/b decays like e^{−kt/2} once small: e(20)/b(20) is tiny.
+        let &(_, e, b) = run.last().unwrap();
+        assert!((e / b).abs() < 1e-3);
+    }
+
+    #[test]
+    fn paper_mode_locks_in_at_sqrt2_bound_and_robust_mode_does_not() {
+        // Start outside the bound (z(0) ∈ (1, 3)).
+        for &z0 in &[1.2, 1.9, 2.5] {
+            let e0 = 42.0 * f64::sqrt(z0);
+            let paper = ideal_error_run(e0, GuidanceMode::Paper, 40.0);
+            let &(_, e, b) = paper.last().unwrap();
+            let z_end = (e / b).powi(2);
+            assert!((z_end - 2.0).abs() < 1e-3, "z0={z0}: paper ends at z={z_end}");
+            let robust = ideal_error_run(e0, GuidanceMode::Robust, 40.0);
+            let &(_, e, b) = robust.last().unwrap();
+            assert!((e / b).abs() < 1e-3, "z0={z0}: robust ends at e/b={}", e / b);
+        }
+    }
+
+    #[test]
+    fn robust_equals_paper_inside_half_bound() {
+        for k in 0..70 {
+            let e = k as f64 * 0.1; // up to 6.9 < 10/√2
+            let a = barrier_phi(e, 10.0, -1.0, 1.0, GuidanceMode::Paper);
+            let b = barrier_phi(e, 10.0, -1.0, 1.0, GuidanceMode::Robust);
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn errors_follow_sign_conventions() {
+        let target = TargetPoint {
+            x: 0.0,
+            y: 0.0,
+            course: PI / 2.0,
+            course_rate: 0.0,
+            speed: 20.0,
+        };
+        let (s, c) = target.course.sin_cos();
+        // Moving north: a point further north is ahead (e_x > 0); a point west is left (e_y > 0).
+        let ahead = PlanarPose { x: 0.0, y: 5.0, psi: 0.0, u: 1.0 };
+        let left = PlanarPose { x: -3.0, y: 0.0, psi: 0.0, u: 1.0 };
+        let (ex, ey) = path_frame_errors(&ahead, &target, s, c);
+        assert!((ex - 5.0).abs() < 1e-12 && ey.abs() < 1e-12);
+        let (ex, ey) = path_frame_errors(&left, &target, s, c);
+        assert!(ex.abs() < 1e-12 && (ey - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn desired_values_make_error_rates_equal_phi() {
+        // With ψ = ψ_d and u = u_d (no guard active), the exact-kinematics error rates equal Φ.
+        let params = GuidanceParams {
+            frame_rotation: true,
+            ..Default::default()
+        };
+        let target = TargetPoint {
+            x: 3.0,
+            y: -1.0,
+            course: 1.3,
+            course_rate: 0.04,
+            speed: 20.0,
+        };
+        let mut pose = PlanarPose { x: 4.0, y: 0.5, psi: 1.25, u: 20.0 };
+        // Fixed point: heading and speed consistent with the law.
+        for _ in 0..50 {
+            let out = compute(&params, 5.0, &pose, &target);
+            pose.psi = out.psi_d;
+            pose.u = out.u_d;
+        }
+        let out = compute(&params, 5.0, &pose, &target);
+        let dpsi = pose.psi - target.course;
+        let ex_dot = pose.u * dpsi.cos() - target.speed + target.course_rate * out.e_y;
+        let ey_dot = pose.u * dpsi.sin() - target.course_rate * out.e_x;
+        assert!((ex_dot - out.phi_x).abs() < 1e-9, "{ex_dot} vs {}", out.phi_x);
+        assert!((ey_dot - out.phi_y).abs() < 1e-9, "{ey_dot} vs {}", out.phi_y);
+    }
+
+    #[test]
+    fn guards_keep_outputs_finite_at_singular_start() {
+        // u = 0 and heading 90° off the course: the raw law divides by 0 twice.
+        let params = GuidanceParams::default();
+        let target = TargetPoint { x: 0.0, y: 0.0, course: 1.47, course_rate: 0.0, speed: 20.1 };
+        let pose = PlanarPose { x: 30.0, y: -20.0, psi: 1.47 - PI / 2.0, u: 0.0 };
+        let out = compute(&params, 0.0, &pose, &target);
+        assert!(out.psi_d.is_finite() && out.u_d.is_finite());
+        assert!((out.psi_d - target.course).abs() <= 0.99f64.asin() + 1e-12);
+        assert!(out.u_d <= params.u_d_max && out.u_d >= params.u_d_min);
+    }
+
+    #[test]
+    fn validation_rejects_weak_gain() {
+        let p = GuidanceParams { k_y: 0.3, ..Default::default() };
+        assert_eq!(p.validate().unwrap_err().field, "k_y");
+        let p = GuidanceParams { asin_clip: 1.5, ..Default::default() };
+        assert_eq!(p.validate().unwrap_err().field, "asin_clip");
+        assert!(GuidanceParams::default().validate().is_ok());
+    }
+}

@@ -1,0 +1,92 @@
+//! Small scalar helpers used across the control law.
+
+use core::f64::consts::PI;
+
+/// Wraps an angle to (−π, π] (§2.1): `atan2(sin a, cos a)` without the two trigonometric calls.
+pub fn wrap_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let two_pi = 2.0 * PI;
+    let mut w = a - two_pi * (a / two_pi).round();
+    // `round` leaves w in [−π, π]; move the lower end to the upper one.
+    if w <= -PI {
+        w += two_pi;
+    } else if w > PI {
+        w -= two_pi;
+    }
+    w
+}
+
+/// Returns the angle equal to `a` modulo 2π that is closest to `reference` (for unwrapping).
+pub fn unwrap_near(a: f64, reference: f64) -> f64 {
+    reference + wrap_angle(a - reference)
+}
+
+/// Signed power sig^a(x) = |x|^a sign(x) (§17.2).
+pub fn sig_pow(x: f64, a: f64) -> f64 {
+    x.abs().powf(a).copysign(x)
+}
+
+/// Unit saturation sat(x) = clamp(x, −1, 1) (§17.2).
+pub fn sat(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0)
+}
+
+/// Lemma 2 constant κ in 0 ≤ |ϱ| − ϱ tanh(ϱ/ξ) ≤ κ ξ (§6.2, A23).
+pub const TANH_LEMMA_KAPPA: f64 = 0.2785;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_matches_atan2_form_and_range() {
+        for k in -2000..=2000 {
+            let a = k as f64 * 0.0137 - 1.3;
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            let reference = a.sin().atan2(a.cos());
+            assert!((w - reference).abs() < 1e-12, "{a}: {w} vs {reference}");
+        }
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn unwrap_stays_continuous() {
+        let mut prev = 0.0;
+        for k in 0..1000 {
+            let true_angle = k as f64 * 0.05; // runs to 50 rad
+            let seen = wrap_angle(true_angle);
+            let un = unwrap_near(seen, prev);
+            assert!((un - true_angle).abs() < 1e-9);
+            prev = un;
+        }
+    }
+
+    #[test]
+    fn sig_pow_is_odd_and_matches_power() {
+        assert_eq!(sig_pow(4.0, 0.5), 2.0);
+        assert_eq!(sig_pow(-4.0, 0.5), -2.0);
+        assert_eq!(sig_pow(0.0, 1.5), 0.0);
+        assert_eq!(sat(3.0), 1.0);
+        assert_eq!(sat(-0.25), -0.25);
+    }
+
+    #[test]
+    fn tanh_lemma_holds_with_kappa() {
+        for &xi in &[0.01, 0.1, 1.0, 7.0] {
+            let mut worst: f64 = 0.0;
+            for k in -4000..=4000 {
+                let rho = k as f64 * xi / 400.0;
+                let gap = rho.abs() - rho * (rho / xi).tanh();
+                assert!(gap >= -1e-15);
+                worst = worst.max(gap / xi);
+            }
+            assert!(worst <= TANH_LEMMA_KAPPA, "{worst}");
+            assert!(worst > 0.27, "bound should be nearly tight: {worst}");
+        }
+    }
+}

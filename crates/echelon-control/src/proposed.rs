@@ -1,0 +1,416 @@
+//! The paper's controller (§8–10): heading loop → desired yaw rate; yaw-rate loop with RBF
+//! network and adaptive estimate → τ_d; speed loop with RBF network and adaptive estimate → T_d.
+
+use crate::adaptive::{EstimatorGains, SigmaModEstimator};
+use crate::config::{require_positive, ConfigError};
+use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+use crate::filter::{CommandFilter, FilterParams};
+use crate::guidance::{self, GuidanceParams};
+use crate::math::{unwrap_near, wrap_angle};
+use crate::rbf::{RbfGains, RbfLayout, RbfNetwork};
+use serde::{Deserialize, Serialize};
+
+/// How the paper's printed gain names map onto the design gains (A8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum GainMap {
+    /// (k_3,u, k_5,u) = (1, 0.1): the literal reading; breaks k_5,u > ½ (E13).
+    #[default]
+    A,
+    /// (k_3,u, k_5,u) = (0.1, 1): satisfies the paper's sufficient condition.
+    B,
+}
+
+/// What the RBF networks take as input (A10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NetworkInput {
+    /// The loop's own tracking error e_r or e_u (default).
+    #[default]
+    Error,
+    /// The measured state r or u.
+    State,
+    /// The loop's reference r_d or u_d.
+    Command,
+}
+
+/// Heading-loop gains (§8.3–8.4): d̂̇_ψ = k₁e_ψ − k₂d̂_ψ, r_d = −k₃e_ψ − d̂_ψ + X₂.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HeadingGains {
+    /// Adaptation gain k_1,ψ. Default 10.
+    pub k1: f64,
+    /// Leakage k_2,ψ. Default 0.01.
+    pub k2: f64,
+    /// Feedback gain k_3,ψ. Default 1.
+    pub k3: f64,
+}
+
+impl Default for HeadingGains {
+    fn default() -> Self {
+        Self {
+            k1: 10.0,
+            k2: 0.01,
+            k3: 1.0,
+        }
+    }
+}
+
+/// Gains of an inner loop (§9.4–9.5 for yaw rate, §10 for speed). Fields left out take the
+/// default of their loop (and, for the speed loop's `est_gain` and `feedback`, of `gain_map`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InnerLoopGains {
+    /// Network learning gain k_1 (yaw 8, speed 18).
+    pub nn_learn: Option<f64>,
+    /// Network leakage k_2 (0.01, A30).
+    pub nn_leak: Option<f64>,
+    /// Disturbance-estimate gain k_3 (yaw 1; speed 1 in map A, 0.1 in map B).
+    pub est_gain: Option<f64>,
+    /// Disturbance-estimate leakage k_4 (0.01).
+    pub est_leak: Option<f64>,
+    /// Feedback gain k_5 (yaw 3; speed 0.1 in map A, 1 in map B).
+    pub feedback: Option<f64>,
+    /// Robust-term gain γ̄ (yaw 0.15, speed 0.7, §11.4); must exceed γ + φ of its trigger.
+    pub robust_gain: Option<f64>,
+    /// Robust-term smoothing ξ (0.1).
+    pub robust_xi: Option<f64>,
+}
+
+/// Inner-loop gains with every value fixed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResolvedLoopGains {
+    /// Network learning and leakage.
+    pub network: RbfGains,
+    /// Disturbance-estimate gain and leakage.
+    pub estimator: EstimatorGains,
+    /// Feedback gain k_5.
+    pub feedback: f64,
+    /// Robust-term gain γ̄.
+    pub robust_gain: f64,
+    /// Robust-term smoothing ξ.
+    pub robust_xi: f64,
+}
+
+impl InnerLoopGains {
+    /// Fills every missing value from `defaults`.
+    pub fn resolve(&self, defaults: &ResolvedLoopGains) -> ResolvedLoopGains {
+        ResolvedLoopGains {
+            network: RbfGains {
+                learn: self.nn_learn.unwrap_or(defaults.network.learn),
+                leak: self.nn_leak.unwrap_or(defaults.network.leak),
+            },
+            estimator: EstimatorGains {
+                gain: self.est_gain.unwrap_or(defaults.estimator.gain),
+                leak: self.est_leak.unwrap_or(defaults.estimator.leak),
+            },
+            feedback: self.feedback.unwrap_or(defaults.feedback),
+            robust_gain: self.robust_gain.unwrap_or(defaults.robust_gain),
+            robust_xi: self.robust_xi.unwrap_or(defaults.robust_xi),
+        }
+    }
+
+    /// Writes every value of `r` into the fields, so a saved scenario is explicit.
+    pub fn explicit(r: &ResolvedLoopGains) -> Self {
+        Self {
+            nn_learn: Some(r.network.learn),
+            nn_leak: Some(r.network.leak),
+            est_gain: Some(r.estimator.gain),
+            est_leak: Some(r.estimator.leak),
+            feedback: Some(r.feedback),
+            robust_gain: Some(r.robust_gain),
+            robust_xi: Some(r.robust_xi),
+        }
+    }
+}
+
+impl ResolvedLoopGains {
+    /// The yaw-rate loop's defaults (§9.5, §11.4).
+    pub fn yaw_default() -> Self {
+        Self {
+            network: RbfGains { learn: 8.0, leak: 0.01 },
+            estimator: EstimatorGains { gain: 1.0, leak: 0.01 },
+            feedback: 3.0,
+            robust_gain: 0.15,
+            robust_xi: 0.1,
+        }
+    }
+
+    /// The speed loop's defaults under `map` (§10, A8).
+    pub fn speed_default(map: GainMap) -> Self {
+        let (est_gain, feedback) = match map {
+            GainMap::A => (1.0, 0.1),
+            GainMap::B => (0.1, 1.0),
+        };
+        Self {
+            network: RbfGains { learn: 18.0, leak: 0.01 },
+            estimator: EstimatorGains { gain: est_gain, leak: 0.01 },
+            feedback,
+            robust_gain: 0.7,
+            robust_xi: 0.1,
+        }
+    }
+
+    /// Checks every gain is positive and that Euler leakage steps stay contractive at `h`.
+    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
+        require_positive("nn_learn", self.network.learn)?;
+        require_positive("nn_leak", self.network.leak)?;
+        self.estimator.validate().map_err(|e| ConfigError {
+            field: if e.field == "gain" { "est_gain" } else { "est_leak" }.into(),
+            reason: e.reason,
+        })?;
+        require_positive("feedback", self.feedback)?;
+        require_positive("robust_gain", self.robust_gain)?;
+        require_positive("robust_xi", self.robust_xi)?;
+        for (name, leak) in [("nn_leak", self.network.leak), ("est_leak", self.estimator.leak)] {
+            if h * leak >= 1.0 {
+                return Err(ConfigError::new(
+                    name,
+                    format!("h·leak must be < 1 for the Euler update (h = {h}, leak = {leak})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the proposed controller (§8–10, §15.4).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProposedParams {
+    /// Guidance law (§7).
+    pub guidance: GuidanceParams,
+    /// Gain map for the speed loop (A8). Default A.
+    pub gain_map: GainMap,
+    /// Heading loop (§8).
+    pub heading: HeadingGains,
+    /// Yaw-rate loop (§9).
+    pub yaw_rate: InnerLoopGains,
+    /// Speed loop (§10).
+    pub speed: InnerLoopGains,
+    /// Command filter on ψ_d (X).
+    pub heading_filter: FilterParams,
+    /// Command filter on r_d (Y).
+    pub yaw_rate_filter: FilterParams,
+    /// Command filter on u_d (Z).
+    pub speed_filter: FilterParams,
+    /// RBF layout shared by both networks (§9.3).
+    pub network: RbfLayout,
+    /// Input of both networks (A10). Default `error`.
+    pub network_input: NetworkInput,
+    /// Use the RBF networks (false: ablation without them). Default true.
+    pub use_network: Option<bool>,
+    /// Use the adaptive estimates d̂_ψ, d̂_r, d̂_u (false: ablation). Default true.
+    pub use_estimates: Option<bool>,
+    /// [OPT] add −e_ψ to τ_d, cancelling the cross-term of the proof (A22). Default false.
+    pub backstep_cross_term: bool,
+}
+
+impl ProposedParams {
+    /// Resolved yaw-rate-loop gains.
+    pub fn yaw_gains(&self) -> ResolvedLoopGains {
+        self.yaw_rate.resolve(&ResolvedLoopGains::yaw_default())
+    }
+
+    /// Resolved speed-loop gains (defaults from the gain map).
+    pub fn speed_gains(&self) -> ResolvedLoopGains {
+        self.speed.resolve(&ResolvedLoopGains::speed_default(self.gain_map))
+    }
+
+    /// The same parameters with every optional gain written out.
+    pub fn explicit(&self) -> Self {
+        Self {
+            yaw_rate: InnerLoopGains::explicit(&self.yaw_gains()),
+            speed: InnerLoopGains::explicit(&self.speed_gains()),
+            use_network: Some(self.use_network.unwrap_or(true)),
+            use_estimates: Some(self.use_estimates.unwrap_or(true)),
+            ..*self
+        }
+    }
+
+    /// Checks every block's parameters for step `h`.
+    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
+        self.guidance.validate().map_err(|e| e.within("guidance"))?;
+        require_positive("heading.k1", self.heading.k1)?;
+        require_positive("heading.k2", self.heading.k2)?;
+        require_positive("heading.k3", self.heading.k3)?;
+        self.yaw_gains().validate(h).map_err(|e| e.within("yaw_rate"))?;
+        self.speed_gains().validate(h).map_err(|e| e.within("speed"))?;
+        self.heading_filter.validate(h).map_err(|e| e.within("heading_filter"))?;
+        self.yaw_rate_filter.validate(h).map_err(|e| e.within("yaw_rate_filter"))?;
+        self.speed_filter.validate(h).map_err(|e| e.within("speed_filter"))?;
+        self.network.validate().map_err(|e| e.within("network"))
+    }
+}
+
+/// Runtime state of one inner loop: filter, estimate, network.
+#[derive(Debug, Clone)]
+struct InnerLoop {
+    gains: ResolvedLoopGains,
+    filter_params: FilterParams,
+    filter: CommandFilter,
+    estimate: SigmaModEstimator,
+    network: RbfNetwork,
+}
+
+impl InnerLoop {
+    fn new(gains: ResolvedLoopGains, filter_params: FilterParams, layout: RbfLayout) -> Self {
+        Self {
+            gains,
+            filter_params,
+            filter: CommandFilter::default(),
+            estimate: SigmaModEstimator::default(),
+            network: RbfNetwork::new(layout),
+        }
+    }
+
+    /// Law of §9.5 / §10 for measured value `x` and reference `x_d`; `extra` is added to the
+    /// command (the optional cross-term). Advances the filter, estimate and network.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        x: f64,
+        x_d: f64,
+        extra: f64,
+        input: NetworkInput,
+        use_network: bool,
+        use_estimate: bool,
+        h: f64,
+    ) -> InnerLoopOutput {
+        let g = &self.gains;
+        let error = x - x_d;
+        let network_input = match input {
+            NetworkInput::Error => error,
+            NetworkInput::State => x,
+            NetworkInput::Command => x_d,
+        };
+        let network_output = if use_network {
+            self.network.step(&g.network, network_input, error, h)
+        } else {
+            0.0
+        };
+        let estimate = if use_estimate { self.estimate.value } else { 0.0 };
+        let reference_rate = self.filter.rate;
+        let robust = g.robust_gain * (g.robust_gain * error / g.robust_xi).tanh();
+        let command =
+            -g.feedback * error - estimate - network_output + reference_rate - robust + extra;
+        if use_estimate {
+            self.estimate.step(&g.estimator, error, h);
+        }
+        self.filter.step(&self.filter_params, x_d, h);
+        InnerLoopOutput {
+            error,
+            command,
+            reference_rate,
+            disturbance_estimate: estimate,
+            network_output,
+        }
+    }
+}
+
+/// The proposed controller of one follower.
+#[derive(Debug, Clone)]
+pub struct ProposedController {
+    params: ProposedParams,
+    heading_filter: CommandFilter,
+    heading_estimate: SigmaModEstimator,
+    yaw: InnerLoop,
+    speed: InnerLoop,
+    last_psi_d: f64,
+    started: bool,
+}
+
+impl ProposedController {
+    /// A controller at rest; filters start on the first step's references (A11).
+    /// `params` must have passed `validate`.
+    pub fn new(params: &ProposedParams) -> Self {
+        Self {
+            params: *params,
+            heading_filter: CommandFilter::default(),
+            heading_estimate: SigmaModEstimator::default(),
+            yaw: InnerLoop::new(params.yaw_gains(), params.yaw_rate_filter, params.network),
+            speed: InnerLoop::new(params.speed_gains(), params.speed_filter, params.network),
+            last_psi_d: 0.0,
+            started: false,
+        }
+    }
+
+    /// The parameters this controller runs with.
+    pub fn params(&self) -> &ProposedParams {
+        &self.params
+    }
+
+    /// ‖Â_r‖ and ‖Â_u‖ (diagnostics; touches every weight).
+    pub fn network_norms(&self) -> (f64, f64) {
+        (self.yaw.network.weight_norm(), self.speed.network.weight_norm())
+    }
+}
+
+impl FormationController for ProposedController {
+    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+        let p = &self.params;
+        let use_network = p.use_network.unwrap_or(true);
+        let use_estimates = p.use_estimates.unwrap_or(true);
+        let g = guidance::compute(&p.guidance, input.t, &input.pose, &input.target);
+
+        // Heading loop (§8). ψ_d is unwrapped so the filter never sees a 2π jump.
+        let psi_d = if self.started {
+            unwrap_near(g.psi_d, self.last_psi_d)
+        } else {
+            self.heading_filter = CommandFilter::at_rest(g.psi_d);
+            g.psi_d
+        };
+        self.last_psi_d = psi_d;
+        let heading_error = wrap_angle(input.pose.psi - psi_d);
+        let heading_estimate = if use_estimates { self.heading_estimate.value } else { 0.0 };
+        let heading_rate_estimate = self.heading_filter.rate;
+        let r_d = -p.heading.k3 * heading_error - heading_estimate + heading_rate_estimate;
+
+        if !self.started {
+            self.yaw.filter = CommandFilter::at_rest(r_d);
+            self.speed.filter = CommandFilter::at_rest(g.u_d);
+            self.started = true;
+        }
+
+        let cross = if p.backstep_cross_term { -heading_error } else { 0.0 };
+        let yaw = self.yaw.step(
+            input.yaw_rate,
+            r_d,
+            cross,
+            p.network_input,
+            use_network,
+            use_estimates,
+            h,
+        );
+        let speed = self.speed.step(
+            input.pose.u,
+            g.u_d,
+            0.0,
+            p.network_input,
+            use_network,
+            use_estimates,
+            h,
+        );
+
+        // State updates of the heading loop (§15.5 step 6), with values at t_k.
+        if use_estimates {
+            let gains = EstimatorGains { gain: p.heading.k1, leak: p.heading.k2 };
+            self.heading_estimate.step(&gains, heading_error, h);
+        }
+        self.heading_filter.step(&p.heading_filter, psi_d, h);
+
+        ControlOutput {
+            guidance: g,
+            psi_d,
+            heading_error,
+            yaw_rate_demand: r_d,
+            heading_rate_estimate,
+            heading_estimate,
+            yaw,
+            speed,
+        }
+    }
+
+    fn label(&self) -> &'static str {
+        "proposed"
+    }
+}

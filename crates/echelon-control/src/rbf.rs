@@ -1,0 +1,388 @@
+//! One-input Gaussian RBF network with σ-modified adaptive weights (§9.3–9.4):
+//! output ÂᵀS(x), S_j(x) = exp(−(x − c_j)²/(2σ²)), Â̇ = k₁ S(x) e − k₂ Â.
+//!
+//! Written by hand because no crate offers what the control loop needs: with uniformly spaced
+//! centres only the Gaussians within a few widths of x matter, so a step touches ~18 of the 301
+//! nodes, and the leakage −k₂Â (which acts on *all* weights) is carried by one running scale
+//! factor instead of a pass over every weight. Both tricks are exact to rounding; the tests
+//! compare against the dense computation.
+
+use crate::config::{require_finite, require_positive, ConfigError};
+use serde::{Deserialize, Serialize};
+
+/// Gaussians below this value are treated as zero (they change the output by < 1e-17·|Â|).
+pub const ACTIVATION_FLOOR: f64 = 1e-17;
+
+/// Layout of the network: number of nodes, centre range and width (§9.3, A10).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RbfLayout {
+    /// Number of nodes n. Default 301.
+    pub nodes: usize,
+    /// First centre c₁. Default −15.
+    pub center_min: f64,
+    /// Last centre c_n. Default 15.
+    pub center_max: f64,
+    /// Gaussian width σ. Default 0.1.
+    pub width: f64,
+}
+
+impl Default for RbfLayout {
+    fn default() -> Self {
+        Self {
+            nodes: 301,
+            center_min: -15.0,
+            center_max: 15.0,
+            width: 0.1,
+        }
+    }
+}
+
+impl RbfLayout {
+    /// Checks n ≥ 2 (n = 1 allowed with equal ends), an ordered finite range and σ > 0.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.nodes == 0 || self.nodes > 1_000_000 {
+            return Err(ConfigError::new(
+                "nodes",
+                format!("must be between 1 and 1000000 (got {})", self.nodes),
+            ));
+        }
+        require_finite("center_min", self.center_min)?;
+        require_finite("center_max", self.center_max)?;
+        require_positive("width", self.width)?;
+        if self.nodes > 1 && self.center_max <= self.center_min {
+            return Err(ConfigError::new(
+                "center_max",
+                format!(
+                    "must exceed center_min = {} when nodes > 1 (got {})",
+                    self.center_min, self.center_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Spacing of the centres Δ (0 for a single node).
+    pub fn spacing(&self) -> f64 {
+        if self.nodes > 1 {
+            (self.center_max - self.center_min) / (self.nodes - 1) as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// Centre c_j (0-based j).
+    pub fn center(&self, j: usize) -> f64 {
+        self.center_min + self.spacing() * j as f64
+    }
+}
+
+/// Learning and leakage gains of the weight law Â̇ = k₁ S e − k₂ Â.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RbfGains {
+    /// Learning gain k₁ (k_1,r or k_1,u).
+    pub learn: f64,
+    /// σ-leakage k₂ (k_2,r or k_2,u).
+    pub leak: f64,
+}
+
+/// Rescale the stored weights once the running scale drops below this.
+const RENORMALISE_BELOW: f64 = 1e-64;
+
+/// The Gaussian basis S(x) on uniformly spaced centres, evaluated sparsely.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RbfBasis {
+    layout: RbfLayout,
+    spacing: f64,
+    inv_two_var: f64,
+    /// Distance beyond which a Gaussian is below ACTIVATION_FLOOR.
+    reach: f64,
+    /// Nodes on each side of the nearest centre that can be active.
+    half_window: usize,
+    /// exp(−m²Δ²/(2σ²)) for m = 0..=half_window.
+    offsets: Vec<f64>,
+}
+
+impl RbfBasis {
+    /// Precomputes the geometry of a validated layout.
+    pub fn new(layout: RbfLayout) -> Self {
+        let spacing = layout.spacing();
+        let inv_two_var = 1.0 / (2.0 * layout.width * layout.width);
+        let reach = (ACTIVATION_FLOOR.ln() / -inv_two_var).sqrt();
+        let half_window = if spacing > 0.0 {
+            ((reach / spacing).ceil() as usize).min(layout.nodes)
+        } else {
+            0
+        };
+        let offsets = (0..=half_window)
+            .map(|m| {
+                let d = m as f64 * spacing;
+                (-d * d * inv_two_var).exp()
+            })
+            .collect();
+        Self {
+            layout,
+            spacing,
+            inv_two_var,
+            reach,
+            half_window,
+            offsets,
+        }
+    }
+
+    /// The layout of this basis.
+    pub fn layout(&self) -> &RbfLayout {
+        &self.layout
+    }
+
+    /// S_j(x) computed directly (the dense definition, §6.1).
+    pub fn gaussian(&self, j: usize, x: f64) -> f64 {
+        let d = x - self.layout.center(j);
+        (-d * d * self.inv_two_var).exp()
+    }
+
+    /// Calls `visit(j, S_j(x))` for every node whose Gaussian is at least ACTIVATION_FLOOR, in
+    /// index order. Uses S_{k±m} = S_k · q^{±m} · exp(−m²Δ²/(2σ²)) with q = exp((x − c_k)Δ/σ²)
+    /// around the nearest centre c_k: two `exp` calls per evaluation instead of one per node.
+    pub fn for_each_active(&self, x: f64, mut visit: impl FnMut(usize, f64)) {
+        let n = self.layout.nodes;
+        let nearest = if self.spacing > 0.0 {
+            ((x - self.layout.center_min) / self.spacing)
+                .round()
+                .clamp(0.0, (n - 1) as f64) as usize
+        } else {
+            0
+        };
+        let d = x - self.layout.center(nearest);
+        // A NaN input fails this test too and activates nothing.
+        if !(d.abs() <= self.reach) {
+            return;
+        }
+        let g0 = (-d * d * self.inv_two_var).exp();
+        let q = (2.0 * d * self.spacing * self.inv_two_var).exp();
+        let lo = nearest.saturating_sub(self.half_window);
+        let hi = (nearest + self.half_window).min(n - 1);
+        // Left side from the far end inward, so nodes come in index order without a buffer.
+        let span_left = nearest - lo;
+        let mut power = (1.0 / q).powi(span_left as i32);
+        for m in (1..=span_left).rev() {
+            let s = g0 * power * self.offsets[m];
+            if s >= ACTIVATION_FLOOR {
+                visit(nearest - m, s);
+            }
+            power *= q;
+        }
+        visit(nearest, g0);
+        let mut power = 1.0;
+        for m in 1..=(hi - nearest) {
+            power *= q;
+            let s = g0 * power * self.offsets[m];
+            if s >= ACTIVATION_FLOOR {
+                visit(nearest + m, s);
+            }
+        }
+    }
+}
+
+/// The adaptive network. Weights are stored as Â_j = scale · w_j so that the leakage, which
+/// shrinks every weight by (1 − h k₂) each step, is one multiplication of `scale`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RbfNetwork {
+    basis: RbfBasis,
+    stored: Vec<f64>,
+    scale: f64,
+}
+
+impl RbfNetwork {
+    /// A network with all weights zero (§15.4). The layout must have passed `validate`.
+    pub fn new(layout: RbfLayout) -> Self {
+        Self {
+            basis: RbfBasis::new(layout),
+            stored: vec![0.0; layout.nodes],
+            scale: 1.0,
+        }
+    }
+
+    /// The basis S(x) of this network.
+    pub fn basis(&self) -> &RbfBasis {
+        &self.basis
+    }
+
+    /// Weight Â_j (0-based).
+    pub fn weight(&self, j: usize) -> f64 {
+        self.scale * self.stored[j]
+    }
+
+    /// Euclidean norm ‖Â‖ (touches every weight; for diagnostics, not the step loop).
+    pub fn weight_norm(&self) -> f64 {
+        self.scale * self.stored.iter().map(|w| w * w).sum::<f64>().sqrt()
+    }
+
+    /// Number of nodes active at `x` (≈ 18 for the paper's layout).
+    pub fn active_nodes(&self, x: f64) -> usize {
+        let mut n = 0;
+        self.basis.for_each_active(x, |_, _| n += 1);
+        n
+    }
+
+    /// Network output ÂᵀS(x) with the current weights.
+    pub fn output(&self, x: f64) -> f64 {
+        let mut acc = 0.0;
+        self.basis
+            .for_each_active(x, |j, s| acc += self.stored[j] * s);
+        self.scale * acc
+    }
+
+    /// Returns ÂᵀS(x) with the current weights, then advances the weights by one explicit-Euler
+    /// step of Â̇ = k₁ S(x) e − k₂ Â (§9.4); the leakage reaches every weight.
+    pub fn step(&mut self, gains: &RbfGains, x: f64, error: f64, h: f64) -> f64 {
+        let old_scale = self.scale;
+        let new_scale = old_scale * (1.0 - h * gains.leak);
+        let push = h * gains.learn * error / new_scale;
+        let mut acc = 0.0;
+        let stored = &mut self.stored;
+        self.basis.for_each_active(x, |j, s| {
+            acc += stored[j] * s;
+            stored[j] += push * s;
+        });
+        self.scale = new_scale;
+        if self.scale < RENORMALISE_BELOW {
+            for w in &mut self.stored {
+                *w *= self.scale;
+            }
+            self.scale = 1.0;
+        }
+        old_scale * acc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The textbook computation: every Gaussian, every weight, every step.
+    struct DenseNetwork {
+        centers: Vec<f64>,
+        width: f64,
+        weights: Vec<f64>,
+    }
+
+    impl DenseNetwork {
+        fn new(layout: &RbfLayout) -> Self {
+            Self {
+                centers: (0..layout.nodes).map(|j| layout.center(j)).collect(),
+                width: layout.width,
+                weights: vec![0.0; layout.nodes],
+            }
+        }
+        fn regressor(&self, x: f64) -> Vec<f64> {
+            self.centers
+                .iter()
+                .map(|c| (-(x - c) * (x - c) / (2.0 * self.width * self.width)).exp())
+                .collect()
+        }
+        fn step(&mut self, g: &RbfGains, x: f64, e: f64, h: f64) -> f64 {
+            let s = self.regressor(x);
+            let out: f64 = self.weights.iter().zip(&s).map(|(w, s)| w * s).sum();
+            for (w, s) in self.weights.iter_mut().zip(&s) {
+                *w += h * (g.learn * s * e - g.leak * *w);
+            }
+            out
+        }
+    }
+
+    /// Small deterministic generator (SplitMix64) so the test needs no RNG crate.
+    fn splitmix(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn sparse_equals_dense_over_a_long_random_sequence() {
+        let layout = RbfLayout::default();
+        let gains = RbfGains { learn: 8.0, leak: 0.01 };
+        let mut sparse = RbfNetwork::new(layout);
+        let mut dense = DenseNetwork::new(&layout);
+        let mut seed = 7u64;
+        let mut x: f64 = 0.0;
+        let mut worst: f64 = 0.0;
+        for k in 0..20_000 {
+            // A random walk that covers the range, plus occasional jumps outside it.
+            x = (x + (splitmix(&mut seed) - 0.5) * 0.6).clamp(-16.5, 16.5);
+            if k % 997 == 0 {
+                x = (splitmix(&mut seed) - 0.5) * 40.0;
+            }
+            let e = (splitmix(&mut seed) - 0.5) * 4.0;
+            let a = sparse.step(&gains, x, e, 0.01);
+            let b = dense.step(&gains, x, e, 0.01);
+            worst = worst.max((a - b).abs());
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "step {k}: {a} vs {b}");
+        }
+        for j in 0..layout.nodes {
+            let (a, b) = (sparse.weight(j), dense.weights[j]);
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "weight {j}: {a} vs {b}");
+        }
+        assert!(worst > 0.0 || sparse.weight_norm() == 0.0);
+        assert!(sparse.weight_norm() > 1.0, "the test must have exercised learning");
+    }
+
+    #[test]
+    fn recurrence_matches_direct_gaussians() {
+        let basis = RbfBasis::new(RbfLayout::default());
+        for k in -400..=400 {
+            let x = k as f64 * 0.0391;
+            let mut count = 0;
+            basis.for_each_active(x, |j, s| {
+                let direct = basis.gaussian(j, x);
+                assert!((s - direct).abs() <= 1e-12 * direct, "{x} node {j}: {s} vs {direct}");
+                count += 1;
+            });
+            // 8.85σ reach with spacing σ: 17 or 18 nodes inside the range.
+            if x.abs() <= 14.0 {
+                assert!((17..=19).contains(&count), "x={x}: {count} active");
+            } else {
+                assert!(count >= 1, "x={x}: nothing active");
+            }
+        }
+    }
+
+    #[test]
+    fn leakage_reaches_inactive_weights_and_renormalisation_is_exact() {
+        let layout = RbfLayout::default();
+        let gains = RbfGains { learn: 5.0, leak: 0.5 };
+        let mut net = RbfNetwork::new(layout);
+        net.step(&gains, -10.0, 1.0, 0.1);
+        let w0 = net.weight(50); // centre −10: active in the first step
+        assert!(w0 > 0.0);
+        // Keep learning far away: node 50 only leaks, by (1 − h k₂) per step.
+        let steps = 3000; // scale falls to 0.95^3000 ≈ 1e-67: renormalisation happens
+        for _ in 0..steps {
+            net.step(&gains, 12.0, 0.2, 0.1);
+        }
+        let expected = w0 * (0.95f64).powi(steps);
+        assert!((net.weight(50) - expected).abs() <= 1e-12 * expected, "{} vs {expected}", net.weight(50));
+    }
+
+    #[test]
+    fn inputs_far_outside_or_nan_activate_nothing() {
+        let net = RbfNetwork::new(RbfLayout::default());
+        assert_eq!(net.active_nodes(100.0), 0);
+        assert_eq!(net.active_nodes(f64::NAN), 0);
+        assert!(net.active_nodes(15.5) > 0);
+    }
+
+    #[test]
+    fn layout_validation() {
+        assert!(RbfLayout::default().validate().is_ok());
+        let bad = RbfLayout { width: 0.0, ..Default::default() };
+        assert_eq!(bad.validate().unwrap_err().field, "width");
+        let bad = RbfLayout { center_max: -20.0, ..Default::default() };
+        assert_eq!(bad.validate().unwrap_err().field, "center_max");
+        let bad = RbfLayout { nodes: 0, ..Default::default() };
+        assert_eq!(bad.validate().unwrap_err().field, "nodes");
+    }
+}
