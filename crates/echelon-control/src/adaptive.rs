@@ -46,7 +46,10 @@ mod tests {
 
     #[test]
     fn converges_to_gain_over_leak_times_error() {
-        let g = EstimatorGains { gain: 10.0, leak: 0.5 };
+        let g = EstimatorGains {
+            gain: 10.0,
+            leak: 0.5,
+        };
         let mut d = SigmaModEstimator::default();
         for _ in 0..20_000 {
             d.step(&g, 0.3, 0.01);
@@ -56,7 +59,10 @@ mod tests {
 
     #[test]
     fn leakage_alone_decays_geometrically() {
-        let g = EstimatorGains { gain: 1.0, leak: 0.01 };
+        let g = EstimatorGains {
+            gain: 1.0,
+            leak: 0.01,
+        };
         let mut d = SigmaModEstimator { value: 2.0 };
         for _ in 0..100 {
             d.step(&g, 0.0, 0.01);

@@ -101,7 +101,10 @@ mod tests {
         // Lag of a type-1 loop on a ramp: 2ζ/ω_n · slope.
         let t = 2000.0 * h;
         let lag = slope * t - f.value;
-        assert!((lag - 2.0 * p.zeta / p.omega_n * slope).abs() < 0.01 * slope, "lag {lag}");
+        assert!(
+            (lag - 2.0 * p.zeta / p.omega_n * slope).abs() < 0.01 * slope,
+            "lag {lag}"
+        );
     }
 
     #[test]
@@ -120,7 +123,10 @@ mod tests {
         // §18 A11: |1 + hλ| = 0.85 at h = 0.01.
         assert!((p.euler_spectral_radius(0.01) - 0.8485).abs() < 1e-3);
         assert!(p.validate(0.01).is_ok());
-        let fast = FilterParams { zeta: 0.8, omega_n: 200.0 };
+        let fast = FilterParams {
+            zeta: 0.8,
+            omega_n: 200.0,
+        };
         assert_eq!(fast.validate(0.01).unwrap_err().field, "omega_n");
     }
 }

@@ -106,7 +106,9 @@ impl GuidanceParams {
             if k <= need {
                 return Err(ConfigError::new(
                     name,
-                    format!("must exceed 2·sup|ḃ/b| = {need:.4} for the barrier to contract (got {k})"),
+                    format!(
+                        "must exceed 2·sup|ḃ/b| = {need:.4} for the barrier to contract (got {k})"
+                    ),
                 ));
             }
         }
@@ -128,7 +130,10 @@ impl GuidanceParams {
         if self.u_d_max <= self.u_d_min {
             return Err(ConfigError::new(
                 "u_d_max",
-                format!("must exceed u_d_min = {} (got {})", self.u_d_min, self.u_d_max),
+                format!(
+                    "must exceed u_d_min = {} (got {})",
+                    self.u_d_min, self.u_d_max
+                ),
             ));
         }
         Ok(())
@@ -177,14 +182,24 @@ pub fn barrier_phi(e: f64, b: f64, b_dot: f64, k: f64, mode: GuidanceMode) -> f6
 }
 
 /// Path-frame errors [e_x, e_y] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
-pub fn path_frame_errors(pose: &PlanarPose, target: &TargetPoint, sin_c: f64, cos_c: f64) -> (f64, f64) {
+pub fn path_frame_errors(
+    pose: &PlanarPose,
+    target: &TargetPoint,
+    sin_c: f64,
+    cos_c: f64,
+) -> (f64, f64) {
     let dx = pose.x - target.x;
     let dy = pose.y - target.y;
     (cos_c * dx + sin_c * dy, -sin_c * dx + cos_c * dy)
 }
 
 /// Computes the errors, bounds and the desired heading and speed at time `t` (§7.5, §7.7).
-pub fn compute(params: &GuidanceParams, t: f64, pose: &PlanarPose, target: &TargetPoint) -> GuidanceOutput {
+pub fn compute(
+    params: &GuidanceParams,
+    t: f64,
+    pose: &PlanarPose,
+    target: &TargetPoint,
+) -> GuidanceOutput {
     let (sin_c, cos_c) = target.course.sin_cos();
     let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
     let bx = params.bound_x.at(t);
@@ -234,7 +249,11 @@ mod tests {
             assert_eq!(barrier_phi(0.0, b, bd, k, mode), 0.0);
             for &e in &[1e-9, 1e-6 * b * 0.999, 1e-6 * b * 1.001, 1e-4, 1e-3, -1e-3] {
                 let phi = barrier_phi(e, b, bd, k, mode);
-                assert!((phi / e - slope).abs() < 1e-5, "e={e}: {} vs {slope}", phi / e);
+                assert!(
+                    (phi / e - slope).abs() < 1e-5,
+                    "e={e}: {} vs {slope}",
+                    phi / e
+                );
             }
         }
     }
@@ -285,11 +304,17 @@ mod tests {
             let (t1, e1, b1) = w[1];
             let z0 = (e0 / b0).powi(2);
             let z1 = (e1 / b1).powi(2);
-            assert!(z0 < 1.0 && z0 <= prev_z + 1e-15, "z must shrink: {z0} at {t0}");
+            assert!(
+                z0 < 1.0 && z0 <= prev_z + 1e-15,
+                "z must shrink: {z0} at {t0}"
+            );
             let zdot = (z1 - z0) / (t1 - t0);
             let zm = 0.5 * (z0 + z1);
             let predicted = -(k / PI) * (PI * zm).sin();
-            assert!((zdot - predicted).abs() < 1e-4 * (1.0 + predicted.abs()), "t={t0}");
+            assert!(
+                (zdot - predicted).abs() < 1e-4 * (1.0 + predicted.abs()),
+                "t={t0}"
+            );
             prev_z = z0;
         }
         // |e|/b decays like e^{−kt/2} once small: e(20)/b(20) is tiny.
@@ -305,10 +330,17 @@ mod tests {
             let paper = ideal_error_run(e0, GuidanceMode::Paper, 40.0);
             let &(_, e, b) = paper.last().unwrap();
             let z_end = (e / b).powi(2);
-            assert!((z_end - 2.0).abs() < 1e-3, "z0={z0}: paper ends at z={z_end}");
+            assert!(
+                (z_end - 2.0).abs() < 1e-3,
+                "z0={z0}: paper ends at z={z_end}"
+            );
             let robust = ideal_error_run(e0, GuidanceMode::Robust, 40.0);
             let &(_, e, b) = robust.last().unwrap();
-            assert!((e / b).abs() < 1e-3, "z0={z0}: robust ends at e/b={}", e / b);
+            assert!(
+                (e / b).abs() < 1e-3,
+                "z0={z0}: robust ends at e/b={}",
+                e / b
+            );
         }
     }
 
@@ -333,8 +365,18 @@ mod tests {
         };
         let (s, c) = target.course.sin_cos();
         // Moving north: a point further north is ahead (e_x > 0); a point west is left (e_y > 0).
-        let ahead = PlanarPose { x: 0.0, y: 5.0, psi: 0.0, u: 1.0 };
-        let left = PlanarPose { x: -3.0, y: 0.0, psi: 0.0, u: 1.0 };
+        let ahead = PlanarPose {
+            x: 0.0,
+            y: 5.0,
+            psi: 0.0,
+            u: 1.0,
+        };
+        let left = PlanarPose {
+            x: -3.0,
+            y: 0.0,
+            psi: 0.0,
+            u: 1.0,
+        };
         let (ex, ey) = path_frame_errors(&ahead, &target, s, c);
         assert!((ex - 5.0).abs() < 1e-12 && ey.abs() < 1e-12);
         let (ex, ey) = path_frame_errors(&left, &target, s, c);
@@ -355,7 +397,12 @@ mod tests {
             course_rate: 0.04,
             speed: 20.0,
         };
-        let mut pose = PlanarPose { x: 4.0, y: 0.5, psi: 1.25, u: 20.0 };
+        let mut pose = PlanarPose {
+            x: 4.0,
+            y: 0.5,
+            psi: 1.25,
+            u: 20.0,
+        };
         // Fixed point: heading and speed consistent with the law.
         for _ in 0..50 {
             let out = compute(&params, 5.0, &pose, &target);
@@ -366,16 +413,35 @@ mod tests {
         let dpsi = pose.psi - target.course;
         let ex_dot = pose.u * dpsi.cos() - target.speed + target.course_rate * out.e_y;
         let ey_dot = pose.u * dpsi.sin() - target.course_rate * out.e_x;
-        assert!((ex_dot - out.phi_x).abs() < 1e-9, "{ex_dot} vs {}", out.phi_x);
-        assert!((ey_dot - out.phi_y).abs() < 1e-9, "{ey_dot} vs {}", out.phi_y);
+        assert!(
+            (ex_dot - out.phi_x).abs() < 1e-9,
+            "{ex_dot} vs {}",
+            out.phi_x
+        );
+        assert!(
+            (ey_dot - out.phi_y).abs() < 1e-9,
+            "{ey_dot} vs {}",
+            out.phi_y
+        );
     }
 
     #[test]
     fn guards_keep_outputs_finite_at_singular_start() {
         // u = 0 and heading 90° off the course: the raw law divides by 0 twice.
         let params = GuidanceParams::default();
-        let target = TargetPoint { x: 0.0, y: 0.0, course: 1.47, course_rate: 0.0, speed: 20.1 };
-        let pose = PlanarPose { x: 30.0, y: -20.0, psi: 1.47 - PI / 2.0, u: 0.0 };
+        let target = TargetPoint {
+            x: 0.0,
+            y: 0.0,
+            course: 1.47,
+            course_rate: 0.0,
+            speed: 20.1,
+        };
+        let pose = PlanarPose {
+            x: 30.0,
+            y: -20.0,
+            psi: 1.47 - PI / 2.0,
+            u: 0.0,
+        };
         let out = compute(&params, 0.0, &pose, &target);
         assert!(out.psi_d.is_finite() && out.u_d.is_finite());
         assert!((out.psi_d - target.course).abs() <= 0.99f64.asin() + 1e-12);
@@ -384,9 +450,15 @@ mod tests {
 
     #[test]
     fn validation_rejects_weak_gain() {
-        let p = GuidanceParams { k_y: 0.3, ..Default::default() };
+        let p = GuidanceParams {
+            k_y: 0.3,
+            ..Default::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "k_y");
-        let p = GuidanceParams { asin_clip: 1.5, ..Default::default() };
+        let p = GuidanceParams {
+            asin_clip: 1.5,
+            ..Default::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "asin_clip");
         assert!(GuidanceParams::default().validate().is_ok());
     }

@@ -127,8 +127,14 @@ impl ResolvedLoopGains {
     /// The yaw-rate loop's defaults (§9.5, §11.4).
     pub fn yaw_default() -> Self {
         Self {
-            network: RbfGains { learn: 8.0, leak: 0.01 },
-            estimator: EstimatorGains { gain: 1.0, leak: 0.01 },
+            network: RbfGains {
+                learn: 8.0,
+                leak: 0.01,
+            },
+            estimator: EstimatorGains {
+                gain: 1.0,
+                leak: 0.01,
+            },
             feedback: 3.0,
             robust_gain: 0.15,
             robust_xi: 0.1,
@@ -142,8 +148,14 @@ impl ResolvedLoopGains {
             GainMap::B => (0.1, 1.0),
         };
         Self {
-            network: RbfGains { learn: 18.0, leak: 0.01 },
-            estimator: EstimatorGains { gain: est_gain, leak: 0.01 },
+            network: RbfGains {
+                learn: 18.0,
+                leak: 0.01,
+            },
+            estimator: EstimatorGains {
+                gain: est_gain,
+                leak: 0.01,
+            },
             feedback,
             robust_gain: 0.7,
             robust_xi: 0.1,
@@ -155,13 +167,21 @@ impl ResolvedLoopGains {
         require_positive("nn_learn", self.network.learn)?;
         require_positive("nn_leak", self.network.leak)?;
         self.estimator.validate().map_err(|e| ConfigError {
-            field: if e.field == "gain" { "est_gain" } else { "est_leak" }.into(),
+            field: if e.field == "gain" {
+                "est_gain"
+            } else {
+                "est_leak"
+            }
+            .into(),
             reason: e.reason,
         })?;
         require_positive("feedback", self.feedback)?;
         require_positive("robust_gain", self.robust_gain)?;
         require_positive("robust_xi", self.robust_xi)?;
-        for (name, leak) in [("nn_leak", self.network.leak), ("est_leak", self.estimator.leak)] {
+        for (name, leak) in [
+            ("nn_leak", self.network.leak),
+            ("est_leak", self.estimator.leak),
+        ] {
             if h * leak >= 1.0 {
                 return Err(ConfigError::new(
                     name,
@@ -213,7 +233,8 @@ impl ProposedParams {
 
     /// Resolved speed-loop gains (defaults from the gain map).
     pub fn speed_gains(&self) -> ResolvedLoopGains {
-        self.speed.resolve(&ResolvedLoopGains::speed_default(self.gain_map))
+        self.speed
+            .resolve(&ResolvedLoopGains::speed_default(self.gain_map))
     }
 
     /// The same parameters with every optional gain written out.
@@ -233,11 +254,21 @@ impl ProposedParams {
         require_positive("heading.k1", self.heading.k1)?;
         require_positive("heading.k2", self.heading.k2)?;
         require_positive("heading.k3", self.heading.k3)?;
-        self.yaw_gains().validate(h).map_err(|e| e.within("yaw_rate"))?;
-        self.speed_gains().validate(h).map_err(|e| e.within("speed"))?;
-        self.heading_filter.validate(h).map_err(|e| e.within("heading_filter"))?;
-        self.yaw_rate_filter.validate(h).map_err(|e| e.within("yaw_rate_filter"))?;
-        self.speed_filter.validate(h).map_err(|e| e.within("speed_filter"))?;
+        self.yaw_gains()
+            .validate(h)
+            .map_err(|e| e.within("yaw_rate"))?;
+        self.speed_gains()
+            .validate(h)
+            .map_err(|e| e.within("speed"))?;
+        self.heading_filter
+            .validate(h)
+            .map_err(|e| e.within("heading_filter"))?;
+        self.yaw_rate_filter
+            .validate(h)
+            .map_err(|e| e.within("yaw_rate_filter"))?;
+        self.speed_filter
+            .validate(h)
+            .map_err(|e| e.within("speed_filter"))?;
         self.network.validate().map_err(|e| e.within("network"))
     }
 }
@@ -288,7 +319,11 @@ impl InnerLoop {
         } else {
             0.0
         };
-        let estimate = if use_estimate { self.estimate.value } else { 0.0 };
+        let estimate = if use_estimate {
+            self.estimate.value
+        } else {
+            0.0
+        };
         let reference_rate = self.filter.rate;
         let robust = g.robust_gain * (g.robust_gain * error / g.robust_xi).tanh();
         let command =
@@ -341,7 +376,10 @@ impl ProposedController {
 
     /// ‖Â_r‖ and ‖Â_u‖ (diagnostics; touches every weight).
     pub fn network_norms(&self) -> (f64, f64) {
-        (self.yaw.network.weight_norm(), self.speed.network.weight_norm())
+        (
+            self.yaw.network.weight_norm(),
+            self.speed.network.weight_norm(),
+        )
     }
 }
 
@@ -361,7 +399,11 @@ impl FormationController for ProposedController {
         };
         self.last_psi_d = psi_d;
         let heading_error = wrap_angle(input.pose.psi - psi_d);
-        let heading_estimate = if use_estimates { self.heading_estimate.value } else { 0.0 };
+        let heading_estimate = if use_estimates {
+            self.heading_estimate.value
+        } else {
+            0.0
+        };
         let heading_rate_estimate = self.heading_filter.rate;
         let r_d = -p.heading.k3 * heading_error - heading_estimate + heading_rate_estimate;
 
@@ -371,7 +413,11 @@ impl FormationController for ProposedController {
             self.started = true;
         }
 
-        let cross = if p.backstep_cross_term { -heading_error } else { 0.0 };
+        let cross = if p.backstep_cross_term {
+            -heading_error
+        } else {
+            0.0
+        };
         let yaw = self.yaw.step(
             input.yaw_rate,
             r_d,
@@ -393,7 +439,10 @@ impl FormationController for ProposedController {
 
         // State updates of the heading loop (§15.5 step 6), with values at t_k.
         if use_estimates {
-            let gains = EstimatorGains { gain: p.heading.k1, leak: p.heading.k2 };
+            let gains = EstimatorGains {
+                gain: p.heading.k1,
+                leak: p.heading.k2,
+            };
             self.heading_estimate.step(&gains, heading_error, h);
         }
         self.heading_filter.step(&p.heading_filter, psi_d, h);

@@ -155,7 +155,7 @@ impl RbfBasis {
         };
         let d = x - self.layout.center(nearest);
         // A NaN input fails this test too and activates nothing.
-        if !(d.abs() <= self.reach) {
+        if d.is_nan() || d.abs() > self.reach {
             return;
         }
         let g0 = (-d * d * self.inv_two_var).exp();
@@ -304,7 +304,10 @@ mod tests {
     #[test]
     fn sparse_equals_dense_over_a_long_random_sequence() {
         let layout = RbfLayout::default();
-        let gains = RbfGains { learn: 8.0, leak: 0.01 };
+        let gains = RbfGains {
+            learn: 8.0,
+            leak: 0.01,
+        };
         let mut sparse = RbfNetwork::new(layout);
         let mut dense = DenseNetwork::new(&layout);
         let mut seed = 7u64;
@@ -320,14 +323,23 @@ mod tests {
             let a = sparse.step(&gains, x, e, 0.01);
             let b = dense.step(&gains, x, e, 0.01);
             worst = worst.max((a - b).abs());
-            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "step {k}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "step {k}: {a} vs {b}"
+            );
         }
         for j in 0..layout.nodes {
             let (a, b) = (sparse.weight(j), dense.weights[j]);
-            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "weight {j}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "weight {j}: {a} vs {b}"
+            );
         }
         assert!(worst > 0.0 || sparse.weight_norm() == 0.0);
-        assert!(sparse.weight_norm() > 1.0, "the test must have exercised learning");
+        assert!(
+            sparse.weight_norm() > 1.0,
+            "the test must have exercised learning"
+        );
     }
 
     #[test]
@@ -338,7 +350,10 @@ mod tests {
             let mut count = 0;
             basis.for_each_active(x, |j, s| {
                 let direct = basis.gaussian(j, x);
-                assert!((s - direct).abs() <= 1e-12 * direct, "{x} node {j}: {s} vs {direct}");
+                assert!(
+                    (s - direct).abs() <= 1e-12 * direct,
+                    "{x} node {j}: {s} vs {direct}"
+                );
                 count += 1;
             });
             // 8.85σ reach with spacing σ: 17 or 18 nodes inside the range.
@@ -353,7 +368,10 @@ mod tests {
     #[test]
     fn leakage_reaches_inactive_weights_and_renormalisation_is_exact() {
         let layout = RbfLayout::default();
-        let gains = RbfGains { learn: 5.0, leak: 0.5 };
+        let gains = RbfGains {
+            learn: 5.0,
+            leak: 0.5,
+        };
         let mut net = RbfNetwork::new(layout);
         net.step(&gains, -10.0, 1.0, 0.1);
         let w0 = net.weight(50); // centre −10: active in the first step
@@ -364,7 +382,11 @@ mod tests {
             net.step(&gains, 12.0, 0.2, 0.1);
         }
         let expected = w0 * (0.95f64).powi(steps);
-        assert!((net.weight(50) - expected).abs() <= 1e-12 * expected, "{} vs {expected}", net.weight(50));
+        assert!(
+            (net.weight(50) - expected).abs() <= 1e-12 * expected,
+            "{} vs {expected}",
+            net.weight(50)
+        );
     }
 
     #[test]
@@ -378,11 +400,20 @@ mod tests {
     #[test]
     fn layout_validation() {
         assert!(RbfLayout::default().validate().is_ok());
-        let bad = RbfLayout { width: 0.0, ..Default::default() };
+        let bad = RbfLayout {
+            width: 0.0,
+            ..Default::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "width");
-        let bad = RbfLayout { center_max: -20.0, ..Default::default() };
+        let bad = RbfLayout {
+            center_max: -20.0,
+            ..Default::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "center_max");
-        let bad = RbfLayout { nodes: 0, ..Default::default() };
+        let bad = RbfLayout {
+            nodes: 0,
+            ..Default::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "nodes");
     }
 }

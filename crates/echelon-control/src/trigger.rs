@@ -121,7 +121,11 @@ impl TriggerStats {
         }
         if self.events > 0 {
             let gap = step - self.last_event_step;
-            self.min_gap = if self.events == 1 { gap } else { self.min_gap.min(gap) };
+            self.min_gap = if self.events == 1 {
+                gap
+            } else {
+                self.min_gap.min(gap)
+            };
             self.max_gap = self.max_gap.max(gap);
             self.gap_sum += gap;
         }
@@ -197,7 +201,10 @@ mod tests {
     #[test]
     fn fires_first_and_holds_within_threshold_between_events() {
         for tanh_arg in [TanhArgument::Held, TanhArgument::Current] {
-            let p = TriggerParams { tanh_arg, ..TriggerParams::yaw_default() };
+            let p = TriggerParams {
+                tanh_arg,
+                ..TriggerParams::yaw_default()
+            };
             let mut trig = EventTrigger::default();
             let first = trig.sample(&p, 0, command(0));
             assert!(first.fired);
@@ -212,7 +219,11 @@ mod tests {
                 } else {
                     assert_eq!(d.held, held, "held value must not move between events");
                     // §11.2: between events |v_d − v̄| < γ tanh|a| + φ ≤ γ + φ.
-                    let a = if tanh_arg == TanhArgument::Held { held } else { v };
+                    let a = if tanh_arg == TanhArgument::Held {
+                        held
+                    } else {
+                        v
+                    };
                     assert!((v - held).abs() < p.gamma * a.abs().tanh() + p.phi);
                     assert!((v - held).abs() < p.gamma + p.phi);
                 }
@@ -245,7 +256,10 @@ mod tests {
 
     #[test]
     fn every_step_policy_fires_every_step() {
-        let p = TriggerParams { policy: UpdatePolicy::EveryStep, ..TriggerParams::yaw_default() };
+        let p = TriggerParams {
+            policy: UpdatePolicy::EveryStep,
+            ..TriggerParams::yaw_default()
+        };
         let mut trig = EventTrigger::default();
         for k in 0..100 {
             assert!(trig.sample(&p, k, 1.0).fired);
@@ -267,7 +281,10 @@ mod tests {
 
     #[test]
     fn validation_names_fields() {
-        let p = TriggerParams { phi: 0.0, ..TriggerParams::yaw_default() };
+        let p = TriggerParams {
+            phi: 0.0,
+            ..TriggerParams::yaw_default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "phi");
     }
 }
