@@ -1,7 +1,13 @@
 //! The simulated world of Echelon.
 pub use echelon_control::config::ConfigError;
-pub mod plant;
-pub mod reference;
-pub mod graph;
-pub mod fault;
 pub mod disturbance;
+pub mod engine;
+pub mod fault;
+pub mod graph;
+pub mod metrics;
+pub mod paper;
+pub mod plant;
+pub mod presets;
+pub mod record;
+pub mod reference;
+pub mod scenario;

@@ -1,1 +1,63 @@
-fn main(){}
+//! `echelon`: run, inspect and reproduce fault-tolerant event-triggered formation scenarios.
+
+mod output;
+mod run;
+mod table;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Exit status: the run completed (and, with --require-bounds, the bounds held).
+pub const EXIT_OK: u8 = 0;
+/// Exit status: an I/O or internal error.
+pub const EXIT_IO: u8 = 1;
+/// Exit status: the scenario (or the command line) is invalid.
+pub const EXIT_BAD_SCENARIO: u8 = 2;
+/// Exit status: the run diverged (outputs up to the divergence are written).
+pub const EXIT_DIVERGED: u8 = 3;
+/// Exit status: --require-bounds was given and a follower left its bound.
+pub const EXIT_BOUNDS_VIOLATED: u8 = 4;
+
+#[derive(Parser)]
+#[command(
+    name = "echelon",
+    version,
+    about = "Fault-tolerant event-triggered UAV formation control (Ma, Gong & Wang, Drones 2024) and beyond"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one scenario (the embedded paper scenario when no file is given).
+    Run(run::RunArgs),
+    /// List the named presets.
+    Presets,
+    /// Print the embedded paper scenario as TOML.
+    DefaultScenario,
+}
+
+/// Paths shared by subcommands.
+#[derive(Debug, Clone)]
+pub struct OutDir(pub PathBuf);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Run(args) => run::run(&args),
+        Command::Presets => {
+            for (name, what) in echelon_sim::presets::PRESETS {
+                println!("{name:<26} {what}");
+            }
+            EXIT_OK
+        }
+        Command::DefaultScenario => {
+            print!("{}", echelon_sim::scenario::PAPER_SCENARIO_TOML);
+            EXIT_OK
+        }
+    };
+    ExitCode::from(code)
+}

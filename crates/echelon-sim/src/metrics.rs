@@ -1,0 +1,428 @@
+//! Run metrics computed online (§11.5, §16): bound margins and violations, settle times,
+//! event statistics, trigger ratios, actuator effort; gathered into a serialisable summary.
+//!
+//! Definitions (also in docs/metrics.md):
+//! - a follower *violates* its bound on an axis at step k when |e(t_k)| ≥ b(t_k);
+//! - the *settle time* of a signal is the first sample time after which it stays within its
+//!   tolerance until the end of the run (0 if it never leaves it, null if it ends outside);
+//! - the *event ratio* of a channel is events / N over the N steps that drive the plant, and
+//!   `trigger_ratio_mean` is (heading events + velocity events) / (2N) (§16.2).
+
+use crate::engine::{Divergence, Frame, Observer, RunStatus};
+use crate::scenario::{MetricsParams, Scenario};
+use echelon_control::math::wrap_angle;
+use echelon_control::trigger::TriggerStats;
+use serde::{Deserialize, Serialize};
+
+/// Settling tracker: the last step at which the signal was outside its tolerance.
+#[derive(Debug, Clone, Copy, Default)]
+struct Settle {
+    last_outside: Option<u64>,
+}
+
+impl Settle {
+    fn update(&mut self, step: u64, outside: bool) {
+        if outside {
+            self.last_outside = Some(step);
+        }
+    }
+
+    fn time(&self, last_step: u64, h: f64) -> Option<f64> {
+        match self.last_outside {
+            None => Some(0.0),
+            Some(s) if s >= last_step => None,
+            Some(s) => Some((s + 1) as f64 * h),
+        }
+    }
+}
+
+/// Bound tracker of one axis.
+#[derive(Debug, Clone, Copy, Default)]
+struct BoundAxis {
+    max_ratio: f64,
+    violation_steps: u64,
+    first_violation: Option<f64>,
+}
+
+impl BoundAxis {
+    fn update(&mut self, t: f64, e: f64, b: f64) -> bool {
+        let ratio = e.abs() / b;
+        self.max_ratio = self.max_ratio.max(ratio);
+        let outside = ratio >= 1.0;
+        if outside {
+            self.violation_steps += 1;
+            self.first_violation.get_or_insert(t);
+        }
+        outside
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct FollowerAccumulator {
+    id: usize,
+    bound_x: BoundAxis,
+    bound_y: BoundAxis,
+    violation_steps: u64,
+    first_violation: Option<f64>,
+    settle: [Settle; 4],
+    thrust_effort: f64,
+    torque_effort: f64,
+    peak_thrust: f64,
+    peak_torque: f64,
+    tail_max_ex: f64,
+    tail_max_ey: f64,
+    last: FinalErrors,
+    last_step: u64,
+}
+
+/// Errors at the last recorded step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FinalErrors {
+    /// Time of the last recorded step [s].
+    pub t: f64,
+    /// e_x [m].
+    pub e_x: f64,
+    /// e_y [m].
+    pub e_y: f64,
+    /// u − U_ij,d [m/s].
+    pub speed_error: f64,
+    /// wrap(ψ − ψ_ij,d) [rad].
+    pub heading_error: f64,
+}
+
+/// Observer that accumulates every metric of the followers as the run goes.
+#[derive(Debug, Clone)]
+pub struct MetricsObserver {
+    params: MetricsParams,
+    tail_start: f64,
+    followers: Vec<FollowerAccumulator>,
+    slot_of_frame: Vec<Option<usize>>,
+    h: f64,
+    last_step: u64,
+}
+
+impl MetricsObserver {
+    /// A fresh accumulator for `scenario`.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            params: scenario.metrics,
+            tail_start: scenario.time.horizon - scenario.metrics.tail_window,
+            followers: Vec::new(),
+            slot_of_frame: Vec::new(),
+            h: scenario.time.h,
+            last_step: 0,
+        }
+    }
+}
+
+impl Observer for MetricsObserver {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        if self.slot_of_frame.is_empty() {
+            for a in frame.agents {
+                if a.id == 0 {
+                    self.slot_of_frame.push(None);
+                } else {
+                    self.slot_of_frame.push(Some(self.followers.len()));
+                    self.followers.push(FollowerAccumulator {
+                        id: a.id,
+                        ..Default::default()
+                    });
+                }
+            }
+        }
+        let p = self.params;
+        let k = frame.step;
+        let t = frame.t;
+        self.last_step = k;
+        for (a, slot) in frame.agents.iter().zip(&self.slot_of_frame) {
+            let Some(slot) = *slot else { continue };
+            let m = &mut self.followers[slot];
+            let g = &a.control.guidance;
+            let out_x = m.bound_x.update(t, g.e_x, g.b_x);
+            let out_y = m.bound_y.update(t, g.e_y, g.b_y);
+            if out_x || out_y {
+                m.violation_steps += 1;
+                m.first_violation.get_or_insert(t);
+            }
+            let speed_error = a.state.u - a.target.speed;
+            let heading_error = wrap_angle(a.state.psi - a.target.course);
+            m.settle[0].update(k, g.e_x.abs() > p.position_tolerance);
+            m.settle[1].update(k, g.e_y.abs() > p.position_tolerance);
+            m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
+            m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
+            if !frame.is_final {
+                let (th, tq) = (a.applied.thrust, a.applied.torque);
+                m.thrust_effort += th * th * frame.h;
+                m.torque_effort += tq * tq * frame.h;
+                m.peak_thrust = m.peak_thrust.max(th.abs());
+                m.peak_torque = m.peak_torque.max(tq.abs());
+            }
+            if t >= self.tail_start - 1e-9 * frame.h {
+                m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
+                m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
+            }
+            m.last = FinalErrors {
+                t,
+                e_x: g.e_x,
+                e_y: g.e_y,
+                speed_error,
+                heading_error,
+            };
+            m.last_step = k;
+        }
+    }
+}
+
+/// Bound margins of one follower (§7.4, §16.4 claim 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundSummary {
+    /// max_t |e_x|/b_x.
+    pub max_ratio_x: f64,
+    /// max_t |e_y|/b_y.
+    pub max_ratio_y: f64,
+    /// Steps with |e_x| ≥ b_x or |e_y| ≥ b_y.
+    pub violation_steps: u64,
+    /// Steps with |e_x| ≥ b_x.
+    pub violation_steps_x: u64,
+    /// Steps with |e_y| ≥ b_y.
+    pub violation_steps_y: u64,
+    /// Time spent outside the bound [s] (violation_steps · h).
+    pub violation_time: f64,
+    /// First time either axis was outside [s], or null.
+    pub first_violation_t: Option<f64>,
+}
+
+/// Settle times [s] (null: not settled by the end).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SettleSummary {
+    /// Along-track error within the position tolerance.
+    pub x: Option<f64>,
+    /// Cross-track error within the position tolerance.
+    pub y: Option<f64>,
+    /// Speed within the speed tolerance of the desired point's speed.
+    pub speed: Option<f64>,
+    /// Heading within the heading tolerance of the desired point's course.
+    pub heading: Option<f64>,
+}
+
+/// Event statistics of one channel (Table 2): times in seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelEvents {
+    /// Number of events.
+    pub count: u64,
+    /// count / N.
+    pub ratio: f64,
+    /// Shortest inter-event time [s] (null with fewer than two events).
+    pub min: Option<f64>,
+    /// Mean inter-event time [s].
+    pub mean: Option<f64>,
+    /// Longest inter-event time [s].
+    pub max: Option<f64>,
+}
+
+impl ChannelEvents {
+    /// Converts step-exact trigger statistics to seconds.
+    pub fn from_stats(s: &TriggerStats, h: f64) -> Self {
+        let two = s.events >= 2;
+        Self {
+            count: s.events,
+            ratio: s.ratio(),
+            min: two.then_some(s.min_gap as f64 * h),
+            mean: s.mean_gap().map(|g| g * h),
+            max: two.then_some(s.max_gap as f64 * h),
+        }
+    }
+}
+
+/// Events of both channels: `heading` is the yaw-moment (τ) channel, `velocity` the thrust one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventsSummary {
+    /// Yaw-moment channel (the paper's "heading controller").
+    pub heading: ChannelEvents,
+    /// Thrust channel (the paper's "velocity controller").
+    pub velocity: ChannelEvents,
+}
+
+/// Actuator effort ∫T² dt and ∫τ² dt and peaks of the applied inputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffortSummary {
+    /// ∫T² dt [m²/s³].
+    pub thrust: f64,
+    /// ∫τ² dt [rad²/s³].
+    pub torque: f64,
+    /// max |T| [m/s²].
+    pub peak_thrust: f64,
+    /// max |τ| [rad/s²].
+    pub peak_torque: f64,
+}
+
+/// Largest errors over the final window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TailSummary {
+    /// Window length [s].
+    pub window: f64,
+    /// max |e_x| over the window [m].
+    pub max_abs_e_x: f64,
+    /// max |e_y| over the window [m].
+    pub max_abs_e_y: f64,
+}
+
+/// Every metric of one follower.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentSummary {
+    /// Vertex id.
+    pub id: usize,
+    /// Bound margins and violations.
+    pub bound: BoundSummary,
+    /// Settle times.
+    pub settle: SettleSummary,
+    /// Event statistics.
+    pub events: EventsSummary,
+    /// (heading + velocity events) / (2N) (§16.2).
+    pub trigger_ratio_mean: f64,
+    /// Actuator effort.
+    pub effort: EffortSummary,
+    /// Final-window errors.
+    pub tail: TailSummary,
+    /// Errors at the last recorded step.
+    #[serde(rename = "final")]
+    pub final_errors: FinalErrors,
+}
+
+/// The machine-readable outcome of a run (summary.json).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Version of Echelon that produced it.
+    pub echelon_version: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller label.
+    pub controller: String,
+    /// `completed` or `diverged`.
+    pub status: String,
+    /// Where and why the run stopped early (null when completed).
+    pub divergence: Option<DivergenceSummary>,
+    /// Steps N of the horizon.
+    pub steps: u64,
+    /// Steps actually taken.
+    pub steps_completed: u64,
+    /// Step h [s].
+    pub h: f64,
+    /// Horizon [s].
+    pub horizon: f64,
+    /// Per follower.
+    pub agents: Vec<AgentSummary>,
+    /// Mean of the followers' trigger_ratio_mean.
+    pub fleet_trigger_ratio_mean: f64,
+    /// Whether every follower stayed inside its bounds at every step.
+    pub bounds_held: bool,
+}
+
+/// Serialisable copy of a divergence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DivergenceSummary {
+    /// Time [s].
+    pub t: f64,
+    /// Agent vertex id.
+    pub agent: usize,
+    /// Signal name.
+    pub signal: String,
+    /// Offending value (null if NaN).
+    pub value: Option<f64>,
+    /// Explanation.
+    pub reason: String,
+}
+
+impl From<&Divergence> for DivergenceSummary {
+    fn from(d: &Divergence) -> Self {
+        Self {
+            t: d.t,
+            agent: d.agent,
+            signal: d.signal.clone(),
+            value: d.value.is_finite().then_some(d.value),
+            reason: d.reason.clone(),
+        }
+    }
+}
+
+impl MetricsObserver {
+    /// Gathers the summary; `stats` are the engine's (id, yaw, thrust) trigger statistics.
+    pub fn summary(
+        &self,
+        scenario: &Scenario,
+        status: &RunStatus,
+        stats: &[(usize, TriggerStats, TriggerStats)],
+    ) -> Summary {
+        let h = self.h;
+        let agents: Vec<AgentSummary> = self
+            .followers
+            .iter()
+            .map(|m| {
+                let (yaw, thrust) = stats
+                    .iter()
+                    .find(|(id, _, _)| *id == m.id)
+                    .map(|(_, y, t)| (*y, *t))
+                    .unwrap_or_default();
+                let heading = ChannelEvents::from_stats(&yaw, h);
+                let velocity = ChannelEvents::from_stats(&thrust, h);
+                let n = yaw.steps.max(1) as f64;
+                let trigger_ratio_mean = (yaw.events + thrust.events) as f64 / (2.0 * n);
+                AgentSummary {
+                    id: m.id,
+                    bound: BoundSummary {
+                        max_ratio_x: m.bound_x.max_ratio,
+                        max_ratio_y: m.bound_y.max_ratio,
+                        violation_steps: m.violation_steps,
+                        violation_steps_x: m.bound_x.violation_steps,
+                        violation_steps_y: m.bound_y.violation_steps,
+                        violation_time: m.violation_steps as f64 * h,
+                        first_violation_t: m.first_violation,
+                    },
+                    settle: SettleSummary {
+                        x: m.settle[0].time(m.last_step, h),
+                        y: m.settle[1].time(m.last_step, h),
+                        speed: m.settle[2].time(m.last_step, h),
+                        heading: m.settle[3].time(m.last_step, h),
+                    },
+                    events: EventsSummary { heading, velocity },
+                    trigger_ratio_mean,
+                    effort: EffortSummary {
+                        thrust: m.thrust_effort,
+                        torque: m.torque_effort,
+                        peak_thrust: m.peak_thrust,
+                        peak_torque: m.peak_torque,
+                    },
+                    tail: TailSummary {
+                        window: self.params.tail_window,
+                        max_abs_e_x: m.tail_max_ex,
+                        max_abs_e_y: m.tail_max_ey,
+                    },
+                    final_errors: m.last,
+                }
+            })
+            .collect();
+        let fleet = if agents.is_empty() {
+            0.0
+        } else {
+            agents.iter().map(|a| a.trigger_ratio_mean).sum::<f64>() / agents.len() as f64
+        };
+        let (status_name, divergence) = match status {
+            RunStatus::Completed => ("completed", None),
+            RunStatus::Diverged(d) => ("diverged", Some(DivergenceSummary::from(d))),
+        };
+        Summary {
+            echelon_version: env!("CARGO_PKG_VERSION").into(),
+            scenario: scenario.name.clone(),
+            controller: scenario.controller.label().into(),
+            status: status_name.into(),
+            divergence,
+            steps: scenario.time.steps(),
+            steps_completed: self.last_step,
+            h,
+            horizon: scenario.time.horizon,
+            bounds_held: agents.iter().all(|a| a.bound.violation_steps == 0),
+            agents,
+            fleet_trigger_ratio_mean: fleet,
+        }
+    }
+}

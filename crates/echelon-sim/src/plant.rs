@@ -1,0 +1,332 @@
+//! Formation-level point-mass plant (spec §4.1) and its fixed-step RK4 integrator (§15.1).
+//!
+//! Each UAV is a planar unicycle with first-order speed and yaw-rate dynamics:
+//!
+//! ```text
+//! ẋ = u cos ψ,  ẏ = u sin ψ,  ψ̇ = r + d_ψ,  u̇ = T + d_u,  ṙ = τ + d_r
+//! ```
+//!
+//! `T` and `τ` are the *applied* normalised inputs (after the fault model of §12.1),
+//! held constant over a step (zero-order hold, A27). The disturbances `d_*` are the
+//! external terms of §12.3, evaluated at the RK4 sub-step times (§12.4).
+
+use serde::{Deserialize, Serialize};
+
+/// The 5-component state of one UAV (§4.1): position \[m\], heading \[rad\], speed [m/s], yaw rate [rad/s].
+///
+/// Also used to hold a time derivative (see [`derivative`]). All fields default to 0.
+/// When deserialised, every field must be given and unknown fields are rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMassState {
+    /// Inertial x position \[m\].
+    pub x: f64,
+    /// Inertial y position \[m\].
+    pub y: f64,
+    /// Heading ψ from the +x axis, counter-clockwise positive \[rad\] (§2.1). Not wrapped.
+    pub psi: f64,
+    /// Airspeed u along the heading [m/s].
+    pub u: f64,
+    /// Yaw rate r [rad/s].
+    pub r: f64,
+}
+
+impl PointMassState {
+    /// Names of the components, in the order reported by [`PointMassState::first_non_finite`].
+    const NAMES: [&'static str; 5] = ["x", "y", "psi", "u", "r"];
+
+    /// True if every component is finite (no NaN or ±∞).
+    pub fn is_finite(&self) -> bool {
+        self.first_non_finite().is_none()
+    }
+
+    /// Name (`"x"`, `"y"`, `"psi"`, `"u"` or `"r"`) of the first non-finite component, if any.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let values = [self.x, self.y, self.psi, self.u, self.r];
+        values
+            .iter()
+            .zip(Self::NAMES)
+            .find(|(v, _)| !v.is_finite())
+            .map(|(_, name)| name)
+    }
+
+    /// `self + a·k`, component-wise (RK4 stage helper).
+    fn add_scaled(&self, k: &Self, a: f64) -> Self {
+        Self {
+            x: self.x + a * k.x,
+            y: self.y + a * k.y,
+            psi: self.psi + a * k.psi,
+            u: self.u + a * k.u,
+            r: self.r + a * k.r,
+        }
+    }
+}
+
+/// Applied plant inputs of §4.1, held over one step: already include the fault deviation (§12.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlantInput {
+    /// Applied normalised thrust T [m/s²] (enters as u̇ = T, A21).
+    pub thrust: f64,
+    /// Applied normalised yaw moment τ [rad/s²] (enters as ṙ = τ, A21).
+    pub torque: f64,
+}
+
+/// Additive external disturbances at one instant (§12.3): terms in u̇, ṙ and ψ̇. Default zeros.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChannelDisturbance {
+    /// Term added to u̇ [m/s²] (d_u, plus v_id for followers).
+    pub u: f64,
+    /// Term added to ṙ [rad/s²] (d_r, plus ψ_id for followers when `psi_id_channel = yaw_rate`).
+    pub r: f64,
+    /// Term added to ψ̇ [rad/s] (ψ_id for followers when `psi_id_channel = heading`).
+    pub psi: f64,
+}
+
+/// Time derivative of the §4.1 model, packed in a [`PointMassState`]:
+/// ẋ = u cos ψ, ẏ = u sin ψ, ψ̇ = r + d.psi, u̇ = T + d.u, ṙ = τ + d.r.
+pub fn derivative(
+    s: &PointMassState,
+    input: &PlantInput,
+    d: &ChannelDisturbance,
+) -> PointMassState {
+    let (sin_psi, cos_psi) = s.psi.sin_cos();
+    PointMassState {
+        x: s.u * cos_psi,
+        y: s.u * sin_psi,
+        psi: s.r + d.psi,
+        u: input.thrust + d.u,
+        r: input.torque + d.r,
+    }
+}
+
+/// One classic RK4 step of length `h` \[s\] (§15.1) with `input` held (zero-order hold).
+///
+/// `d` holds the disturbances at t, t + h/2 and t + h (§12.4): stage k1 uses `d[0]`,
+/// k2 and k3 use `d[1]`, k4 uses `d[2]`. Does not allocate. `h` is not checked here;
+/// the scenario validates it.
+pub fn rk4_step(
+    s: &PointMassState,
+    input: &PlantInput,
+    d: &[ChannelDisturbance; 3],
+    h: f64,
+) -> PointMassState {
+    let half = 0.5 * h;
+    let k1 = derivative(s, input, &d[0]);
+    let k2 = derivative(&s.add_scaled(&k1, half), input, &d[1]);
+    let k3 = derivative(&s.add_scaled(&k2, half), input, &d[1]);
+    let k4 = derivative(&s.add_scaled(&k3, h), input, &d[2]);
+    let w = h / 6.0;
+    PointMassState {
+        x: s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
+        y: s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
+        psi: s.psi + w * (k1.psi + 2.0 * k2.psi + 2.0 * k3.psi + k4.psi),
+        u: s.u + w * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u),
+        r: s.r + w * (k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ZERO_D: [ChannelDisturbance; 3] = [ChannelDisturbance {
+        u: 0.0,
+        r: 0.0,
+        psi: 0.0,
+    }; 3];
+
+    fn integrate(
+        s0: PointMassState,
+        input: PlantInput,
+        h: f64,
+        steps: usize,
+        dist: impl Fn(f64) -> ChannelDisturbance,
+    ) -> PointMassState {
+        let mut s = s0;
+        for k in 0..steps {
+            let t = k as f64 * h;
+            let d = [dist(t), dist(t + 0.5 * h), dist(t + h)];
+            s = rk4_step(&s, &input, &d, h);
+        }
+        s
+    }
+
+    #[test]
+    fn derivative_matches_model() {
+        let s = PointMassState {
+            x: 1.0,
+            y: 2.0,
+            psi: 0.3,
+            u: 4.0,
+            r: -0.2,
+        };
+        let input = PlantInput {
+            thrust: 0.7,
+            torque: -0.05,
+        };
+        let d = ChannelDisturbance {
+            u: 0.1,
+            r: 0.02,
+            psi: 0.003,
+        };
+        let ds = derivative(&s, &input, &d);
+        assert_eq!(ds.x, 4.0 * 0.3_f64.cos());
+        assert_eq!(ds.y, 4.0 * 0.3_f64.sin());
+        assert_eq!(ds.psi, -0.2 + 0.003);
+        assert_eq!(ds.u, 0.7 + 0.1);
+        assert_eq!(ds.r, -0.05 + 0.02);
+    }
+
+    #[test]
+    fn straight_line_constant_speed_is_exact() {
+        let s0 = PointMassState {
+            x: 3.0,
+            y: -4.0,
+            psi: 0.7,
+            u: 12.0,
+            r: 0.0,
+        };
+        let (h, n) = (0.01, 1000);
+        let s = integrate(s0, PlantInput::default(), h, n, |_| ZERO_D[0]);
+        let t = h * n as f64;
+        assert!((s.x - (3.0 + 12.0 * t * 0.7_f64.cos())).abs() < 1e-10);
+        assert!((s.y - (-4.0 + 12.0 * t * 0.7_f64.sin())).abs() < 1e-10);
+        assert_eq!(s.psi, 0.7);
+        assert_eq!(s.u, 12.0);
+        assert_eq!(s.r, 0.0);
+    }
+
+    #[test]
+    fn constant_turn_stays_on_circle() {
+        let (u, r, psi0, x0, y0) = (5.0, 0.5, 0.4, 1.0, 2.0);
+        let s0 = PointMassState {
+            x: x0,
+            y: y0,
+            psi: psi0,
+            u,
+            r,
+        };
+        let (h, n) = (0.01, 1000);
+        let s = integrate(s0, PlantInput::default(), h, n, |_| ZERO_D[0]);
+        let t = h * n as f64;
+        let radius = u / r;
+        let (xc, yc) = (x0 - radius * psi0.sin(), y0 + radius * psi0.cos());
+        let psi = psi0 + r * t;
+        let x_exact = xc + radius * psi.sin();
+        let y_exact = yc - radius * psi.cos();
+        assert!((s.x - x_exact).abs() < 1e-9, "x error {}", s.x - x_exact);
+        assert!((s.y - y_exact).abs() < 1e-9, "y error {}", s.y - y_exact);
+        assert!((s.psi - psi).abs() < 1e-12);
+        let dist = ((s.x - xc).powi(2) + (s.y - yc).powi(2)).sqrt();
+        assert!((dist - radius).abs() < 1e-9);
+    }
+
+    #[test]
+    fn constant_thrust_gives_linear_speed_and_quadratic_distance() {
+        let s0 = PointMassState {
+            x: 0.0,
+            y: 0.0,
+            psi: 0.25,
+            u: 2.0,
+            r: 0.0,
+        };
+        let input = PlantInput {
+            thrust: 0.5,
+            torque: 0.0,
+        };
+        let (h, n) = (0.01, 1000);
+        let s = integrate(s0, input, h, n, |_| ZERO_D[0]);
+        let t = h * n as f64;
+        assert!((s.u - (2.0 + 0.5 * t)).abs() < 1e-11);
+        // RK4 is exact for polynomials of degree ≤ 4, so the travelled distance is exact too.
+        let dist = 2.0 * t + 0.25 * t * t;
+        assert!((s.x - dist * 0.25_f64.cos()).abs() < 1e-9);
+        assert!((s.y - dist * 0.25_f64.sin()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sub_step_disturbance_samples_are_used() {
+        // Disturbance d.u(t) = t on a single step from rest: u(h) = ∫₀ʰ t dt = h²/2 exactly
+        // only if k2/k3 see t + h/2 and k4 sees t + h.
+        let h = 0.1;
+        let d = [
+            ChannelDisturbance {
+                u: 0.0,
+                ..Default::default()
+            },
+            ChannelDisturbance {
+                u: 0.5 * h,
+                ..Default::default()
+            },
+            ChannelDisturbance {
+                u: h,
+                ..Default::default()
+            },
+        ];
+        let s = rk4_step(&PointMassState::default(), &PlantInput::default(), &d, h);
+        assert!((s.u - 0.5 * h * h).abs() < 1e-15);
+        // x = ∫ u = h³/6, also exact for RK4.
+        assert!((s.x - h * h * h / 6.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rk4_is_fourth_order_with_sinusoidal_disturbance() {
+        let s0 = PointMassState {
+            x: 0.0,
+            y: 0.0,
+            psi: 0.3,
+            u: 10.0,
+            r: 0.3,
+        };
+        let input = PlantInput {
+            thrust: 0.5,
+            torque: -0.05,
+        };
+        let dist = |t: f64| ChannelDisturbance {
+            u: 0.5 * (1.3 * t).sin(),
+            r: 0.2 * (0.7 * t).cos(),
+            psi: 0.1 * (0.9 * t).sin(),
+        };
+        let t_end = 10.0;
+        let run = |h: f64| integrate(s0, input, h, (t_end / h).round() as usize, dist);
+        let reference = run(0.001);
+        let err =
+            |s: PointMassState| ((s.x - reference.x).powi(2) + (s.y - reference.y).powi(2)).sqrt();
+        let e1 = err(run(0.2));
+        let e2 = err(run(0.1));
+        let ratio = e1 / e2;
+        assert!(e2 > 1e-9, "error too small to measure the order: {e2}");
+        assert!((13.0..19.0).contains(&ratio), "error ratio {ratio}");
+    }
+
+    #[test]
+    fn finiteness_reports_first_bad_component() {
+        let mut s = PointMassState {
+            x: 1.0,
+            y: 2.0,
+            psi: 3.0,
+            u: 4.0,
+            r: 5.0,
+        };
+        assert!(s.is_finite());
+        assert_eq!(s.first_non_finite(), None);
+        s.r = f64::NAN;
+        assert!(!s.is_finite());
+        assert_eq!(s.first_non_finite(), Some("r"));
+        s.psi = f64::INFINITY;
+        assert_eq!(s.first_non_finite(), Some("psi"));
+        s.x = f64::NEG_INFINITY;
+        assert_eq!(s.first_non_finite(), Some("x"));
+    }
+
+    #[test]
+    fn state_serde_rejects_unknown_fields() {
+        let ok: PointMassState =
+            serde_json::from_str(r#"{"x":1,"y":2,"psi":0.5,"u":1,"r":0}"#).unwrap();
+        assert_eq!(ok.psi, 0.5);
+        assert!(serde_json::from_str::<PointMassState>(
+            r#"{"x":1,"y":2,"psi":0,"u":1,"r":0,"z":3}"#
+        )
+        .is_err());
+    }
+}

@@ -1,0 +1,535 @@
+//! Scenario files: every parameter of a run, with the spec's defaults (§15, §18), read from
+//! TOML, checked field by field, and written back fully resolved so a run can be repeated.
+
+use crate::disturbance::DisturbanceParams;
+use crate::fault::FaultParams;
+use crate::graph::CommGraph;
+use crate::plant::PointMassState;
+use crate::reference::Trajectory;
+use crate::ConfigError;
+use echelon_control::config::{require_finite, require_positive};
+use echelon_control::proposed::ProposedParams;
+use echelon_control::trigger::TriggerParams;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use thiserror::Error;
+
+/// The paper's scenario (§15), embedded so `echelon run` needs no file.
+pub const PAPER_SCENARIO_TOML: &str = include_str!("../../../scenarios/paper.toml");
+
+/// Why a scenario could not be used.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The text is not valid TOML or does not fit the scenario's shape (unknown or mistyped key).
+    #[error("{0}")]
+    Parse(String),
+    /// A value is out of range or inconsistent with another.
+    #[error(transparent)]
+    Invalid(#[from] ConfigError),
+}
+
+/// Step and horizon (§15.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimeParams {
+    /// Step h [s]: controller, trigger and integrator step. Default 0.01.
+    pub h: f64,
+    /// Horizon T_end [s]. Default 100.
+    pub horizon: f64,
+}
+
+impl Default for TimeParams {
+    fn default() -> Self {
+        Self {
+            h: 0.01,
+            horizon: 100.0,
+        }
+    }
+}
+
+impl TimeParams {
+    /// Number of steps N = T_end / h.
+    pub fn steps(&self) -> u64 {
+        (self.horizon / self.h).round() as u64
+    }
+
+    /// Checks h > 0, T_end > h and that T_end is a whole number of steps.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("h", self.h)?;
+        require_positive("horizon", self.horizon)?;
+        if self.horizon < self.h {
+            return Err(ConfigError::new(
+                "horizon",
+                format!(
+                    "must be at least one step h = {} s (got {})",
+                    self.h, self.horizon
+                ),
+            ));
+        }
+        let n = self.horizon / self.h;
+        if n > 1e9 {
+            return Err(ConfigError::new(
+                "horizon",
+                format!("horizon/h = {n:.3e} steps; at most 1e9 are allowed"),
+            ));
+        }
+        if (n - n.round()).abs() > 1e-6 * n.max(1.0) {
+            return Err(ConfigError::new(
+                "horizon",
+                format!(
+                    "must be a whole number of steps h = {} s (horizon/h = {n})",
+                    self.h
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How the leader (vertex 0) is realised (A16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeaderMode {
+    /// The leader's state is exactly the reference trajectory (default).
+    #[default]
+    Virtual,
+    /// The leader is a simulated UAV with the same controller tracking the reference.
+    Controlled,
+}
+
+/// The leader and its reference (§5.3, §15.2).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LeaderParams {
+    /// `virtual` (default) or `controlled`.
+    pub mode: LeaderMode,
+    /// Reference trajectory. Default: the paper's (§15.2).
+    pub trajectory: Trajectory,
+}
+
+/// One follower: its initial state, its slot and whom it tracks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FollowerSpec {
+    /// Initial state (x [m], y [m], psi [rad], u [m/s], r [rad/s]).
+    pub initial: PointMassState,
+    /// Offset Δ_ij = [Δx, Δy] [m] from the tracked vertex (§7.1).
+    pub offset: [f64; 2],
+    /// Vertex tracked: 0 is the leader, k ≥ 1 is follower k. Default 0 (the paper's star).
+    #[serde(default)]
+    pub neighbour: usize,
+    /// This follower's own actuator fault; default: the scenario's `fault`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault: Option<FaultParams>,
+}
+
+/// Sign restorations of Table 1 (A19).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Table1Preset {
+    /// Minimal restoration keeping every follower inside b(0) (the spec's default).
+    #[default]
+    Default,
+    /// Positions as printed; UAV2 starts outside b(0).
+    PrintedPositions,
+    /// A symmetric diamond with the leader at a vertex.
+    Diamond,
+    /// UAV2 clearly furthest from its slot (7 sign restorations).
+    Uav2Furthest,
+}
+
+/// Reading of Table 1's columns (A18).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Table1Mode {
+    /// [x, y, ψ, r = 0, u = 1 m/s] (default).
+    #[default]
+    Interpreted,
+    /// Initial speed 0 (the guard u_min makes this runnable).
+    Literal,
+}
+
+/// Where the followers come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "source", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FormationSpec {
+    /// The paper's Table 1 under one of its sign readings (§15.3).
+    Table1 {
+        /// Sign restoration. Default `default`.
+        #[serde(default)]
+        preset: Table1Preset,
+        /// Column reading. Default `interpreted`.
+        #[serde(default)]
+        mode: Table1Mode,
+    },
+    /// An explicit list of followers.
+    Explicit {
+        /// Followers 1..=n in order.
+        followers: Vec<FollowerSpec>,
+    },
+}
+
+impl Default for FormationSpec {
+    fn default() -> Self {
+        FormationSpec::Table1 {
+            preset: Table1Preset::Default,
+            mode: Table1Mode::Interpreted,
+        }
+    }
+}
+
+impl FormationSpec {
+    /// The followers this spec describes.
+    pub fn followers(&self) -> Vec<FollowerSpec> {
+        match self {
+            FormationSpec::Explicit { followers } => followers.clone(),
+            FormationSpec::Table1 { preset, mode } => table1_followers(*preset, *mode),
+        }
+    }
+}
+
+/// Table 1 under the sign reading `preset` and column reading `mode` (§15.3).
+pub fn table1_followers(preset: Table1Preset, mode: Table1Mode) -> Vec<FollowerSpec> {
+    let u0 = match mode {
+        Table1Mode::Interpreted => 1.0,
+        Table1Mode::Literal => 0.0,
+    };
+    let rows: [([f64; 2], [f64; 2]); 3] = match preset {
+        Table1Preset::Default => [
+            ([15.5, 26.9], [-40.0, 40.0]),
+            ([16.5, -50.0], [-40.0, -40.0]),
+            ([64.5, 20.0], [80.0, 0.0]),
+        ],
+        Table1Preset::PrintedPositions => [
+            ([15.5, 26.9], [-40.0, 40.0]),
+            ([16.5, 50.0], [-40.0, -40.0]),
+            ([64.5, 20.0], [80.0, 0.0]),
+        ],
+        Table1Preset::Diamond => [
+            ([15.5, 26.9], [-40.0, 40.0]),
+            ([16.5, -50.0], [-40.0, -40.0]),
+            ([-64.5, 20.0], [-80.0, 0.0]),
+        ],
+        Table1Preset::Uav2Furthest => [
+            ([-15.5, 26.9], [-40.0, 40.0]),
+            ([16.5, -50.0], [-40.0, -40.0]),
+            ([-64.5, 20.0], [-80.0, 0.0]),
+        ],
+    };
+    let headings = [0.0, PI / 6.0, PI / 3.0];
+    rows.iter()
+        .zip(headings)
+        .map(|(&(p, offset), psi)| FollowerSpec {
+            initial: PointMassState {
+                x: p[0],
+                y: p[1],
+                psi,
+                u: u0,
+                r: 0.0,
+            },
+            offset,
+            neighbour: 0,
+            fault: None,
+        })
+        .collect()
+}
+
+/// The formation controller and its parameters, chosen by `type`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ControllerSpec {
+    /// The paper's controller (§8–10).
+    Proposed(ProposedParams),
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        ControllerSpec::Proposed(ProposedParams::default())
+    }
+}
+
+impl ControllerSpec {
+    /// Short label used in reports.
+    pub fn label(&self) -> &'static str {
+        match self {
+            ControllerSpec::Proposed(_) => "proposed",
+        }
+    }
+
+    /// Robust-term gains γ̄ of the yaw and thrust channels (for the γ̄ > γ + φ rule, §11.1).
+    fn robust_gains(&self) -> (f64, f64) {
+        match self {
+            ControllerSpec::Proposed(p) => (p.yaw_gains().robust_gain, p.speed_gains().robust_gain),
+        }
+    }
+}
+
+/// Event-trigger parameters of the two actuator channels (§11.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TriggerSection {
+    /// Yaw-moment (τ, "heading loop") channel. Default γ = 0.1, φ = 0.02.
+    pub yaw: TriggerParams,
+    /// Thrust (T, "velocity loop") channel. Default γ = 0.5, φ = 0.1.
+    pub thrust: TriggerParams,
+}
+
+impl Default for TriggerSection {
+    fn default() -> Self {
+        Self {
+            yaw: TriggerParams::yaw_default(),
+            thrust: TriggerParams::thrust_default(),
+        }
+    }
+}
+
+/// Optional actuator saturation |T| ≤ T_max, |τ| ≤ τ_max on the applied inputs (A26).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActuatorLimits {
+    /// T_max [m/s²]; none by default (the paper has no saturation).
+    pub thrust_max: Option<f64>,
+    /// τ_max [rad/s²]; none by default.
+    pub torque_max: Option<f64>,
+}
+
+/// Tolerances that define settling, and the window of the tail statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsParams {
+    /// |e_x|, |e_y| below this count as settled [m]. Default 0.5.
+    pub position_tolerance: f64,
+    /// |u − U_d| below this counts as settled [m/s]. Default 0.5.
+    pub speed_tolerance: f64,
+    /// |wrap(ψ − ψ_ij,d)| below this counts as settled [rad]. Default 0.05.
+    pub heading_tolerance: f64,
+    /// Length of the final window for tail statistics [s]. Default 20.
+    pub tail_window: f64,
+}
+
+impl Default for MetricsParams {
+    fn default() -> Self {
+        Self {
+            position_tolerance: 0.5,
+            speed_tolerance: 0.5,
+            heading_tolerance: 0.05,
+            tail_window: 20.0,
+        }
+    }
+}
+
+/// Limits past which a run is declared diverged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DivergenceLimits {
+    /// Largest |x − x_d|, |y − y_d| allowed [m]. Default 1e5.
+    pub max_position_error: f64,
+    /// Largest |u| [m/s]. Default 1e3.
+    pub max_speed: f64,
+    /// Largest |r| [rad/s]. Default 1e3.
+    pub max_yaw_rate: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        Self {
+            max_position_error: 1e5,
+            max_speed: 1e3,
+            max_yaw_rate: 1e3,
+        }
+    }
+}
+
+/// A complete run description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Name shown in reports.
+    pub name: String,
+    /// Step and horizon.
+    pub time: TimeParams,
+    /// Leader and reference trajectory.
+    pub leader: LeaderParams,
+    /// Followers: Table 1 or an explicit list.
+    pub formation: FormationSpec,
+    /// Formation controller.
+    pub controller: ControllerSpec,
+    /// Event triggers.
+    pub trigger: TriggerSection,
+    /// Actuator fault applied to every follower without its own (§12).
+    pub fault: FaultParams,
+    /// External disturbances (§12.3).
+    pub disturbance: DisturbanceParams,
+    /// Optional actuator saturation.
+    pub actuator: ActuatorLimits,
+    /// Settling tolerances and windows.
+    pub metrics: MetricsParams,
+    /// Divergence detection.
+    pub divergence: DivergenceLimits,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            name: "paper".into(),
+            time: TimeParams::default(),
+            leader: LeaderParams::default(),
+            formation: FormationSpec::default(),
+            controller: ControllerSpec::default(),
+            trigger: TriggerSection::default(),
+            fault: FaultParams::default(),
+            disturbance: DisturbanceParams::default(),
+            actuator: ActuatorLimits::default(),
+            metrics: MetricsParams::default(),
+            divergence: DivergenceLimits::default(),
+        }
+    }
+}
+
+impl Scenario {
+    /// The embedded paper scenario.
+    pub fn paper() -> Self {
+        Self::from_toml(PAPER_SCENARIO_TOML).expect("the embedded paper scenario is valid")
+    }
+
+    /// Parses and validates a scenario.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let scenario = Self::parse_toml(text)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Parses a scenario without the range checks (for applying presets before `validate`).
+    pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+    }
+
+    /// The scenario with every default written out: followers explicit, gains resolved.
+    pub fn resolved(&self) -> Self {
+        let mut out = self.clone();
+        out.formation = FormationSpec::Explicit {
+            followers: self.formation.followers(),
+        };
+        out.controller = match &self.controller {
+            ControllerSpec::Proposed(p) => ControllerSpec::Proposed(p.explicit()),
+        };
+        out
+    }
+
+    /// TOML text of the resolved scenario; `from_toml` of it gives the same run.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.resolved()).expect("a scenario always serialises")
+    }
+
+    /// The communication graph of the followers (§5).
+    pub fn graph(&self) -> Result<CommGraph, ConfigError> {
+        let neighbours: Vec<usize> = self
+            .formation
+            .followers()
+            .iter()
+            .map(|f| f.neighbour)
+            .collect();
+        CommGraph::from_neighbours(&neighbours).map_err(|mut e| {
+            // The graph names `graph.neighbours[k]`; in a scenario that is follower k's field.
+            if let Some(rest) = e.field.strip_prefix("graph.neighbours[") {
+                if let Some(k) = rest.strip_suffix(']') {
+                    e.field = format!("formation.followers[{k}].neighbour");
+                }
+            } else {
+                e.field = "formation.followers".into();
+            }
+            e
+        })
+    }
+
+    /// Checks every field and the rules between fields.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.time.validate().map_err(|e| e.within("time"))?;
+        let h = self.time.h;
+        self.leader
+            .trajectory
+            .validate()
+            .map_err(|e| e.within("leader.trajectory"))?;
+        let followers = self.formation.followers();
+        if followers.is_empty() {
+            return Err(ConfigError::new(
+                "formation.followers",
+                "needs at least one follower",
+            ));
+        }
+        for (k, f) in followers.iter().enumerate() {
+            let field = |name: &str| format!("formation.followers[{k}].{name}");
+            for (name, v) in [
+                ("initial.x", f.initial.x),
+                ("initial.y", f.initial.y),
+                ("initial.psi", f.initial.psi),
+                ("initial.u", f.initial.u),
+                ("initial.r", f.initial.r),
+                ("offset[0]", f.offset[0]),
+                ("offset[1]", f.offset[1]),
+            ] {
+                require_finite(&field(name), v)?;
+            }
+            if let Some(fault) = &f.fault {
+                fault.validate().map_err(|e| e.within(&field("fault")))?;
+            }
+        }
+        self.graph()?;
+        match &self.controller {
+            ControllerSpec::Proposed(p) => p.validate(h).map_err(|e| e.within("controller"))?,
+        }
+        self.trigger
+            .yaw
+            .validate()
+            .map_err(|e| e.within("trigger.yaw"))?;
+        self.trigger
+            .thrust
+            .validate()
+            .map_err(|e| e.within("trigger.thrust"))?;
+        let (yaw_robust, thrust_robust) = self.controller.robust_gains();
+        for (field, robust, trig) in [
+            (
+                "controller.yaw_rate.robust_gain",
+                yaw_robust,
+                &self.trigger.yaw,
+            ),
+            (
+                "controller.speed.robust_gain",
+                thrust_robust,
+                &self.trigger.thrust,
+            ),
+        ] {
+            if robust <= trig.gamma + trig.phi {
+                return Err(ConfigError::new(
+                    field,
+                    format!(
+                        "γ̄ must exceed γ + φ = {} of its trigger (§11.1) (got {robust})",
+                        trig.gamma + trig.phi
+                    ),
+                ));
+            }
+        }
+        self.fault.validate().map_err(|e| e.within("fault"))?;
+        self.disturbance
+            .validate()
+            .map_err(|e| e.within("disturbance"))?;
+        for (name, v) in [
+            ("actuator.thrust_max", self.actuator.thrust_max),
+            ("actuator.torque_max", self.actuator.torque_max),
+        ] {
+            if let Some(v) = v {
+                require_positive(name, v)?;
+            }
+        }
+        let m = &self.metrics;
+        require_positive("metrics.position_tolerance", m.position_tolerance)?;
+        require_positive("metrics.speed_tolerance", m.speed_tolerance)?;
+        require_positive("metrics.heading_tolerance", m.heading_tolerance)?;
+        require_positive("metrics.tail_window", m.tail_window)?;
+        let d = &self.divergence;
+        require_positive("divergence.max_position_error", d.max_position_error)?;
+        require_positive("divergence.max_speed", d.max_speed)?;
+        require_positive("divergence.max_yaw_rate", d.max_yaw_rate)?;
+        Ok(())
+    }
+}
