@@ -1,0 +1,211 @@
+//! End-to-end tests of the `echelon` binary: outputs, reproducibility, exit codes, errors.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn echelon(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("echelon-cli-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn default_run_writes_outputs_that_reproduce_exactly() {
+    let dir = scratch("default");
+    let first = dir.join("first");
+    let o = echelon(&["run", "--out", first.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("(0.124)") && table.contains("(8.2)"),
+        "paper values shown:\n{table}"
+    );
+    for f in ["scenario.toml", "timeseries.csv", "summary.json"] {
+        assert!(first.join(f).is_file(), "{f} missing");
+        assert!(!first.join(format!("{f}.partial")).exists());
+    }
+    let summary = json(&first.join("summary.json"));
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["steps"], 10_000);
+    assert_eq!(summary["h"], 0.01);
+    let agents = summary["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 3);
+    for a in agents {
+        for key in [
+            "max_ratio_x",
+            "max_ratio_y",
+            "violation_steps",
+            "first_violation_t",
+        ] {
+            assert!(a["bound"].get(key).is_some(), "bound.{key}");
+        }
+        for key in ["x", "y", "speed", "heading"] {
+            assert!(a["settle"].get(key).is_some(), "settle.{key}");
+        }
+        for ch in ["heading", "velocity"] {
+            for key in ["count", "ratio", "min", "mean", "max"] {
+                assert!(a["events"][ch].get(key).is_some(), "events.{ch}.{key}");
+            }
+        }
+        assert!(a["trigger_ratio_mean"].is_number());
+    }
+    // Re-running the written scenario reproduces the run byte for byte.
+    let second = dir.join("second");
+    let o = echelon(&[
+        "run",
+        first.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        second.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["timeseries.csv", "summary.json", "scenario.toml"] {
+        assert_eq!(
+            fs::read(first.join(f)).unwrap(),
+            fs::read(second.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+#[test]
+fn require_bounds_fails_in_paper_mode_and_passes_when_bounds_hold() {
+    let dir = scratch("bounds");
+    // Paper mode: UAV1 leaves its bound (spec §19 E2).
+    let o = echelon(&[
+        "run",
+        "--require-bounds",
+        "-q",
+        "--out",
+        dir.join("a").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bound"));
+    // A single follower starting on its slot never leaves it.
+    let scenario = dir.join("on_slot.toml");
+    fs::write(
+        &scenario,
+        r#"
+[time]
+horizon = 20.0
+[formation]
+source = "explicit"
+[[formation.followers]]
+offset = [-40.0, 40.0]
+initial = { x = -20.0, y = 40.0, psi = 1.4711276743037347, u = 20.09975124224178, r = 0.0 }
+[controller]
+type = "proposed"
+"#,
+    )
+    .unwrap();
+    let o = echelon(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--require-bounds",
+        "-q",
+        "--out",
+        dir.join("b").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_scenarios_name_the_field_and_never_panic() {
+    let dir = scratch("bad");
+    let cases: &[(&str, &str)] = &[
+        ("[time]\nh = -0.01\n", "time.h"),
+        ("[time]\nhorizon = 100.005\n", "time.horizon"),
+        ("[time]\nstep = 0.01\n", "unknown field `step`"),
+        ("[controller]\ntype = \"proposed\"\n[controller.guidance]\nk_y = 0.2\n", "controller.guidance.k_y"),
+        ("[controller]\ntype = \"proposed\"\n[controller.yaw_rate]\nrobust_gain = 0.1\n", "controller.yaw_rate.robust_gain"),
+        ("[controller]\ntype = \"pid\"\n", "pid"),
+        ("[fault.thrust]\neffectiveness = 1.5\n", "fault.thrust.effectiveness"),
+        ("[trigger.yaw]\ngamma = 0.1\nphi = 0.0\n", "trigger.yaw.phi"),
+        ("[time]\nh = \"fast\"\n", "h"),
+        (
+            "[formation]\nsource = \"explicit\"\n[[formation.followers]]\noffset = [0.0, 0.0]\nneighbour = 1\ninitial = { x = 0.0, y = 0.0, psi = 0.0, u = 1.0, r = 0.0 }\n",
+            "formation.followers[0].neighbour",
+        ),
+        ("[formation]\nsource = \"explicit\"\nfollowers = []\n", "formation.followers"),
+        ("this is not toml", "TOML"),
+    ];
+    for (k, (text, needle)) in cases.iter().enumerate() {
+        let path = dir.join(format!("bad{k}.toml"));
+        fs::write(&path, text).unwrap();
+        let o = echelon(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join(format!("out{k}")).to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "case {k}: {err}");
+        assert!(
+            err.contains(needle) || err.to_lowercase().contains(&needle.to_lowercase()),
+            "case {k}: `{needle}` not in: {err}"
+        );
+        assert!(!err.contains("panicked"), "case {k}: {err}");
+        assert!(
+            !dir.join(format!("out{k}")).join("summary.json").exists(),
+            "no outputs for a bad scenario"
+        );
+    }
+    let o = echelon(&[
+        "run",
+        "--preset",
+        "no_such_preset",
+        "--out",
+        dir.join("p").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("robust"),
+        "lists the known presets: {}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_diverging_run_exits_3_and_keeps_its_data() {
+    let dir = scratch("diverge");
+    let scenario = dir.join("runaway.toml");
+    fs::write(&scenario, "[divergence]\nmax_speed = 5.0\n").unwrap();
+    let out = dir.join("out");
+    let o = echelon(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("diverged"));
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["status"], "diverged");
+    assert_eq!(summary["divergence"]["signal"], "u");
+    let rows = fs::read_to_string(out.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(
+        rows > 10,
+        "the time series up to the divergence is kept ({rows} lines)"
+    );
+}
