@@ -203,7 +203,12 @@ pub fn compute(
     let (sin_c, cos_c) = target.course.sin_cos();
     let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
     let bx = params.bound_x.at(t);
-    let by = params.bound_y.at(t);
+    // The paper uses one bound for both axes: evaluate it once then.
+    let by = if params.bound_y == params.bound_x {
+        bx
+    } else {
+        params.bound_y.at(t)
+    };
     let phi_x = barrier_phi(e_x, bx.b, bx.b_dot, params.k_v, params.mode);
     let phi_y = barrier_phi(e_y, by.b, by.b_dot, params.k_y, params.mode);
 

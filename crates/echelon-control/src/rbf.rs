@@ -99,8 +99,21 @@ pub struct RbfBasis {
     reach: f64,
     /// Nodes on each side of the nearest centre that can be active.
     half_window: usize,
-    /// exp(−m²Δ²/(2σ²)) for m = 0..=half_window.
+    /// exp(−m²Δ²/(2σ²)) for m = −half_window..=half_window.
     offsets: Vec<f64>,
+}
+
+/// The nodes that matter for one input: S_{lo+i}(x) = start · qⁱ · offsets[i].
+#[derive(Debug, Clone, Copy)]
+pub struct ActiveWindow<'a> {
+    /// Index of the first node of the window.
+    pub lo: usize,
+    /// exp(−m²Δ²/(2σ²)) for the window's offsets m from the nearest centre.
+    pub offsets: &'a [f64],
+    /// S_nearest(x) · q^{−(nearest − lo)}.
+    pub start: f64,
+    /// q = exp((x − c_nearest)Δ/σ²).
+    pub ratio: f64,
 }
 
 impl RbfBasis {
@@ -114,7 +127,8 @@ impl RbfBasis {
         } else {
             0
         };
-        let offsets = (0..=half_window)
+        let w = half_window as isize;
+        let offsets = (-w..=w)
             .map(|m| {
                 let d = m as f64 * spacing;
                 (-d * d * inv_two_var).exp()
@@ -141,10 +155,12 @@ impl RbfBasis {
         (-d * d * self.inv_two_var).exp()
     }
 
-    /// Calls `visit(j, S_j(x))` for every node whose Gaussian is at least ACTIVATION_FLOOR, in
-    /// index order. Uses S_{k±m} = S_k · q^{±m} · exp(−m²Δ²/(2σ²)) with q = exp((x − c_k)Δ/σ²)
-    /// around the nearest centre c_k: two `exp` calls per evaluation instead of one per node.
-    pub fn for_each_active(&self, x: f64, mut visit: impl FnMut(usize, f64)) {
+    /// The window of nodes within reach of x (all others are below ACTIVATION_FLOOR), or
+    /// None when x is out of reach of every centre or NaN. Uses S_{k+m} = S_k · q^m ·
+    /// exp(−m²Δ²/(2σ²)) with q = exp((x − c_k)Δ/σ²) around the nearest centre c_k: two `exp`
+    /// calls per evaluation instead of one per node, and one multiplication per node for q^m.
+    #[inline]
+    pub fn window(&self, x: f64) -> Option<ActiveWindow<'_>> {
         let n = self.layout.nodes;
         let nearest = if self.spacing > 0.0 {
             ((x - self.layout.center_min) / self.spacing)
@@ -153,32 +169,31 @@ impl RbfBasis {
         } else {
             0
         };
-        let d = x - self.layout.center(nearest);
-        // A NaN input fails this test too and activates nothing.
+        let d = x - (self.layout.center_min + self.spacing * nearest as f64);
         if d.is_nan() || d.abs() > self.reach {
-            return;
+            return None;
         }
         let g0 = (-d * d * self.inv_two_var).exp();
-        let q = (2.0 * d * self.spacing * self.inv_two_var).exp();
+        let ratio = (2.0 * d * self.spacing * self.inv_two_var).exp();
         let lo = nearest.saturating_sub(self.half_window);
         let hi = (nearest + self.half_window).min(n - 1);
-        // Left side from the far end inward, so nodes come in index order without a buffer.
-        let span_left = nearest - lo;
-        let mut power = (1.0 / q).powi(span_left as i32);
-        for m in (1..=span_left).rev() {
-            let s = g0 * power * self.offsets[m];
-            if s >= ACTIVATION_FLOOR {
-                visit(nearest - m, s);
-            }
-            power *= q;
-        }
-        visit(nearest, g0);
-        let mut power = 1.0;
-        for m in 1..=(hi - nearest) {
-            power *= q;
-            let s = g0 * power * self.offsets[m];
-            if s >= ACTIVATION_FLOOR {
-                visit(nearest + m, s);
+        let left = nearest - lo;
+        let first = self.half_window - left;
+        Some(ActiveWindow {
+            lo,
+            offsets: &self.offsets[first..first + (hi - lo) + 1],
+            start: g0 * (1.0 / ratio).powi(left as i32),
+            ratio,
+        })
+    }
+
+    /// Calls `visit(j, S_j(x))` for every node of the window of x, in index order.
+    pub fn for_each_active(&self, x: f64, mut visit: impl FnMut(usize, f64)) {
+        if let Some(w) = self.window(x) {
+            let mut power = w.start;
+            for (i, &c) in w.offsets.iter().enumerate() {
+                visit(w.lo + i, power * c);
+                power *= w.ratio;
             }
         }
     }
@@ -240,11 +255,16 @@ impl RbfNetwork {
         let new_scale = old_scale * (1.0 - h * gains.leak);
         let push = h * gains.learn * error / new_scale;
         let mut acc = 0.0;
-        let stored = &mut self.stored;
-        self.basis.for_each_active(x, |j, s| {
-            acc += stored[j] * s;
-            stored[j] += push * s;
-        });
+        if let Some(w) = self.basis.window(x) {
+            let weights = &mut self.stored[w.lo..w.lo + w.offsets.len()];
+            let mut power = w.start;
+            for (weight, &c) in weights.iter_mut().zip(w.offsets) {
+                let s = power * c;
+                acc += *weight * s;
+                *weight += push * s;
+                power *= w.ratio;
+            }
+        }
         self.scale = new_scale;
         if self.scale < RENORMALISE_BELOW {
             for w in &mut self.stored {

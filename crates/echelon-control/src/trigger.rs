@@ -149,6 +149,9 @@ pub struct TriggerDecision {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EventTrigger {
     held: f64,
+    /// γ·tanh|v̄| + φ for the held value, refreshed at each event (the threshold of
+    /// `TanhArgument::Held` changes only when v̄ does).
+    held_threshold: f64,
     started: bool,
     stats: TriggerStats,
 }
@@ -159,7 +162,10 @@ impl EventTrigger {
         let (fired, threshold) = if !self.started {
             (true, f64::INFINITY)
         } else {
-            let threshold = params.threshold(self.held, command);
+            let threshold = match params.tanh_arg {
+                TanhArgument::Held => self.held_threshold,
+                TanhArgument::Current => params.threshold(self.held, command),
+            };
             let fire = match params.policy {
                 UpdatePolicy::EveryStep => true,
                 UpdatePolicy::Event => (command - self.held).abs() >= threshold,
@@ -168,6 +174,7 @@ impl EventTrigger {
         };
         if fired {
             self.held = command;
+            self.held_threshold = params.threshold(command, command);
             self.started = true;
         }
         self.stats.record(step, fired);
