@@ -3,7 +3,9 @@
 //!
 //! Section numbers (§N) refer to the project's implementation specification of the paper.
 pub mod adaptive;
+pub mod baseline;
 pub mod bound;
+pub mod cascade;
 pub mod config;
 pub mod controller;
 pub mod filter;
@@ -13,5 +15,6 @@ pub mod proposed;
 pub mod rbf;
 pub mod trigger;
 
+pub use baseline::{FixedTimeSmcController, FixedTimeSmcParams};
 pub use controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 pub use proposed::{ProposedController, ProposedParams};

@@ -2,11 +2,11 @@
 //! network and adaptive estimate → τ_d; speed loop with RBF network and adaptive estimate → T_d.
 
 use crate::adaptive::{EstimatorGains, SigmaModEstimator};
+use crate::cascade::{robust_term, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
-use crate::filter::{CommandFilter, FilterParams};
-use crate::guidance::{self, GuidanceParams};
-use crate::math::{unwrap_near, wrap_angle};
+use crate::filter::FilterParams;
+use crate::guidance::GuidanceParams;
 use crate::rbf::{RbfGains, RbfLayout, RbfNetwork};
 use serde::{Deserialize, Serialize};
 
@@ -273,34 +273,33 @@ impl ProposedParams {
     }
 }
 
-/// Runtime state of one inner loop: filter, estimate, network.
+/// Runtime state of one inner loop: estimate and network (its command filter lives in the
+/// shared [`CommandChain`]).
 #[derive(Debug, Clone)]
 struct InnerLoop {
     gains: ResolvedLoopGains,
-    filter_params: FilterParams,
-    filter: CommandFilter,
     estimate: SigmaModEstimator,
     network: RbfNetwork,
 }
 
 impl InnerLoop {
-    fn new(gains: ResolvedLoopGains, filter_params: FilterParams, layout: RbfLayout) -> Self {
+    fn new(gains: ResolvedLoopGains, layout: RbfLayout) -> Self {
         Self {
             gains,
-            filter_params,
-            filter: CommandFilter::default(),
             estimate: SigmaModEstimator::default(),
             network: RbfNetwork::new(layout),
         }
     }
 
-    /// Law of §9.5 / §10 for measured value `x` and reference `x_d`; `extra` is added to the
-    /// command (the optional cross-term). Advances the filter, estimate and network.
+    /// Law of §9.5 / §10 for measured value `x`, reference `x_d` and filter derivative
+    /// `reference_rate` (Y₂ or Z₂); `extra` is added to the command (the optional cross-term).
+    /// Advances the estimate and the network.
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         x: f64,
         x_d: f64,
+        reference_rate: f64,
         extra: f64,
         input: NetworkInput,
         use_network: bool,
@@ -324,14 +323,12 @@ impl InnerLoop {
         } else {
             0.0
         };
-        let reference_rate = self.filter.rate;
-        let robust = g.robust_gain * (g.robust_gain * error / g.robust_xi).tanh();
+        let robust = robust_term(g.robust_gain, g.robust_xi, error);
         let command =
             -g.feedback * error - estimate - network_output + reference_rate - robust + extra;
         if use_estimate {
             self.estimate.step(&g.estimator, error, h);
         }
-        self.filter.step(&self.filter_params, x_d, h);
         InnerLoopOutput {
             error,
             command,
@@ -346,12 +343,10 @@ impl InnerLoop {
 #[derive(Debug, Clone)]
 pub struct ProposedController {
     params: ProposedParams,
-    heading_filter: CommandFilter,
+    chain: CommandChain,
     heading_estimate: SigmaModEstimator,
     yaw: InnerLoop,
     speed: InnerLoop,
-    last_psi_d: f64,
-    started: bool,
 }
 
 impl ProposedController {
@@ -360,12 +355,10 @@ impl ProposedController {
     pub fn new(params: &ProposedParams) -> Self {
         Self {
             params: *params,
-            heading_filter: CommandFilter::default(),
+            chain: CommandChain::default(),
             heading_estimate: SigmaModEstimator::default(),
-            yaw: InnerLoop::new(params.yaw_gains(), params.yaw_rate_filter, params.network),
-            speed: InnerLoop::new(params.speed_gains(), params.speed_filter, params.network),
-            last_psi_d: 0.0,
-            started: false,
+            yaw: InnerLoop::new(params.yaw_gains(), params.network),
+            speed: InnerLoop::new(params.speed_gains(), params.network),
         }
     }
 
@@ -388,30 +381,17 @@ impl FormationController for ProposedController {
         let p = &self.params;
         let use_network = p.use_network.unwrap_or(true);
         let use_estimates = p.use_estimates.unwrap_or(true);
-        let g = guidance::compute(&p.guidance, input.t, &input.pose, &input.target);
-
-        // Heading loop (§8). ψ_d is unwrapped so the filter never sees a 2π jump.
-        let psi_d = if self.started {
-            unwrap_near(g.psi_d, self.last_psi_d)
-        } else {
-            self.heading_filter = CommandFilter::at_rest(g.psi_d);
-            g.psi_d
-        };
-        self.last_psi_d = psi_d;
-        let heading_error = wrap_angle(input.pose.psi - psi_d);
         let heading_estimate = if use_estimates {
             self.heading_estimate.value
         } else {
             0.0
         };
-        let heading_rate_estimate = self.heading_filter.rate;
-        let r_d = -p.heading.k3 * heading_error - heading_estimate + heading_rate_estimate;
 
-        if !self.started {
-            self.yaw.filter = CommandFilter::at_rest(r_d);
-            self.speed.filter = CommandFilter::at_rest(g.u_d);
-            self.started = true;
-        }
+        // Heading loop (§8.4): r_d = −k₃e_ψ − d̂_ψ + X₂.
+        let refs = self.chain.references(&p.guidance, input, |hr| {
+            -p.heading.k3 * hr.heading_error - heading_estimate + hr.heading_rate
+        });
+        let heading_error = refs.heading.heading_error;
 
         let cross = if p.backstep_cross_term {
             -heading_error
@@ -420,7 +400,8 @@ impl FormationController for ProposedController {
         };
         let yaw = self.yaw.step(
             input.yaw_rate,
-            r_d,
+            refs.yaw_rate_demand,
+            refs.yaw_rate_rate,
             cross,
             p.network_input,
             use_network,
@@ -429,7 +410,8 @@ impl FormationController for ProposedController {
         );
         let speed = self.speed.step(
             input.pose.u,
-            g.u_d,
+            refs.heading.guidance.u_d,
+            refs.speed_rate,
             0.0,
             p.network_input,
             use_network,
@@ -437,7 +419,7 @@ impl FormationController for ProposedController {
             h,
         );
 
-        // State updates of the heading loop (§15.5 step 6), with values at t_k.
+        // State updates of the heading loop and the filters (§15.5 step 6), with values at t_k.
         if use_estimates {
             let gains = EstimatorGains {
                 gain: p.heading.k1,
@@ -445,18 +427,13 @@ impl FormationController for ProposedController {
             };
             self.heading_estimate.step(&gains, heading_error, h);
         }
-        self.heading_filter.step(&p.heading_filter, psi_d, h);
+        self.chain.advance(
+            [&p.heading_filter, &p.yaw_rate_filter, &p.speed_filter],
+            &refs,
+            h,
+        );
 
-        ControlOutput {
-            guidance: g,
-            psi_d,
-            heading_error,
-            yaw_rate_demand: r_d,
-            heading_rate_estimate,
-            heading_estimate,
-            yaw,
-            speed,
-        }
+        refs.output(heading_estimate, yaw, speed)
     }
 
     fn label(&self) -> &'static str {

@@ -1,1 +1,114 @@
-fn main() {}
+//! Benchmarks of the closed loop: one paper-scenario run, its parts, and baselines measured in
+//! the same run so figures can be quoted as ratios.
+//!
+//! `cargo bench -p echelon-sim --bench closed_loop`
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use echelon_control::controller::{ControlInput, FormationController};
+use echelon_control::guidance::{PlanarPose, TargetPoint};
+use echelon_control::proposed::ProposedController;
+use echelon_control::rbf::{RbfGains, RbfLayout, RbfNetwork};
+use echelon_sim::engine::{Observer, Simulation};
+use echelon_sim::metrics::MetricsObserver;
+use echelon_sim::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
+use echelon_sim::scenario::{ControllerSpec, Scenario};
+
+fn paper_run(c: &mut Criterion) {
+    let scenario = Scenario::paper();
+    let agent_steps = scenario.time.steps() * scenario.formation.followers().len() as u64;
+    let mut g = c.benchmark_group("paper_run");
+    g.throughput(Throughput::Elements(agent_steps));
+    g.sample_size(20);
+    g.bench_function("engine_only", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::new(&scenario).unwrap();
+            black_box(sim.run(&mut []))
+        })
+    });
+    g.bench_function("with_metrics", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::new(&scenario).unwrap();
+            let mut m = MetricsObserver::new(&scenario);
+            let mut obs: [&mut dyn Observer; 1] = [&mut m];
+            black_box(sim.run(&mut obs))
+        })
+    });
+    g.finish();
+}
+
+fn parts(c: &mut Criterion) {
+    let scenario = Scenario::paper();
+    let params = match &scenario.controller {
+        ControllerSpec::Proposed(p) => *p,
+        _ => unreachable!("the paper scenario uses the proposed controller"),
+    };
+    let mut g = c.benchmark_group("parts");
+    g.throughput(Throughput::Elements(1000));
+    // Baseline: the plant alone, 1000 RK4 steps.
+    g.bench_function("rk4_plant_x1000", |b| {
+        let input = PlantInput { thrust: 0.3, torque: 0.01 };
+        let d = [ChannelDisturbance::default(); 3];
+        b.iter(|| {
+            let mut s = PointMassState { x: 0.0, y: 0.0, psi: 0.3, u: 20.0, r: 0.01 };
+            for _ in 0..1000 {
+                s = rk4_step(&s, &input, &d, 0.01);
+            }
+            black_box(s)
+        })
+    });
+    g.bench_function("proposed_controller_x1000", |b| {
+        b.iter(|| {
+            let mut ctl = ProposedController::new(&params);
+            let mut acc = 0.0;
+            for k in 0..1000 {
+                let t = k as f64 * 0.01;
+                let input = ControlInput {
+                    t,
+                    pose: PlanarPose { x: 1.0 + 0.01 * t, y: 20.0 * t - 3.0, psi: 1.4, u: 19.0 },
+                    yaw_rate: 0.01 * (t).sin(),
+                    target: TargetPoint { x: 0.0, y: 20.0 * t, course: 1.47, course_rate: 0.0, speed: 20.1 },
+                };
+                acc += ctl.step(&input, 0.01).yaw.command;
+            }
+            black_box(acc)
+        })
+    });
+    // The RBF network sparse (as used) against the dense textbook evaluation.
+    let layout = RbfLayout::default();
+    let gains = RbfGains { learn: 8.0, leak: 0.01 };
+    g.bench_function("rbf_sparse_x1000", |b| {
+        b.iter(|| {
+            let mut net = RbfNetwork::new(layout);
+            let mut acc = 0.0;
+            for k in 0..1000 {
+                let x = 3.0 * (k as f64 * 0.01).sin();
+                acc += net.step(&gains, x, 0.1 * x, 0.01);
+            }
+            black_box(acc)
+        })
+    });
+    g.bench_function("rbf_dense_x1000", |b| {
+        let centres: Vec<f64> = (0..layout.nodes).map(|j| layout.center(j)).collect();
+        let inv = 1.0 / (2.0 * layout.width * layout.width);
+        b.iter(|| {
+            let mut w = vec![0.0; layout.nodes];
+            let mut acc = 0.0;
+            for k in 0..1000 {
+                let x = 3.0 * (k as f64 * 0.01).sin();
+                let e = 0.1 * x;
+                let mut out = 0.0;
+                for (wj, c) in w.iter_mut().zip(&centres) {
+                    let s = (-(x - c) * (x - c) * inv).exp();
+                    out += *wj * s;
+                    *wj += 0.01 * (gains.learn * s * e - gains.leak * *wj);
+                }
+                acc += out;
+            }
+            black_box(acc)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, paper_run, parts);
+criterion_main!(benches);

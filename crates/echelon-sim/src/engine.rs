@@ -10,6 +10,7 @@ use crate::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
 use crate::reference::{ReferenceState, Trajectory};
 use crate::scenario::{ActuatorLimits, ControllerSpec, DivergenceLimits, LeaderMode, Scenario};
 use crate::ConfigError;
+use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::controller::{ControlInput, ControlOutput, FormationController};
 use echelon_control::guidance::{PlanarPose, TargetPoint};
 use echelon_control::proposed::ProposedController;
@@ -99,6 +100,22 @@ pub enum RunStatus {
     Diverged(Divergence),
 }
 
+/// Disturbance samples of one step for the RK4 stages (t, t + h/2, t + h).
+struct StepDisturbances {
+    follower: [ChannelDisturbance; 3],
+    leader: [ChannelDisturbance; 3],
+}
+
+impl StepDisturbances {
+    fn for_agent(&self, is_follower: bool) -> &[ChannelDisturbance; 3] {
+        if is_follower {
+            &self.follower
+        } else {
+            &self.leader
+        }
+    }
+}
+
 /// Whose state gives an agent's desired point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum TargetSource {
@@ -136,7 +153,12 @@ pub struct Simulation {
 
 fn build_controller(spec: &ControllerSpec) -> Box<dyn FormationController> {
     match spec {
-        ControllerSpec::Proposed(p) => Box::new(ProposedController::new(p)),
+        // Time triggering is the proposed law with every-step actuator updates: the policy is
+        // applied to the triggers (`Scenario::effective_trigger`), not to the law.
+        ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => {
+            Box::new(ProposedController::new(p))
+        }
+        ControllerSpec::FixedTimeSmc(b) => Box::new(FixedTimeSmcController::new(b)),
     }
 }
 
@@ -219,8 +241,8 @@ impl Simulation {
             h: scenario.time.h,
             n_steps: scenario.time.steps(),
             trajectory: scenario.leader.trajectory.clone(),
-            yaw_params: scenario.trigger.yaw,
-            thrust_params: scenario.trigger.thrust,
+            yaw_params: scenario.effective_trigger().yaw,
+            thrust_params: scenario.effective_trigger().thrust,
             disturbance: scenario.disturbance.clone(),
             actuator: scenario.actuator,
             limits: scenario.divergence,
@@ -254,7 +276,13 @@ impl Simulation {
 
     /// Computes every agent's inputs at step k (§15.5 step 2, 4) into `frames`.
     /// Returns a divergence if a command is not finite.
-    fn compute_inputs(&mut self, k: u64, t: f64, reference: &ReferenceState) -> Option<Divergence> {
+    fn compute_inputs(
+        &mut self,
+        k: u64,
+        t: f64,
+        reference: &ReferenceState,
+        disturbances: &StepDisturbances,
+    ) -> Option<Divergence> {
         let h = self.h;
         let is_final = k == self.n_steps;
         let mut diverged = None;
@@ -323,7 +351,7 @@ impl Simulation {
                 thrust: saturate(thrust_out, self.actuator.thrust_max),
                 torque: saturate(torque_out, self.actuator.torque_max),
             };
-            let disturbance = self.disturbance.at(t, agent.is_follower);
+            let disturbance = disturbances.for_agent(agent.is_follower)[0];
             let lumped = LumpedDisturbance {
                 thrust: applied.thrust - thrust.held + disturbance.u,
                 torque: applied.torque - yaw.held + disturbance.r,
@@ -344,12 +372,12 @@ impl Simulation {
     }
 
     /// Integrates every plant over [t_k, t_k + h] (§15.5 step 5) and checks for runaway.
-    fn integrate(&mut self, k: u64, t: f64) -> Option<Divergence> {
+    fn integrate(&mut self, k: u64, disturbances: &StepDisturbances) -> Option<Divergence> {
         let h = self.h;
         let mut diverged = None;
         for (agent, frame) in self.agents.iter_mut().zip(&self.frames) {
-            let samples = self.disturbance.rk4_samples(t, h, agent.is_follower);
-            agent.state = rk4_step(&agent.state, &frame.applied, &samples, h);
+            let samples = disturbances.for_agent(agent.is_follower);
+            agent.state = rk4_step(&agent.state, &frame.applied, samples, h);
             if diverged.is_some() {
                 continue;
             }
@@ -398,12 +426,27 @@ impl Simulation {
         diverged
     }
 
+    /// Disturbances at t, t + h/2 and t + h: the same for every follower (and for every
+    /// leader), so they are evaluated once per step rather than once per agent.
+    fn step_disturbances(&self, t: f64) -> StepDisturbances {
+        let has_leader = self.agents.first().is_some_and(|a| !a.is_follower);
+        StepDisturbances {
+            follower: self.disturbance.rk4_samples(t, self.h, true),
+            leader: if has_leader {
+                self.disturbance.rk4_samples(t, self.h, false)
+            } else {
+                [ChannelDisturbance::default(); 3]
+            },
+        }
+    }
+
     /// Runs the scenario to the horizon (or to divergence), calling every observer each step.
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> RunStatus {
         for k in 0..=self.n_steps {
             let t = k as f64 * self.h;
             let reference = self.trajectory.at(t);
-            let bad_command = self.compute_inputs(k, t, &reference);
+            let disturbances = self.step_disturbances(t);
+            let bad_command = self.compute_inputs(k, t, &reference, &disturbances);
             let frame = Frame {
                 step: k,
                 t,
@@ -421,7 +464,7 @@ impl Simulation {
             if k == self.n_steps {
                 break;
             }
-            if let Some(d) = self.integrate(k, t) {
+            if let Some(d) = self.integrate(k, &disturbances) {
                 return RunStatus::Diverged(d);
             }
         }

@@ -1,5 +1,6 @@
 //! The simulated world of Echelon.
 pub use echelon_control::config::ConfigError;
+pub mod comparison;
 pub mod disturbance;
 pub mod engine;
 pub mod fault;

@@ -6,7 +6,9 @@
 //! - the *settle time* of a signal is the first sample time after which it stays within its
 //!   tolerance until the end of the run (0 if it never leaves it, null if it ends outside);
 //! - the *event ratio* of a channel is events / N over the N steps that drive the plant, and
-//!   `trigger_ratio_mean` is (heading events + velocity events) / (2N) (§16.2).
+//!   `trigger_ratio_mean` is (heading events + velocity events) / (2N) (§16.2);
+//! - IAE = Σ|e(t_k)|·h and ISE = Σe(t_k)²·h, rectangle rule over the N steps that drive the
+//!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
 use crate::engine::{Divergence, Frame, Observer, RunStatus};
 use crate::scenario::{MetricsParams, Scenario};
@@ -71,6 +73,7 @@ struct FollowerAccumulator {
     peak_torque: f64,
     tail_max_ex: f64,
     tail_max_ey: f64,
+    integrals: TrackingIntegrals,
     last: FinalErrors,
     last_step: u64,
 }
@@ -95,6 +98,7 @@ pub struct FinalErrors {
 pub struct MetricsObserver {
     params: MetricsParams,
     tail_start: f64,
+    iae_from: f64,
     followers: Vec<FollowerAccumulator>,
     slot_of_frame: Vec<Option<usize>>,
     h: f64,
@@ -107,6 +111,7 @@ impl MetricsObserver {
         Self {
             params: scenario.metrics,
             tail_start: scenario.time.horizon - scenario.metrics.tail_window,
+            iae_from: scenario.metrics.iae_from,
             followers: Vec::new(),
             slot_of_frame: Vec::new(),
             h: scenario.time.h,
@@ -156,6 +161,15 @@ impl Observer for MetricsObserver {
                 m.torque_effort += tq * tq * frame.h;
                 m.peak_thrust = m.peak_thrust.max(th.abs());
                 m.peak_torque = m.peak_torque.max(tq.abs());
+                let i = &mut m.integrals;
+                i.iae_x += g.e_x.abs() * frame.h;
+                i.iae_y += g.e_y.abs() * frame.h;
+                i.ise_x += g.e_x * g.e_x * frame.h;
+                i.ise_y += g.e_y * g.e_y * frame.h;
+                if t >= self.iae_from - 1e-9 * frame.h {
+                    i.iae_x_after += g.e_x.abs() * frame.h;
+                    i.iae_y_after += g.e_y.abs() * frame.h;
+                }
             }
             if t >= self.tail_start - 1e-9 * frame.h {
                 m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
@@ -267,6 +281,25 @@ pub struct TailSummary {
     pub max_abs_e_y: f64,
 }
 
+/// Integrals of the path-frame errors (rectangle rule over the N driving steps).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackingIntegrals {
+    /// IAE of e_x, Σ|e_x|·h [m·s].
+    pub iae_x: f64,
+    /// IAE of e_y [m·s].
+    pub iae_y: f64,
+    /// ISE of e_x, Σe_x²·h [m²·s].
+    pub ise_x: f64,
+    /// ISE of e_y [m²·s].
+    pub ise_y: f64,
+    /// Start of the `_after` window, `metrics.iae_from` [s].
+    pub iae_from: f64,
+    /// IAE of e_x over t_k ≥ iae_from [m·s].
+    pub iae_x_after: f64,
+    /// IAE of e_y over t_k ≥ iae_from [m·s].
+    pub iae_y_after: f64,
+}
+
 /// Every metric of one follower.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentSummary {
@@ -284,6 +317,9 @@ pub struct AgentSummary {
     pub effort: EffortSummary,
     /// Final-window errors.
     pub tail: TailSummary,
+    /// IAE and ISE of e_x and e_y (absent from summaries written before they existed).
+    #[serde(default)]
+    pub tracking: TrackingIntegrals,
     /// Errors at the last recorded step.
     #[serde(rename = "final")]
     pub final_errors: FinalErrors,
@@ -298,6 +334,9 @@ pub struct Summary {
     pub scenario: String,
     /// Controller label.
     pub controller: String,
+    /// What the controller is, e.g. "reconstructed [48]-type baseline (…)" for `fixed_time_smc`.
+    #[serde(default)]
+    pub controller_description: String,
     /// `completed` or `diverged`.
     pub status: String,
     /// Where and why the run stopped early (null when completed).
@@ -397,6 +436,10 @@ impl MetricsObserver {
                         max_abs_e_x: m.tail_max_ex,
                         max_abs_e_y: m.tail_max_ey,
                     },
+                    tracking: TrackingIntegrals {
+                        iae_from: self.iae_from,
+                        ..m.integrals
+                    },
                     final_errors: m.last,
                 }
             })
@@ -414,6 +457,7 @@ impl MetricsObserver {
             echelon_version: env!("CARGO_PKG_VERSION").into(),
             scenario: scenario.name.clone(),
             controller: scenario.controller.label().into(),
+            controller_description: scenario.controller.description().into(),
             status: status_name.into(),
             divergence,
             steps: scenario.time.steps(),
@@ -424,5 +468,68 @@ impl MetricsObserver {
             agents,
             fleet_trigger_ratio_mean: fleet,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::AgentFrame;
+    use crate::reference::ReferenceState;
+    use crate::scenario::TimeParams;
+
+    /// Feeds N + 1 synthetic frames (e_x = 2, e_y = t − 0.5) and checks the integrals against
+    /// their closed-form rectangle sums over the N driving steps.
+    #[test]
+    fn error_integrals_are_rectangle_sums_over_the_driving_steps() {
+        let h = 0.01;
+        let scenario = Scenario {
+            time: TimeParams { h, horizon: 1.0 },
+            metrics: MetricsParams {
+                iae_from: 0.3,
+                ..MetricsParams::default()
+            },
+            ..Scenario::default()
+        };
+        let n = scenario.time.steps();
+        assert_eq!(n, 100);
+        let mut obs = MetricsObserver::new(&scenario);
+        for k in 0..=n {
+            let t = k as f64 * h;
+            let mut leader = AgentFrame::default();
+            leader.control.guidance.e_x = 1e6; // not a follower: ignored
+            let mut follower = AgentFrame {
+                id: 1,
+                ..AgentFrame::default()
+            };
+            let g = &mut follower.control.guidance;
+            g.e_x = 2.0;
+            g.e_y = t - 0.5;
+            g.b_x = 10.0;
+            g.b_y = 10.0;
+            let agents = [leader, follower];
+            obs.observe(&Frame {
+                step: k,
+                t,
+                h,
+                is_final: k == n,
+                reference: ReferenceState::default(),
+                agents: &agents,
+            });
+        }
+        let summary = obs.summary(&scenario, &RunStatus::Completed, &[]);
+        assert_eq!(summary.agents.len(), 1);
+        let i = summary.agents[0].tracking;
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        // Σ_{k<N} 2h = 2; the final sample k = N is not a driving step.
+        assert!(close(i.iae_x, 2.0), "{}", i.iae_x);
+        assert!(close(i.ise_x, 4.0), "{}", i.ise_x);
+        // h²·Σ_{k<100}|k − 50| = 2500 h², h³·Σ(k − 50)² = 83350 h³.
+        assert!(close(i.iae_y, 2500.0 * h * h), "{}", i.iae_y);
+        assert!(close(i.ise_y, 83350.0 * h * h * h), "{}", i.ise_y);
+        // From t = 0.3 s (k ≥ 30): 70 steps of 2h; h²·(Σ_{1..20} j + Σ_{0..49} j) = 1435 h².
+        assert_eq!(i.iae_from, 0.3);
+        assert!(close(i.iae_x_after, 1.4), "{}", i.iae_x_after);
+        assert!(close(i.iae_y_after, 1435.0 * h * h), "{}", i.iae_y_after);
     }
 }

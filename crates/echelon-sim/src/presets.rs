@@ -1,6 +1,6 @@
 //! Named scenario presets (§15.3, §21.4), applied on top of a scenario.
 
-use crate::scenario::{ControllerSpec, FormationSpec, Scenario, Table1Mode, Table1Preset};
+use crate::scenario::{FormationSpec, Scenario, Table1Mode, Table1Preset};
 use crate::ConfigError;
 use echelon_control::guidance::GuidanceMode;
 use echelon_control::proposed::{GainMap, ResolvedLoopGains};
@@ -17,7 +17,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
     (
         "fault_late",
-        "actuator faults start at t_f = 30 s instead of 0 (§12.2)",
+        "actuator faults start at t_f = 30 s instead of 0 (§12.2); IAE-after measured from 30 s",
     ),
     (
         "table1_default",
@@ -32,7 +32,48 @@ pub const PRESETS: &[(&str, &str)] = &[
         "table1_uav2_furthest",
         "Table 1 with UAV2 furthest from its slot",
     ),
+    (
+        "calibrated_triggers",
+        "trigger γ, φ fitted once to the paper's Table 2 averages (`echelon calibrate`), γ̄ scaled with them",
+    ),
 ];
+
+/// Trigger thresholds of one channel and the robust gain γ̄ that goes with them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibratedChannel {
+    /// Relative threshold part γ.
+    pub gamma: f64,
+    /// Absolute threshold part φ.
+    pub phi: f64,
+    /// Robust-term gain γ̄ (> γ + φ, §11.1).
+    pub robust_gain: f64,
+    /// Robust-term smoothing ξ.
+    pub robust_xi: f64,
+}
+
+/// Yaw-moment ("heading loop") channel of `calibrated_triggers`, found by `echelon calibrate`
+/// on the paper-faithful default scenario (docs/deviations.md, "Reproduction and calibration").
+/// γ̄ = 1.25·(γ + φ) and ξ = 0.1·(γ̄/0.15)² follow the thresholds by the calibration's rule.
+pub const CALIBRATED_YAW: CalibratedChannel = CalibratedChannel {
+    gamma: 1.07,
+    phi: 0.0536,
+    robust_gain: 1.4044999999999999,
+    robust_xi: 8.767201111111111,
+};
+
+/// Thrust ("velocity loop") channel of `calibrated_triggers`.
+/// γ̄ and ξ keep their §11.4 defaults (0.7 > γ + φ = 0.45).
+pub const CALIBRATED_THRUST: CalibratedChannel = CalibratedChannel {
+    gamma: 0.25,
+    phi: 0.2,
+    robust_gain: 0.7,
+    robust_xi: 0.1,
+};
+
+/// The (yaw, thrust) values of the `calibrated_triggers` preset.
+pub fn calibrated_triggers() -> (CalibratedChannel, CalibratedChannel) {
+    (CALIBRATED_YAW, CALIBRATED_THRUST)
+}
 
 /// Applies the preset `name` to `scenario`; an unknown name is an error listing the known ones.
 pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigError> {
@@ -41,17 +82,22 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
         mode: Table1Mode::Interpreted,
     };
     match name {
+        // Guidance settings apply to every controller; gain map and cross-term only to the
+        // proposed law (the baseline has neither).
         "paper_faithful" => {
-            let ControllerSpec::Proposed(p) = &mut scenario.controller;
-            p.guidance.mode = GuidanceMode::Paper;
-            p.guidance.frame_rotation = false;
-            p.backstep_cross_term = false;
-            set_gain_map(p, GainMap::A);
+            let g = scenario.controller.guidance_mut();
+            g.mode = GuidanceMode::Paper;
+            g.frame_rotation = false;
+            if let Some(p) = scenario.controller.proposed_mut() {
+                p.backstep_cross_term = false;
+                set_gain_map(p, GainMap::A);
+            }
         }
         "robust" => {
-            let ControllerSpec::Proposed(p) = &mut scenario.controller;
-            p.guidance.mode = GuidanceMode::Robust;
-            set_gain_map(p, GainMap::B);
+            scenario.controller.guidance_mut().mode = GuidanceMode::Robust;
+            if let Some(p) = scenario.controller.proposed_mut() {
+                set_gain_map(p, GainMap::B);
+            }
         }
         "fault_late" => {
             let mut faults = vec![&mut scenario.fault];
@@ -62,11 +108,32 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
                 f.thrust.onset = 30.0;
                 f.torque.onset = 30.0;
             }
+            // Measure the IAE after the fault (metrics `iae_*_after`).
+            scenario.metrics.iae_from = 30.0;
         }
         "table1_default" => scenario.formation = table1(Table1Preset::Default),
         "table1_printed_positions" => scenario.formation = table1(Table1Preset::PrintedPositions),
         "table1_diamond" => scenario.formation = table1(Table1Preset::Diamond),
         "table1_uav2_furthest" => scenario.formation = table1(Table1Preset::Uav2Furthest),
+        "calibrated_triggers" => {
+            let (yaw, thrust) = calibrated_triggers();
+            scenario.trigger.yaw.gamma = yaw.gamma;
+            scenario.trigger.yaw.phi = yaw.phi;
+            scenario.trigger.thrust.gamma = thrust.gamma;
+            scenario.trigger.thrust.phi = thrust.phi;
+            if let Some(p) = scenario.controller.proposed_mut() {
+                p.yaw_rate.robust_gain = Some(yaw.robust_gain);
+                p.speed.robust_gain = Some(thrust.robust_gain);
+                p.yaw_rate.robust_xi = Some(yaw.robust_xi);
+                p.speed.robust_xi = Some(thrust.robust_xi);
+            }
+            if let crate::scenario::ControllerSpec::FixedTimeSmc(b) = &mut scenario.controller {
+                b.yaw_rate.robust_gain = yaw.robust_gain;
+                b.speed.robust_gain = thrust.robust_gain;
+                b.yaw_rate.robust_xi = yaw.robust_xi;
+                b.speed.robust_xi = thrust.robust_xi;
+            }
+        }
         other => {
             let known: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
             return Err(ConfigError::new(

@@ -7,9 +7,11 @@ use crate::graph::CommGraph;
 use crate::plant::PointMassState;
 use crate::reference::Trajectory;
 use crate::ConfigError;
-use echelon_control::config::{require_finite, require_positive};
+use echelon_control::baseline::{FixedTimeSmcParams, FIXED_TIME_SMC_DESCRIPTION};
+use echelon_control::config::{require_finite, require_non_negative, require_positive};
+use echelon_control::guidance::GuidanceParams;
 use echelon_control::proposed::ProposedParams;
-use echelon_control::trigger::TriggerParams;
+use echelon_control::trigger::{TriggerParams, UpdatePolicy};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use thiserror::Error;
@@ -235,11 +237,20 @@ pub fn table1_followers(preset: Table1Preset, mode: Table1Mode) -> Vec<FollowerS
 }
 
 /// The formation controller and its parameters, chosen by `type`.
+///
+/// The ablations of the proposed law are not variants: they are `type = "proposed"` with
+/// `use_network = false` and/or `use_estimates = false` (labels `proposed_no_nn`,
+/// `proposed_no_estimates`, `proposed_no_adaptation`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ControllerSpec {
     /// The paper's controller (§8–10).
     Proposed(ProposedParams),
+    /// The proposed law with both actuators updated every step: the time-triggered reference
+    /// of Fig. 15. The engine runs both trigger channels with `policy = every_step`.
+    TimeTriggered(ProposedParams),
+    /// The reconstructed \[48\]-type baseline: fixed-time sliding mode, event-triggered (§17.2).
+    FixedTimeSmc(FixedTimeSmcParams),
 }
 
 impl Default for ControllerSpec {
@@ -249,17 +260,92 @@ impl Default for ControllerSpec {
 }
 
 impl ControllerSpec {
-    /// Short label used in reports.
+    /// Short label used in reports; the proposed law's ablations get their own labels.
     pub fn label(&self) -> &'static str {
         match self {
-            ControllerSpec::Proposed(_) => "proposed",
+            ControllerSpec::Proposed(p) => {
+                match (
+                    p.use_network.unwrap_or(true),
+                    p.use_estimates.unwrap_or(true),
+                ) {
+                    (true, true) => "proposed",
+                    (false, true) => "proposed_no_nn",
+                    (true, false) => "proposed_no_estimates",
+                    (false, false) => "proposed_no_adaptation",
+                }
+            }
+            ControllerSpec::TimeTriggered(_) => "time_triggered",
+            ControllerSpec::FixedTimeSmc(_) => "fixed_time_smc",
+        }
+    }
+
+    /// One line for people: what this controller is.
+    pub fn description(&self) -> &'static str {
+        match self {
+            ControllerSpec::FixedTimeSmc(_) => FIXED_TIME_SMC_DESCRIPTION,
+            ControllerSpec::TimeTriggered(_) => {
+                "proposed law with both actuators updated every step (time-triggered reference, Fig. 15)"
+            }
+            ControllerSpec::Proposed(_) => match self.label() {
+                "proposed_no_nn" => "ablation: proposed law without the RBF networks",
+                "proposed_no_estimates" => {
+                    "ablation: proposed law without the adaptive estimates d̂_ψ, d̂_r, d̂_u"
+                }
+                "proposed_no_adaptation" => {
+                    "ablation: proposed law without RBF networks and adaptive estimates"
+                }
+                _ => "proposed law (§8–10), event-triggered",
+            },
         }
     }
 
     /// Robust-term gains γ̄ of the yaw and thrust channels (for the γ̄ > γ + φ rule, §11.1).
     fn robust_gains(&self) -> (f64, f64) {
         match self {
-            ControllerSpec::Proposed(p) => (p.yaw_gains().robust_gain, p.speed_gains().robust_gain),
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => {
+                (p.yaw_gains().robust_gain, p.speed_gains().robust_gain)
+            }
+            ControllerSpec::FixedTimeSmc(b) => (b.yaw_rate.robust_gain, b.speed.robust_gain),
+        }
+    }
+
+    /// The update policy this controller imposes on both actuator channels, if any.
+    pub fn forced_update_policy(&self) -> Option<UpdatePolicy> {
+        match self {
+            ControllerSpec::TimeTriggered(_) => Some(UpdatePolicy::EveryStep),
+            ControllerSpec::Proposed(_) | ControllerSpec::FixedTimeSmc(_) => None,
+        }
+    }
+
+    /// The guidance parameters (every controller has them, §7).
+    pub fn guidance(&self) -> &GuidanceParams {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.guidance,
+            ControllerSpec::FixedTimeSmc(b) => &b.guidance,
+        }
+    }
+
+    /// Mutable guidance parameters (for presets that change the guidance of any controller).
+    pub fn guidance_mut(&mut self) -> &mut GuidanceParams {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &mut p.guidance,
+            ControllerSpec::FixedTimeSmc(b) => &mut b.guidance,
+        }
+    }
+
+    /// The proposed law's parameters, when this controller runs the proposed law.
+    pub fn proposed_mut(&mut self) -> Option<&mut ProposedParams> {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => Some(p),
+            ControllerSpec::FixedTimeSmc(_) => None,
+        }
+    }
+
+    /// Checks the parameters of whichever controller this is, for step `h`.
+    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => p.validate(h),
+            ControllerSpec::FixedTimeSmc(b) => b.validate(h),
         }
     }
 }
@@ -305,6 +391,9 @@ pub struct MetricsParams {
     pub heading_tolerance: f64,
     /// Length of the final window for tail statistics [s]. Default 20.
     pub tail_window: f64,
+    /// Start of the window of `iae_x_after`, `iae_y_after` [s], 0 ≤ iae_from ≤ horizon
+    /// (e.g. the fault onset, to measure the IAE after the fault). Default 0.
+    pub iae_from: f64,
 }
 
 impl Default for MetricsParams {
@@ -314,6 +403,7 @@ impl Default for MetricsParams {
             speed_tolerance: 0.5,
             heading_tolerance: 0.05,
             tail_window: 20.0,
+            iae_from: 0.0,
         }
     }
 }
@@ -412,8 +502,22 @@ impl Scenario {
         };
         out.controller = match &self.controller {
             ControllerSpec::Proposed(p) => ControllerSpec::Proposed(p.explicit()),
+            ControllerSpec::TimeTriggered(p) => ControllerSpec::TimeTriggered(p.explicit()),
+            ControllerSpec::FixedTimeSmc(b) => ControllerSpec::FixedTimeSmc(*b),
         };
+        out.trigger = self.effective_trigger();
         out
+    }
+
+    /// The trigger parameters the run uses: the scenario's, with the controller's forced
+    /// update policy (time-triggered: every step) applied to both channels.
+    pub fn effective_trigger(&self) -> TriggerSection {
+        let mut t = self.trigger;
+        if let Some(policy) = self.controller.forced_update_policy() {
+            t.yaw.policy = policy;
+            t.thrust.policy = policy;
+        }
+        t
     }
 
     /// TOML text of the resolved scenario; `from_toml` of it gives the same run.
@@ -475,9 +579,9 @@ impl Scenario {
             }
         }
         self.graph()?;
-        match &self.controller {
-            ControllerSpec::Proposed(p) => p.validate(h).map_err(|e| e.within("controller"))?,
-        }
+        self.controller
+            .validate(h)
+            .map_err(|e| e.within("controller"))?;
         self.trigger
             .yaw
             .validate()
@@ -526,6 +630,16 @@ impl Scenario {
         require_positive("metrics.speed_tolerance", m.speed_tolerance)?;
         require_positive("metrics.heading_tolerance", m.heading_tolerance)?;
         require_positive("metrics.tail_window", m.tail_window)?;
+        require_non_negative("metrics.iae_from", m.iae_from)?;
+        if m.iae_from > self.time.horizon {
+            return Err(ConfigError::new(
+                "metrics.iae_from",
+                format!(
+                    "must not exceed the horizon {} s (got {})",
+                    self.time.horizon, m.iae_from
+                ),
+            ));
+        }
         let d = &self.divergence;
         require_positive("divergence.max_position_error", d.max_position_error)?;
         require_positive("divergence.max_speed", d.max_speed)?;

@@ -1,5 +1,7 @@
 //! `echelon`: run, inspect and reproduce fault-tolerant event-triggered formation scenarios.
 
+mod calibrate;
+mod compare;
 mod output;
 mod run;
 mod table;
@@ -34,6 +36,10 @@ struct Cli {
 enum Command {
     /// Run one scenario (the embedded paper scenario when no file is given).
     Run(run::RunArgs),
+    /// Run several controllers on the identical scenario and tabulate them (exit 3 if any diverged).
+    Compare(compare::CompareArgs),
+    /// Fit the trigger parameters once to the paper's Table 2 (preset `calibrated_triggers`).
+    Calibrate(calibrate::CalibrateArgs),
     /// List the named presets.
     Presets,
     /// Print the embedded paper scenario as TOML.
@@ -48,6 +54,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
         Command::Run(args) => run::run(&args),
+        Command::Compare(args) => compare::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
         Command::Presets => {
             for (name, what) in echelon_sim::presets::PRESETS {
                 println!("{name:<26} {what}");

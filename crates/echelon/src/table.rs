@@ -16,9 +16,10 @@ pub fn report(summary: &Summary) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "scenario {} · controller {} · {} after {} of {} steps (h = {} s)",
+        "scenario {} · controller {}: {} · {} after {} of {} steps (h = {} s)",
         summary.scenario,
         summary.controller,
+        summary.controller_description,
         summary.status,
         summary.steps_completed,
         summary.steps,

@@ -1,0 +1,203 @@
+//! The reference chain shared by every cascade law (proposed §8–10, reconstructed baseline
+//! §17.2): guidance (§7), the unwrapped desired heading, and the three command filters
+//! X (on ψ_d, §8.2), Y (on r_d, §9.1) and Z (on u_d, §10).
+//!
+//! A law uses it in three moves per step, in the normative order of §15.5:
+//! 1. [`CommandChain::references`] evaluates the guidance and the heading error, asks the law
+//!    for its desired yaw rate r_d, and returns the filter derivatives X₂, Y₂, Z₂ at t_k;
+//! 2. the law computes τ_d and T_d from those references;
+//! 3. [`CommandChain::advance`] steps the three filters to t_k + h with the inputs at t_k.
+//!
+//! On the first step every filter starts at rest on its first input (A11).
+
+use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
+use crate::filter::{CommandFilter, FilterParams};
+use crate::guidance::{self, GuidanceOutput, GuidanceParams};
+use crate::math::{unwrap_near, wrap_angle};
+
+/// Guidance and heading reference at t_k, handed to the law's heading loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeadingReference {
+    /// Guidance errors, bounds and desired heading and speed (§7).
+    pub guidance: GuidanceOutput,
+    /// Desired heading ψ_d, unwrapped so that the filter never sees a 2π jump.
+    pub psi_d: f64,
+    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1).
+    pub heading_error: f64,
+    /// Heading-filter derivative X₂, the estimate of ψ̇_d.
+    pub heading_rate: f64,
+}
+
+/// Every reference of one step: the heading reference, the law's r_d and the inner filters'
+/// derivatives Y₂ (of r_d) and Z₂ (of u_d).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct References {
+    /// Guidance and heading.
+    pub heading: HeadingReference,
+    /// Desired yaw rate r_d returned by the law's heading loop.
+    pub yaw_rate_demand: f64,
+    /// Yaw-rate filter derivative Y₂, the estimate of ṙ_d.
+    pub yaw_rate_rate: f64,
+    /// Speed filter derivative Z₂, the estimate of u̇_d.
+    pub speed_rate: f64,
+}
+
+impl References {
+    /// Assembles the controller output from these references, the heading-loop estimate
+    /// (0 where the law has none) and the two inner loops.
+    pub fn output(
+        &self,
+        heading_estimate: f64,
+        yaw: InnerLoopOutput,
+        speed: InnerLoopOutput,
+    ) -> ControlOutput {
+        ControlOutput {
+            guidance: self.heading.guidance,
+            psi_d: self.heading.psi_d,
+            heading_error: self.heading.heading_error,
+            yaw_rate_demand: self.yaw_rate_demand,
+            heading_rate_estimate: self.heading.heading_rate,
+            heading_estimate,
+            yaw,
+            speed,
+        }
+    }
+}
+
+/// State of the reference chain of one follower: the filters X, Y, Z and the unwrapping memory.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CommandChain {
+    heading: CommandFilter,
+    yaw_rate: CommandFilter,
+    speed: CommandFilter,
+    last_psi_d: f64,
+    started: bool,
+}
+
+impl CommandChain {
+    /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
+    /// law's desired yaw rate r_d; returns every reference at t_k. Does not advance the filters.
+    pub fn references(
+        &mut self,
+        guidance_params: &GuidanceParams,
+        input: &ControlInput,
+        yaw_rate_law: impl FnOnce(&HeadingReference) -> f64,
+    ) -> References {
+        let g = guidance::compute(guidance_params, input.t, &input.pose, &input.target);
+        let psi_d = if self.started {
+            unwrap_near(g.psi_d, self.last_psi_d)
+        } else {
+            self.heading = CommandFilter::at_rest(g.psi_d);
+            g.psi_d
+        };
+        self.last_psi_d = psi_d;
+        let heading = HeadingReference {
+            guidance: g,
+            psi_d,
+            heading_error: wrap_angle(input.pose.psi - psi_d),
+            heading_rate: self.heading.rate,
+        };
+        let r_d = yaw_rate_law(&heading);
+        if !self.started {
+            self.yaw_rate = CommandFilter::at_rest(r_d);
+            self.speed = CommandFilter::at_rest(g.u_d);
+            self.started = true;
+        }
+        References {
+            heading,
+            yaw_rate_demand: r_d,
+            yaw_rate_rate: self.yaw_rate.rate,
+            speed_rate: self.speed.rate,
+        }
+    }
+
+    /// Advances the filters X ← ψ_d, Y ← r_d, Z ← u_d by one step `h` (§15.5 step 6).
+    pub fn advance(&mut self, filters: [&FilterParams; 3], references: &References, h: f64) {
+        let [heading, yaw_rate, speed] = filters;
+        self.heading.step(heading, references.heading.psi_d, h);
+        self.yaw_rate.step(yaw_rate, references.yaw_rate_demand, h);
+        self.speed.step(speed, references.heading.guidance.u_d, h);
+    }
+}
+
+/// The robust term γ̄·tanh(γ̄·e/ξ) that dominates the event-sampling error (§9.5, §11.2).
+pub fn robust_term(gain: f64, xi: f64, error: f64) -> f64 {
+    gain * (gain * error / xi).tanh()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guidance::{PlanarPose, TargetPoint};
+
+    fn input(t: f64, psi: f64) -> ControlInput {
+        ControlInput {
+            t,
+            pose: PlanarPose {
+                x: 0.0,
+                y: 0.0,
+                psi,
+                u: 10.0,
+            },
+            yaw_rate: 0.0,
+            target: TargetPoint {
+                x: 1.0,
+                y: 2.0,
+                course: 3.0,
+                course_rate: 0.0,
+                speed: 10.0,
+            },
+        }
+    }
+
+    #[test]
+    fn filters_start_at_rest_and_follow_their_inputs() {
+        let gp = GuidanceParams::default();
+        let fp = FilterParams::default();
+        let mut chain = CommandChain::default();
+        let first = chain.references(&gp, &input(0.0, 0.5), |_| 0.25);
+        assert_eq!(first.heading.heading_rate, 0.0);
+        assert_eq!(first.yaw_rate_rate, 0.0);
+        assert_eq!(first.speed_rate, 0.0);
+        assert_eq!(first.yaw_rate_demand, 0.25);
+        // Filters at rest on their inputs stay there; a step in r_d moves only Y.
+        chain.advance([&fp, &fp, &fp], &first, 0.01);
+        let second = chain.references(&gp, &input(0.0, 0.5), |_| 1.25);
+        assert_eq!(second.heading.heading_rate, 0.0);
+        assert_eq!(second.speed_rate, 0.0);
+        chain.advance([&fp, &fp, &fp], &second, 0.01);
+        let third = chain.references(&gp, &input(0.0, 0.5), |_| 1.25);
+        // One Euler step of Ẏ₂ = −ω²(Y₁ − r_d) from rest with Y₁ − r_d = −1.
+        let expected = 0.01 * fp.omega_n * fp.omega_n;
+        assert!((third.yaw_rate_rate - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn desired_heading_is_unwrapped_across_pi() {
+        let gp = GuidanceParams::default();
+        let fp = FilterParams::default();
+        let mut chain = CommandChain::default();
+        // A course just below +π, then just above it (wrapped to near −π): ψ_d must stay near π.
+        let mut inp = input(0.0, 3.1);
+        inp.target.course = core::f64::consts::PI - 0.01;
+        let a = chain.references(&gp, &inp, |_| 0.0);
+        chain.advance([&fp, &fp, &fp], &a, 0.01);
+        inp.target.course = -core::f64::consts::PI + 0.01;
+        let b = chain.references(&gp, &inp, |_| 0.0);
+        assert!(
+            (b.heading.psi_d - a.heading.psi_d).abs() < 0.5,
+            "{a:?} {b:?}"
+        );
+        assert!(b.heading.heading_error.abs() <= core::f64::consts::PI);
+    }
+
+    #[test]
+    fn robust_term_is_odd_and_saturates_at_its_gain() {
+        assert_eq!(robust_term(0.7, 0.1, 0.0), 0.0);
+        assert_eq!(robust_term(0.7, 0.1, -2.0), -robust_term(0.7, 0.1, 2.0));
+        assert!((robust_term(0.7, 0.1, 50.0) - 0.7).abs() < 1e-12);
+        // Small-e slope γ̄²/ξ.
+        let slope = robust_term(0.7, 0.1, 1e-7) / 1e-7;
+        assert!((slope - 0.49 / 0.1).abs() < 1e-6);
+    }
+}
