@@ -1,0 +1,407 @@
+//! `echelon reproduce`: runs the paper's scenario in the configurations that matter and writes
+//! the figures (Figs. 3, 5–15), Table 2 beside the paper's, and a claim-by-claim report
+//! (Markdown and self-contained HTML) into one directory.
+//!
+//! Every configuration uses the calibrated triggers (preset `calibrated_triggers`), except
+//! `uncalibrated`, which shows what the §11.4 starting values give.
+
+use crate::output::write_atomic;
+use crate::run::{execute_observed, load_scenario};
+use crate::{EXIT_BAD_SCENARIO, EXIT_IO, EXIT_OK};
+use anyhow::Context;
+use clap::Args;
+use echelon_control::guidance::GuidanceMode;
+use echelon_report::claims::{self, Claim, FollowerSeriesMetrics};
+use echelon_report::collect::SeriesCollector;
+use echelon_report::figures;
+use echelon_report::plot;
+use echelon_report::report::{self, CalibrationNote, ConfigReport, FigureRef, ReportInput};
+use echelon_report::table2;
+use echelon_sim::metrics::Summary;
+use echelon_sim::presets::calibrated_triggers;
+use echelon_sim::scenario::Scenario;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `echelon reproduce`.
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Output directory (figures, table2.*, report.*, and runs/NAME/ per configuration).
+    #[arg(long, default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Write every K-th step to each run's timeseries.csv (figures always use every step).
+    #[arg(long, default_value_t = 10, value_name = "K")]
+    pub record_every: u64,
+    /// Run only the primary configuration (for a quick look; the report says so).
+    #[arg(long)]
+    pub primary_only: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Which figures a configuration gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Figures {
+    /// All of Figs. 3, 5–15.
+    All,
+    /// Figs. 3, 5 and 6 (formation and errors).
+    Formation,
+    /// None (table rows only).
+    None,
+}
+
+/// One configuration of the reproduction.
+struct Config {
+    name: &'static str,
+    description: &'static str,
+    presets: &'static [&'static str],
+    /// Switch off the RBF networks and adaptive estimates (ablation).
+    no_adaptation: bool,
+    figures: Figures,
+    /// Figures of this configuration shown in the report (file stems).
+    in_report: &'static [&'static str],
+}
+
+const CONFIGS: &[Config] = &[
+    Config {
+        name: "paper",
+        description: "paper-faithful default: printed laws, gain map A, Table 1 default reading, calibrated triggers",
+        presets: &["paper_faithful", "calibrated_triggers"],
+        no_adaptation: false,
+        figures: Figures::All,
+        in_report: &[
+            "fig03_trajectories",
+            "fig05_x_error",
+            "fig06_y_error",
+            "fig07_speed",
+            "fig08_heading",
+            "fig09_velocity_estimate",
+            "fig10_yaw_estimate",
+            "fig11_thrust",
+            "fig12_torque",
+            "fig13_heading_events",
+            "fig14_velocity_events",
+            "fig15_event_counts",
+        ],
+    },
+    Config {
+        name: "robust",
+        description: "robust out-of-bound guidance (A7) and gain map B (A8), calibrated triggers",
+        presets: &["paper_faithful", "robust", "calibrated_triggers"],
+        no_adaptation: false,
+        figures: Figures::All,
+        in_report: &["fig05_x_error", "fig06_y_error"],
+    },
+    Config {
+        name: "fault_late",
+        description: "paper-faithful with the actuator faults starting at t_f = 30 s",
+        presets: &["paper_faithful", "calibrated_triggers", "fault_late"],
+        no_adaptation: false,
+        figures: Figures::All,
+        in_report: &["fig09_velocity_estimate", "fig10_yaw_estimate", "fig11_thrust", "fig12_torque"],
+    },
+    Config {
+        name: "table1_default",
+        description: "Table 1, minimal sign restoration (the same run as `paper`)",
+        presets: &["paper_faithful", "calibrated_triggers", "table1_default"],
+        no_adaptation: false,
+        figures: Figures::None,
+        in_report: &[],
+    },
+    Config {
+        name: "table1_printed_positions",
+        description: "Table 1 positions as printed (UAV2 starts outside b(0))",
+        presets: &["paper_faithful", "calibrated_triggers", "table1_printed_positions"],
+        no_adaptation: false,
+        figures: Figures::Formation,
+        in_report: &["fig03_trajectories"],
+    },
+    Config {
+        name: "table1_diamond",
+        description: "Table 1 read as a symmetric diamond",
+        presets: &["paper_faithful", "calibrated_triggers", "table1_diamond"],
+        no_adaptation: false,
+        figures: Figures::Formation,
+        in_report: &[],
+    },
+    Config {
+        name: "table1_uav2_furthest",
+        description: "Table 1 read with UAV2 furthest from its slot",
+        presets: &["paper_faithful", "calibrated_triggers", "table1_uav2_furthest"],
+        no_adaptation: false,
+        figures: Figures::Formation,
+        in_report: &[],
+    },
+    Config {
+        name: "no_adaptation",
+        description: "ablation: paper-faithful without RBF networks and adaptive estimates",
+        presets: &["paper_faithful", "calibrated_triggers"],
+        no_adaptation: true,
+        figures: Figures::None,
+        in_report: &[],
+    },
+    Config {
+        name: "uncalibrated",
+        description: "paper-faithful with the spec's §11.4 starting trigger values (not calibrated)",
+        presets: &["paper_faithful"],
+        no_adaptation: false,
+        figures: Figures::Formation,
+        in_report: &["fig06_y_error"],
+    },
+];
+
+/// What one configuration produced.
+struct Outcome {
+    name: String,
+    trap_mode: bool,
+    description: String,
+    presets: Vec<String>,
+    summary: Summary,
+    claims: Vec<Claim>,
+    metrics: Vec<FollowerSeriesMetrics>,
+    figures: Vec<FigureRef>,
+}
+
+/// claims.json: every configuration's claims and series metrics.
+#[derive(Serialize)]
+struct ClaimsFile<'a> {
+    configuration: &'a str,
+    claims: &'a [Claim],
+    series_metrics: &'a [FollowerSeriesMetrics],
+}
+
+fn scenario_of(c: &Config) -> Result<Scenario, String> {
+    let presets: Vec<String> = c.presets.iter().map(|p| p.to_string()).collect();
+    let mut s = load_scenario(None, &presets)?;
+    if c.no_adaptation {
+        if let Some(p) = s.controller.proposed_mut() {
+            p.use_network = Some(false);
+            p.use_estimates = Some(false);
+        }
+        s.name = format!("{}+no_adaptation", s.name);
+    }
+    s.validate().map_err(|e| e.to_string())?;
+    Ok(s)
+}
+
+fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn run_config(
+    c: &Config,
+    root: &Path,
+    record_every: u64,
+    primary: bool,
+) -> anyhow::Result<Outcome> {
+    let scenario = scenario_of(c).map_err(anyhow::Error::msg)?;
+    let run_dir = root.join("runs").join(c.name);
+    let mut collector = SeriesCollector::new(1);
+    let summary = execute_observed(&scenario, &run_dir, record_every, &mut [&mut collector])?;
+    let data = collector.into_data();
+    let trap = scenario.controller.guidance().mode == GuidanceMode::Paper;
+    let metrics = claims::series_metrics(&data);
+    let claims = claims::evaluate(&summary, &metrics, trap);
+    let options = figures::FigureOptions {
+        config: format!("{} ({})", c.name, c.presets.join(" + ")),
+        trap,
+        fault_onset: Some(scenario.fault.thrust.onset.min(scenario.fault.torque.onset)),
+        paper_counts: table2::paper_implied_counts(scenario.time.horizon),
+    };
+    let all = figures::paper_figures(&data, &options);
+    let chosen: Vec<_> = match c.figures {
+        Figures::All => all,
+        Figures::Formation => all
+            .into_iter()
+            .filter(|f| {
+                ["fig03_trajectories", "fig05_x_error", "fig06_y_error"].contains(&f.name.as_str())
+            })
+            .collect(),
+        Figures::None => Vec::new(),
+    };
+    let fig_dir = if primary {
+        root.to_path_buf()
+    } else {
+        run_dir.clone()
+    };
+    let prefix = if primary {
+        String::new()
+    } else {
+        format!("runs/{}/", c.name)
+    };
+    let mut refs = Vec::new();
+    for f in &chosen {
+        let r = plot::render(f)?;
+        write(&fig_dir.join(format!("{}.png", r.name)), &r.png)?;
+        write(&fig_dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())?;
+        if c.in_report.contains(&r.name.as_str()) {
+            refs.push(FigureRef {
+                file: format!("{prefix}{}.png", r.name),
+                caption: format!("{} — configuration `{}`.", f.title, c.name),
+                png: r.png,
+            });
+        }
+    }
+    Ok(Outcome {
+        name: c.name.to_string(),
+        trap_mode: trap,
+        description: c.description.to_string(),
+        presets: c.presets.iter().map(|p| p.to_string()).collect(),
+        summary,
+        claims,
+        metrics,
+        figures: refs,
+    })
+}
+
+/// Runs the reproduction into `root`; returns the outcomes' (name, claims) for printing.
+fn reproduce(args: &ReproduceArgs) -> anyhow::Result<Vec<(String, Vec<Claim>)>> {
+    let root = &args.out;
+    std::fs::create_dir_all(root).with_context(|| format!("cannot create {}", root.display()))?;
+    let configs: Vec<&Config> = if args.primary_only {
+        CONFIGS.iter().take(1).collect()
+    } else {
+        CONFIGS.iter().collect()
+    };
+    // Configurations are independent: run them on the available cores, keeping their order.
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .clamp(1, configs.len().max(1));
+    let mut slots: Vec<Option<anyhow::Result<Outcome>>> =
+        (0..configs.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let per = configs.len().div_ceil(threads);
+        for (chunk, (out, cs)) in slots.chunks_mut(per).zip(configs.chunks(per)).enumerate() {
+            scope.spawn(move || {
+                for (j, (slot, c)) in out.iter_mut().zip(cs).enumerate() {
+                    if !args.quiet {
+                        eprintln!("running {} …", c.name);
+                    }
+                    let primary = chunk == 0 && j == 0;
+                    *slot = Some(run_config(c, root, args.record_every, primary));
+                }
+            });
+        }
+    });
+    let mut outcomes = Vec::new();
+    for slot in slots {
+        outcomes.push(slot.unwrap_or_else(|| Err(anyhow::anyhow!("a configuration did not run")))?);
+    }
+    let runs: Vec<table2::Run<'_>> = outcomes
+        .iter()
+        .map(|o| table2::Run {
+            name: &o.name,
+            description: &o.description,
+            summary: &o.summary,
+        })
+        .collect();
+    let t2_md = table2::markdown(&runs[0], &runs);
+    write(&root.join("table2.md"), t2_md.as_bytes())?;
+    write(&root.join("table2.csv"), table2::csv(&runs).as_bytes())?;
+    let claims_json: Vec<ClaimsFile<'_>> = outcomes
+        .iter()
+        .map(|o| ClaimsFile {
+            configuration: &o.name,
+            claims: &o.claims,
+            series_metrics: &o.metrics,
+        })
+        .collect();
+    write(
+        &root.join("claims.json"),
+        (serde_json::to_string_pretty(&claims_json)? + "\n").as_bytes(),
+    )?;
+    let (yaw, thrust) = calibrated_triggers();
+    let mut command = format!("echelon reproduce --out {}", root.display());
+    if args.primary_only {
+        command.push_str(" --primary-only");
+    }
+    let input = ReportInput {
+        command,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        configs: outcomes
+            .iter()
+            .map(|o| ConfigReport {
+                name: o.name.clone(),
+                description: o.description.clone(),
+                presets: o.presets.clone(),
+                summary: &o.summary,
+                trap_mode: o.trap_mode,
+                claims: o.claims.clone(),
+                figures: o.figures.clone(),
+            })
+            .collect(),
+        calibration: CalibrationNote {
+            yaw: [yaw.gamma, yaw.phi, yaw.robust_gain, yaw.robust_xi],
+            thrust: [
+                thrust.gamma,
+                thrust.phi,
+                thrust.robust_gain,
+                thrust.robust_xi,
+            ],
+        },
+        table2_md: t2_md,
+    };
+    let blocks = report::build(&input);
+    write(
+        &root.join("report.md"),
+        report::to_markdown(&blocks).as_bytes(),
+    )?;
+    write(
+        &root.join("report.html"),
+        report::to_html(
+            &blocks,
+            "Echelon — reproduction of Ma, Gong & Wang (Drones 2024)",
+        )
+        .as_bytes(),
+    )?;
+    Ok(outcomes.into_iter().map(|o| (o.name, o.claims)).collect())
+}
+
+/// The `reproduce` subcommand; returns the exit status.
+pub fn run(args: &ReproduceArgs) -> u8 {
+    if let Some(c) = CONFIGS.iter().find_map(|c| scenario_of(c).err()) {
+        eprintln!("error: {c}");
+        return EXIT_BAD_SCENARIO;
+    }
+    match reproduce(args) {
+        Ok(results) => {
+            if !args.quiet {
+                if let Some((name, claims)) = results.first() {
+                    println!("configuration `{name}`:");
+                    for c in claims {
+                        println!("  {:<15} {}", c.verdict.label(), c.statement);
+                    }
+                }
+                println!("report: {}", args.out.join("report.html").display());
+            }
+            EXIT_OK
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            EXIT_IO
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_configuration_is_valid_and_names_are_unique() {
+        let mut names = std::collections::HashSet::new();
+        for c in CONFIGS {
+            assert!(names.insert(c.name), "duplicate {}", c.name);
+            let s = scenario_of(c).unwrap();
+            let (yaw, _) = calibrated_triggers();
+            if c.presets.contains(&"calibrated_triggers") {
+                assert_eq!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
+            } else {
+                assert_ne!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
+            }
+        }
+        assert_eq!(CONFIGS[0].name, "paper");
+    }
+}
