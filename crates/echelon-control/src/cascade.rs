@@ -83,7 +83,13 @@ impl CommandChain {
         input: &ControlInput,
         yaw_rate_law: impl FnOnce(&HeadingReference) -> f64,
     ) -> References {
-        let g = guidance::compute(guidance_params, input.t, &input.pose, &input.target);
+        let g = guidance::compute_with(
+            guidance_params,
+            input.t,
+            &input.pose,
+            &input.target,
+            &input.hints,
+        );
         let psi_d = if self.started {
             unwrap_near(g.psi_d, self.last_psi_d)
         } else {
@@ -147,6 +153,7 @@ mod tests {
                 course_rate: 0.0,
                 speed: 10.0,
             },
+            hints: Default::default(),
         }
     }
 

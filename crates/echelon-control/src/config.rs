@@ -39,7 +39,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::new(
             field,
-            format!("must be a finite number > 0 (got {value})"),
+            format!("must be a finite number > 0 (got {})", show(value)),
         ))
     }
 }
@@ -51,7 +51,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<(), ConfigError> 
     } else {
         Err(ConfigError::new(
             field,
-            format!("must be a finite number >= 0 (got {value})"),
+            format!("must be a finite number >= 0 (got {})", show(value)),
         ))
     }
 }
@@ -63,7 +63,36 @@ pub fn require_finite(field: &str, value: f64) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::new(
             field,
-            format!("must be a finite number (got {value})"),
+            format!("must be a finite number (got {})", show(value)),
         ))
+    }
+}
+
+/// A number for an error message: shortest round-trip form, in exponent notation when it
+/// would otherwise run to many digits (1e308 rather than 309 of them).
+pub fn show(value: f64) -> String {
+    let a = value.abs();
+    if a.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+        format!("{value:e}")
+    } else {
+        format!("{value}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short_and_exact() {
+        assert_eq!(show(0.01), "0.01");
+        assert_eq!(show(-40.0), "-40");
+        assert_eq!(show(1e308), "1e308");
+        assert_eq!(show(-1.5e-320), "-1.5e-320");
+        assert_eq!(show(f64::NAN), "NaN");
+        assert_eq!(show(f64::NEG_INFINITY), "-inf");
+        assert_eq!(show(0.0), "0");
+        let e = require_positive("h", -1e300).unwrap_err();
+        assert_eq!(e.reason, "must be a finite number > 0 (got -1e300)");
     }
 }

@@ -1,7 +1,7 @@
 //! The interface every formation controller implements (proposed, time-triggered, baselines),
 //! so that the engine, the comparison harness and plant adapters treat them alike.
 
-use crate::guidance::{GuidanceOutput, PlanarPose, TargetPoint};
+use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
 
 /// What a controller receives at one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -14,6 +14,9 @@ pub struct ControlInput {
     pub yaw_rate: f64,
     /// The follower's desired point and its motion (§7.1).
     pub target: TargetPoint,
+    /// Values the caller already computed for this step (none by default); they change no
+    /// result, only the work.
+    pub hints: StepHints,
 }
 
 /// Diagnostics of one inner loop (yaw rate → τ_d, or speed → T_d).

@@ -1,7 +1,7 @@
 //! Predefined-performance guidance (§7): path-frame errors, the barrier helper Φ, the desired
 //! heading ψ_d and the desired speed u_d, with the implementation guards of §7.7.
 
-use crate::bound::PerformanceBound;
+use crate::bound::{BoundValue, PerformanceBound};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
@@ -193,6 +193,33 @@ pub fn path_frame_errors(
     (cos_c * dx + sin_c * dy, -sin_c * dx + cos_c * dy)
 }
 
+/// Values of one step that the caller may already have: computed once for a whole swarm
+/// (the bounds, the course of a shared reference) or left over from another agent's step.
+/// Each given value must be exactly what its field says; then the guidance gives bit-for-bit
+/// the same result as without it, only faster.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepHints {
+    /// `target.course.sin_cos()`.
+    pub course_sin_cos: Option<(f64, f64)>,
+    /// `(params.bound_x.at(t), params.bound_y.at(t))` for the controller's own guidance
+    /// parameters at the step's time.
+    pub bounds: Option<(BoundValue, BoundValue)>,
+}
+
+impl StepHints {
+    /// The bounds `(b_x(t), b_y(t))` of `params`, as [`compute`] evaluates them.
+    pub fn bounds_of(params: &GuidanceParams, t: f64) -> (BoundValue, BoundValue) {
+        let bx = params.bound_x.at(t);
+        // The paper uses one bound for both axes: evaluate it once then.
+        let by = if params.bound_y == params.bound_x {
+            bx
+        } else {
+            params.bound_y.at(t)
+        };
+        (bx, by)
+    }
+}
+
 /// Computes the errors, bounds and the desired heading and speed at time `t` (§7.5, §7.7).
 pub fn compute(
     params: &GuidanceParams,
@@ -200,14 +227,25 @@ pub fn compute(
     pose: &PlanarPose,
     target: &TargetPoint,
 ) -> GuidanceOutput {
-    let (sin_c, cos_c) = target.course.sin_cos();
+    compute_with(params, t, pose, target, &StepHints::default())
+}
+
+/// [`compute`] using the values of `hints` instead of evaluating them again.
+pub fn compute_with(
+    params: &GuidanceParams,
+    t: f64,
+    pose: &PlanarPose,
+    target: &TargetPoint,
+    hints: &StepHints,
+) -> GuidanceOutput {
+    let (sin_c, cos_c) = match hints.course_sin_cos {
+        Some(sc) => sc,
+        None => target.course.sin_cos(),
+    };
     let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
-    let bx = params.bound_x.at(t);
-    // The paper uses one bound for both axes: evaluate it once then.
-    let by = if params.bound_y == params.bound_x {
-        bx
-    } else {
-        params.bound_y.at(t)
+    let (bx, by) = match hints.bounds {
+        Some(b) => b,
+        None => StepHints::bounds_of(params, t),
     };
     let phi_x = barrier_phi(e_x, bx.b, bx.b_dot, params.k_v, params.mode);
     let phi_y = barrier_phi(e_y, by.b, by.b_dot, params.k_y, params.mode);
@@ -428,6 +466,43 @@ mod tests {
             "{ey_dot} vs {}",
             out.phi_y
         );
+    }
+
+    #[test]
+    fn hints_change_no_bit() {
+        for (mode, separate_y) in [(GuidanceMode::Paper, false), (GuidanceMode::Robust, true)] {
+            let mut params = GuidanceParams {
+                mode,
+                ..Default::default()
+            };
+            if separate_y {
+                params.bound_y.decay = 0.3;
+            }
+            for k in 0..200 {
+                let t = k as f64 * 0.37;
+                let target = TargetPoint {
+                    x: 3.0 * t,
+                    y: -1.0,
+                    course: 0.1 * k as f64 - 4.0,
+                    course_rate: 0.02,
+                    speed: 20.0,
+                };
+                let pose = PlanarPose {
+                    x: 3.0 * t + (k as f64 * 0.7).sin() * 30.0,
+                    y: (k as f64 * 1.3).cos() * 25.0,
+                    psi: 0.05 * k as f64,
+                    u: 18.0,
+                };
+                let hints = StepHints {
+                    course_sin_cos: Some(target.course.sin_cos()),
+                    bounds: Some(StepHints::bounds_of(&params, t)),
+                };
+                assert_eq!(
+                    compute_with(&params, t, &pose, &target, &hints),
+                    compute(&params, t, &pose, &target)
+                );
+            }
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod config;
 pub mod controller;
 pub mod filter;
 pub mod guidance;
+pub mod hint;
 pub mod math;
 pub mod proposed;
 pub mod rbf;

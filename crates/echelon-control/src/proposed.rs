@@ -7,8 +7,9 @@ use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::filter::FilterParams;
 use crate::guidance::GuidanceParams;
-use crate::rbf::{RbfGains, RbfLayout, RbfNetwork};
+use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// How the paper's printed gain names map onto the design gains (A8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -254,6 +255,15 @@ impl ProposedParams {
         require_positive("heading.k1", self.heading.k1)?;
         require_positive("heading.k2", self.heading.k2)?;
         require_positive("heading.k3", self.heading.k3)?;
+        if h * self.heading.k2 >= 1.0 {
+            return Err(ConfigError::new(
+                "heading.k2",
+                format!(
+                    "h·k2 must be < 1 for the Euler update of d̂_ψ (h = {h}, k2 = {})",
+                    self.heading.k2
+                ),
+            ));
+        }
         self.yaw_gains()
             .validate(h)
             .map_err(|e| e.within("yaw_rate"))?;
@@ -283,11 +293,11 @@ struct InnerLoop {
 }
 
 impl InnerLoop {
-    fn new(gains: ResolvedLoopGains, layout: RbfLayout) -> Self {
+    fn new(gains: ResolvedLoopGains, basis: Arc<RbfBasis>) -> Self {
         Self {
             gains,
             estimate: SigmaModEstimator::default(),
-            network: RbfNetwork::new(layout),
+            network: RbfNetwork::with_basis(basis),
         }
     }
 
@@ -340,9 +350,12 @@ impl InnerLoop {
 }
 
 /// The proposed controller of one follower.
+///
+/// A clone has its own state (filters, estimates, weights) but shares the parameters and the
+/// RBF basis with the original, so cloning one controller per agent keeps one copy of them.
 #[derive(Debug, Clone)]
 pub struct ProposedController {
-    params: ProposedParams,
+    params: Arc<ProposedParams>,
     chain: CommandChain,
     heading_estimate: SigmaModEstimator,
     yaw: InnerLoop,
@@ -353,13 +366,23 @@ impl ProposedController {
     /// A controller at rest; filters start on the first step's references (A11).
     /// `params` must have passed `validate`.
     pub fn new(params: &ProposedParams) -> Self {
+        // Both networks have the same layout: one basis serves them.
+        let basis = Arc::new(RbfBasis::new(params.network));
         Self {
-            params: *params,
+            params: Arc::new(*params),
             chain: CommandChain::default(),
             heading_estimate: SigmaModEstimator::default(),
-            yaw: InnerLoop::new(params.yaw_gains(), params.network),
-            speed: InnerLoop::new(params.speed_gains(), params.network),
+            yaw: InnerLoop::new(params.yaw_gains(), Arc::clone(&basis)),
+            speed: InnerLoop::new(params.speed_gains(), basis),
         }
+    }
+
+    /// A hint that [`FormationController::step`] is about to run: asks the processor to bring
+    /// the networks' working weights into cache (see [`RbfNetwork::prefetch`]). Changes nothing.
+    #[inline]
+    pub fn prefetch(&self) {
+        self.yaw.network.prefetch();
+        self.speed.network.prefetch();
     }
 
     /// The parameters this controller runs with.
@@ -438,5 +461,22 @@ impl FormationController for ProposedController {
 
     fn label(&self) -> &'static str {
         "proposed"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heading_leakage_must_keep_the_euler_update_contractive() {
+        let mut p = ProposedParams::default();
+        assert!(p.validate(0.01).is_ok());
+        // d̂ ← (1 − h·k2)·d̂ + h·k1·e: h·k2 ≥ 1 flips or freezes the estimate each step.
+        p.heading.k2 = 100.0;
+        assert_eq!(p.validate(0.01).unwrap_err().field, "heading.k2");
+        assert!(p.validate(0.009).is_ok());
+        p.heading.k2 = 0.0;
+        assert_eq!(p.validate(0.01).unwrap_err().field, "heading.k2");
     }
 }

@@ -9,6 +9,7 @@
 
 use crate::config::{require_finite, require_positive, ConfigError};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Gaussians below this value are treated as zero (they change the output by < 1e-17·|Â|).
 pub const ACTIVATION_FLOOR: f64 = 1e-17;
@@ -39,7 +40,8 @@ impl Default for RbfLayout {
 }
 
 impl RbfLayout {
-    /// Checks n ≥ 2 (n = 1 allowed with equal ends), an ordered finite range and σ > 0.
+    /// Checks 1 ≤ n ≤ 10⁶, an ordered range of finite length (equal ends allowed for n = 1) and
+    /// σ > 0 with 1/(2σ²) finite.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.nodes == 0 || self.nodes > 1_000_000 {
             return Err(ConfigError::new(
@@ -50,6 +52,24 @@ impl RbfLayout {
         require_finite("center_min", self.center_min)?;
         require_finite("center_max", self.center_max)?;
         require_positive("width", self.width)?;
+        if !(1.0 / (2.0 * self.width * self.width)).is_finite() {
+            return Err(ConfigError::new(
+                "width",
+                format!(
+                    "is too small: 1/(2σ²) overflows (got {}); σ must exceed about 1e-154",
+                    self.width
+                ),
+            ));
+        }
+        if !(self.center_max - self.center_min).is_finite() {
+            return Err(ConfigError::new(
+                "center_max",
+                format!(
+                    "the range center_max − center_min must be a finite number (got {} − {})",
+                    self.center_max, self.center_min
+                ),
+            ));
+        }
         if self.nodes > 1 && self.center_max <= self.center_min {
             return Err(ConfigError::new(
                 "center_max",
@@ -187,6 +207,32 @@ impl RbfBasis {
         })
     }
 
+    /// The nearest centre to x and how far the window reaches on each side of it, or None when
+    /// x is out of reach of every centre or NaN (as [`RbfBasis::window`]).
+    #[inline]
+    fn centre(&self, x: f64) -> Option<Centre> {
+        let n = self.layout.nodes;
+        let nearest = if self.spacing > 0.0 {
+            let position = ((x - self.layout.center_min) / self.spacing).clamp(0.0, (n - 1) as f64);
+            // Non-negative, so truncation of position + ½ rounds to nearest (NaN gives 0 and is
+            // rejected below); no call to the C library's `round`.
+            (position + 0.5) as usize
+        } else {
+            0
+        };
+        let d = x - (self.layout.center_min + self.spacing * nearest as f64);
+        if d.is_nan() || d.abs() > self.reach {
+            return None;
+        }
+        Some(Centre {
+            nearest,
+            g0: (-d * d * self.inv_two_var).exp(),
+            ratio: (2.0 * d * self.spacing * self.inv_two_var).exp(),
+            below: nearest.min(self.half_window),
+            above: (n - 1 - nearest).min(self.half_window),
+        })
+    }
+
     /// Calls `visit(j, S_j(x))` for every node of the window of x, in index order.
     pub fn for_each_active(&self, x: f64, mut visit: impl FnMut(usize, f64)) {
         if let Some(w) = self.window(x) {
@@ -199,22 +245,119 @@ impl RbfBasis {
     }
 }
 
+/// The nearest centre c_k of an input, S_k(x) = g0, q = exp((x − c_k)Δ/σ²), and the number of
+/// window nodes below and above k.
+#[derive(Debug, Clone, Copy)]
+struct Centre {
+    nearest: usize,
+    g0: f64,
+    ratio: f64,
+    below: usize,
+    above: usize,
+}
+
+/// One node of the weight update: returns Â_j·S_j with the old weight and adds push·S_j.
+#[inline(always)]
+fn visit(weight: &mut f64, s: f64, push: f64) -> f64 {
+    let old = *weight;
+    *weight = old + push * s;
+    old * s
+}
+
+/// Sums w_j·S_j over the window around centre `c` and adds push·S_j to each w_j, walking
+/// outwards from the centre on both sides at once: S_{k±m} = g0·q^{±m}·exp(−m²Δ²/(2σ²)), two
+/// independent product chains (no power with a negative exponent, half the dependency length).
+/// `tail` holds exp(−m²Δ²/(2σ²)) for m = 0..=half_window.
+#[inline]
+fn update_window(stored: &mut [f64], c: Centre, tail: &[f64], push: f64) -> f64 {
+    let k = c.nearest;
+    let (lower, upper) = stored.split_at_mut(k);
+    let Some((centre, upper)) = upper.split_first_mut() else {
+        return 0.0;
+    };
+    let up = &mut upper[..c.above];
+    let down = &mut lower[k - c.below..];
+    let offsets = &tail[1..];
+    let inv = 1.0 / c.ratio;
+    if !(c.ratio > 0.0 && c.ratio.is_finite() && inv.is_finite()) {
+        // q over- or underflows only when |x − c_k|·Δ/σ² > 709 with |x − c_k| ≤ Δ/2, i.e. when
+        // the neighbouring Gaussians are below e^(−177), far under ACTIVATION_FLOOR: the centre
+        // node is the whole window.
+        return visit(centre, c.g0 * tail[0], push);
+    }
+    let mut acc_up = visit(centre, c.g0 * tail[0], push);
+    let mut acc_down = 0.0;
+    let mut p_up = c.g0 * c.ratio;
+    let mut p_down = c.g0 * inv;
+    let both = c.above.min(c.below);
+    let (up_both, up_rest) = up.split_at_mut(both);
+    let split = down.len() - both;
+    let (down_rest, down_both) = down.split_at_mut(split);
+    for ((wu, wd), &o) in up_both
+        .iter_mut()
+        .zip(down_both.iter_mut().rev())
+        .zip(&offsets[..both])
+    {
+        acc_up += visit(wu, p_up * o, push);
+        acc_down += visit(wd, p_down * o, push);
+        p_up *= c.ratio;
+        p_down *= inv;
+    }
+    for (wu, &o) in up_rest.iter_mut().zip(&offsets[both..]) {
+        acc_up += visit(wu, p_up * o, push);
+        p_up *= c.ratio;
+    }
+    for (wd, &o) in down_rest.iter_mut().rev().zip(&offsets[both..]) {
+        acc_down += visit(wd, p_down * o, push);
+        p_down *= inv;
+    }
+    acc_up + acc_down
+}
+
 /// The adaptive network. Weights are stored as Â_j = scale · w_j so that the leakage, which
 /// shrinks every weight by (1 − h k₂) each step, is one multiplication of `scale`.
+///
+/// The basis is immutable and shared (`Arc`): a clone of a network, or networks built with
+/// [`RbfNetwork::with_basis`], use one copy of it, so a swarm of controllers keeps a single hot
+/// copy in cache and each network carries only its weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfNetwork {
-    basis: RbfBasis,
+    basis: Arc<RbfBasis>,
     stored: Vec<f64>,
     scale: f64,
+    /// First node of the latest window (where the next step will most likely look).
+    last_lo: usize,
 }
 
 impl RbfNetwork {
     /// A network with all weights zero (§15.4). The layout must have passed `validate`.
     pub fn new(layout: RbfLayout) -> Self {
+        Self::with_basis(Arc::new(RbfBasis::new(layout)))
+    }
+
+    /// A network with all weights zero on a shared basis.
+    pub fn with_basis(basis: Arc<RbfBasis>) -> Self {
+        let nodes = basis.layout.nodes;
         Self {
-            basis: RbfBasis::new(layout),
-            stored: vec![0.0; layout.nodes],
+            basis,
+            stored: vec![0.0; nodes],
             scale: 1.0,
+            last_lo: 0,
+        }
+    }
+
+    /// The shared basis (to build more networks on it).
+    pub fn shared_basis(&self) -> &Arc<RbfBasis> {
+        &self.basis
+    }
+
+    /// A hint that [`RbfNetwork::step`] is about to run: asks the processor to bring the weights
+    /// of the latest window into cache. Changes nothing; a no-op off x86-64.
+    #[inline]
+    pub fn prefetch(&self) {
+        let end = (self.last_lo + self.basis.offsets.len()).min(self.stored.len());
+        if let Some(window) = self.stored.get(self.last_lo..end) {
+            crate::hint::prefetch(window);
         }
     }
 
@@ -254,17 +397,14 @@ impl RbfNetwork {
         let old_scale = self.scale;
         let new_scale = old_scale * (1.0 - h * gains.leak);
         let push = h * gains.learn * error / new_scale;
-        let mut acc = 0.0;
-        if let Some(w) = self.basis.window(x) {
-            let weights = &mut self.stored[w.lo..w.lo + w.offsets.len()];
-            let mut power = w.start;
-            for (weight, &c) in weights.iter_mut().zip(w.offsets) {
-                let s = power * c;
-                acc += *weight * s;
-                *weight += push * s;
-                power *= w.ratio;
+        let basis = &*self.basis;
+        let acc = match basis.centre(x) {
+            Some(c) => {
+                self.last_lo = c.nearest - c.below;
+                update_window(&mut self.stored, c, &basis.offsets[basis.half_window..], push)
             }
-        }
+            None => 0.0,
+        };
         self.scale = new_scale;
         if self.scale < RENORMALISE_BELOW {
             for w in &mut self.stored {
@@ -363,6 +503,29 @@ mod tests {
     }
 
     #[test]
+    fn narrow_gaussians_on_a_wide_grid_stay_finite_and_match_dense() {
+        // σ = 0.001 with Δ = 1: q = exp((x − c)Δ/σ²) overflows for most inputs.
+        let layout = RbfLayout {
+            nodes: 11,
+            center_min: -5.0,
+            center_max: 5.0,
+            width: 0.001,
+        };
+        let gains = RbfGains {
+            learn: 2.0,
+            leak: 0.1,
+        };
+        let mut sparse = RbfNetwork::new(layout);
+        let mut dense = DenseNetwork::new(&layout);
+        for k in 0..2000 {
+            let x = -5.2 + k as f64 * 0.0052;
+            let a = sparse.step(&gains, x, 1.0, 0.01);
+            let b = dense.step(&gains, x, 1.0, 0.01);
+            assert!(a.is_finite() && (a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{x}: {a} vs {b}");
+        }
+    }
+
+    #[test]
     fn recurrence_matches_direct_gaussians() {
         let basis = RbfBasis::new(RbfLayout::default());
         for k in -400..=400 {
@@ -435,5 +598,36 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(bad.validate().unwrap_err().field, "nodes");
+    }
+
+    #[test]
+    fn layouts_whose_arithmetic_overflows_are_refused() {
+        // σ so small that 1/(2σ²) is infinite would make every activation NaN.
+        let tiny = RbfLayout {
+            width: 1e-160,
+            ..Default::default()
+        };
+        assert_eq!(tiny.validate().unwrap_err().field, "width");
+        let small = RbfLayout {
+            width: 1e-150,
+            ..Default::default()
+        };
+        assert!(small.validate().is_ok());
+        let basis = RbfBasis::new(small);
+        assert!(basis.offsets.iter().all(|o| o.is_finite()));
+        // Finite ends whose difference overflows would give infinite spacing and NaN centres.
+        let wide = RbfLayout {
+            center_min: -1e308,
+            center_max: 1e308,
+            ..Default::default()
+        };
+        assert_eq!(wide.validate().unwrap_err().field, "center_max");
+        let ok = RbfLayout {
+            center_min: -1e307,
+            center_max: 1e307,
+            ..Default::default()
+        };
+        assert!(ok.validate().is_ok());
+        assert!(ok.center(ok.nodes - 1).is_finite() && ok.center(0).is_finite());
     }
 }

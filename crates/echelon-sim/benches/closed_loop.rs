@@ -2,16 +2,122 @@
 //! the same run so figures can be quoted as ratios.
 //!
 //! `cargo bench -p echelon-sim --bench closed_loop`
+//!
+//! The `swarm` group flies generated formations of N = 4 … 10 000 followers on short horizons,
+//! serial and on rayon's pool, with the online metrics observing (as `echelon run` does, minus
+//! the files); criterion reports agent-steps per second. `record_csv` measures the CSV
+//! formatting of a 1 000-agent swarm, serial and parallel.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, TargetPoint};
 use echelon_control::proposed::ProposedController;
 use echelon_control::rbf::{RbfGains, RbfLayout, RbfNetwork};
-use echelon_sim::engine::{Observer, Simulation};
+use echelon_sim::engine::{AgentFrame, Frame, Observer, Parallelism, Simulation};
+use echelon_sim::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_sim::metrics::MetricsObserver;
 use echelon_sim::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
-use echelon_sim::scenario::{ControllerSpec, Scenario};
+use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::scenario::{ControllerSpec, FormationSpec, Scenario};
+
+/// The paper's scenario with `count` followers in a V (star graph) over `steps` steps.
+fn swarm_scenario(count: usize, steps: u64) -> Scenario {
+    let mut s = Scenario::paper();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        pattern: FormationPattern::V,
+        graph: GraphPattern::Star,
+        count,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = steps as f64 * s.time.h;
+    s.validate().expect("valid swarm scenario");
+    s
+}
+
+fn swarm(c: &mut Criterion) {
+    let mut g = c.benchmark_group("swarm");
+    g.sample_size(10);
+    for count in [4usize, 100, 1_000, 10_000] {
+        // About 200 000 agent-steps per iteration (at least 20 steps).
+        let steps = (200_000 / count as u64).max(20);
+        let scenario = swarm_scenario(count, steps);
+        g.throughput(Throughput::Elements(steps * count as u64));
+        for (name, mode) in [
+            ("serial", Parallelism::Serial),
+            ("parallel", Parallelism::Parallel),
+        ] {
+            g.bench_function(format!("{name}/{count}"), |b| {
+                b.iter_batched(
+                    || {
+                        let sim = Simulation::new(&scenario).unwrap().with_parallelism(mode);
+                        (sim, MetricsObserver::new(&scenario))
+                    },
+                    |(mut sim, mut metrics)| {
+                        let mut obs: [&mut dyn Observer; 1] = [&mut metrics];
+                        black_box(sim.run(&mut obs))
+                    },
+                    BatchSize::LargeInput,
+                )
+            });
+        }
+    }
+    g.finish();
+}
+
+/// Keeps the agents of the last frame seen.
+#[derive(Default)]
+struct LastFrame(Vec<AgentFrame>);
+
+impl Observer for LastFrame {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        self.0.clear();
+        self.0.extend_from_slice(frame.agents);
+    }
+}
+
+/// CSV formatting alone: one captured frame of a 1 000-agent swarm written 20 times to a sink.
+fn record_csv(c: &mut Criterion) {
+    let count = 1_000;
+    let scenario = swarm_scenario(count, 20);
+    let mut last = LastFrame::default();
+    Simulation::new(&scenario).unwrap().run(&mut [&mut last]);
+    let reference = scenario.leader.trajectory.at(0.2);
+    let repeats = 20u64;
+    let mut g = c.benchmark_group("record_csv");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(repeats * count as u64));
+    for (name, threads) in [("serial", 1), ("parallel", 0)] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        g.bench_function(format!("{name}/{count}"), |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    let mut csv = CsvRecorder::new(
+                        std::io::sink(),
+                        RecordFilter {
+                            every: 1,
+                            agents: vec![],
+                        },
+                    );
+                    for step in 0..repeats {
+                        csv.observe(&Frame {
+                            step,
+                            t: step as f64 * 0.01,
+                            h: 0.01,
+                            is_final: false,
+                            reference,
+                            agents: &last.0,
+                        });
+                    }
+                    black_box(csv.rows())
+                })
+            })
+        });
+    }
+    g.finish();
+}
 
 fn paper_run(c: &mut Criterion) {
     let scenario = Scenario::paper();
@@ -46,10 +152,19 @@ fn parts(c: &mut Criterion) {
     g.throughput(Throughput::Elements(1000));
     // Baseline: the plant alone, 1000 RK4 steps.
     g.bench_function("rk4_plant_x1000", |b| {
-        let input = PlantInput { thrust: 0.3, torque: 0.01 };
+        let input = PlantInput {
+            thrust: 0.3,
+            torque: 0.01,
+        };
         let d = [ChannelDisturbance::default(); 3];
         b.iter(|| {
-            let mut s = PointMassState { x: 0.0, y: 0.0, psi: 0.3, u: 20.0, r: 0.01 };
+            let mut s = PointMassState {
+                x: 0.0,
+                y: 0.0,
+                psi: 0.3,
+                u: 20.0,
+                r: 0.01,
+            };
             for _ in 0..1000 {
                 s = rk4_step(&s, &input, &d, 0.01);
             }
@@ -64,9 +179,21 @@ fn parts(c: &mut Criterion) {
                 let t = k as f64 * 0.01;
                 let input = ControlInput {
                     t,
-                    pose: PlanarPose { x: 1.0 + 0.01 * t, y: 20.0 * t - 3.0, psi: 1.4, u: 19.0 },
+                    pose: PlanarPose {
+                        x: 1.0 + 0.01 * t,
+                        y: 20.0 * t - 3.0,
+                        psi: 1.4,
+                        u: 19.0,
+                    },
                     yaw_rate: 0.01 * (t).sin(),
-                    target: TargetPoint { x: 0.0, y: 20.0 * t, course: 1.47, course_rate: 0.0, speed: 20.1 },
+                    target: TargetPoint {
+                        x: 0.0,
+                        y: 20.0 * t,
+                        course: 1.47,
+                        course_rate: 0.0,
+                        speed: 20.1,
+                    },
+                    hints: Default::default(),
                 };
                 acc += ctl.step(&input, 0.01).yaw.command;
             }
@@ -75,7 +202,10 @@ fn parts(c: &mut Criterion) {
     });
     // The RBF network sparse (as used) against the dense textbook evaluation.
     let layout = RbfLayout::default();
-    let gains = RbfGains { learn: 8.0, leak: 0.01 };
+    let gains = RbfGains {
+        learn: 8.0,
+        leak: 0.01,
+    };
     g.bench_function("rbf_sparse_x1000", |b| {
         b.iter(|| {
             let mut net = RbfNetwork::new(layout);
@@ -110,5 +240,5 @@ fn parts(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, paper_run, parts);
+criterion_group!(benches, paper_run, parts, swarm, record_csv);
 criterion_main!(benches);

@@ -82,7 +82,25 @@ impl ChannelFault {
         if !self.enabled {
             return 0.0;
         }
-        self.onset_profile(t) * ((self.effectiveness - 1.0) * held + self.bias)
+        self.deviation_with_profile(held, self.onset_profile(t))
+    }
+
+    /// Δ = p·[(l − 1)·held + bias] for an onset profile value `p` computed elsewhere (once per
+    /// step for every agent sharing this fault); bit-identical to [`ChannelFault::deviation`]
+    /// with p = `onset_profile(t)`. Ignores `enabled`.
+    pub fn deviation_with_profile(&self, held: f64, p: f64) -> f64 {
+        p * ((self.effectiveness - 1.0) * held + self.bias)
+    }
+
+    /// Applied output held + p·[(l − 1)·held + bias] for a precomputed profile `p`; `held` when
+    /// disabled. Bit-identical to [`ChannelFault::apply`] with p = `onset_profile(t)`.
+    pub fn apply_with_profile(&self, held: f64, p: f64) -> f64 {
+        let deviation = if self.enabled {
+            self.deviation_with_profile(held, p)
+        } else {
+            0.0
+        };
+        held + deviation
     }
 
     /// Applied actuator output held + p·[(l − 1)·held + bias] (§12.1); `held` when disabled.

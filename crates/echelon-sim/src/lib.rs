@@ -1,9 +1,11 @@
 //! The simulated world of Echelon.
 pub use echelon_control::config::ConfigError;
 pub mod comparison;
+pub mod diagnostics;
 pub mod disturbance;
 pub mod engine;
 pub mod fault;
+pub mod formation;
 pub mod graph;
 pub mod metrics;
 pub mod paper;

@@ -10,7 +10,7 @@
 //! - IAE = Σ|e(t_k)|·h and ISE = Σe(t_k)²·h, rectangle rule over the N steps that drive the
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
-use crate::engine::{Divergence, Frame, Observer, RunStatus};
+use crate::engine::{AgentFrame, Divergence, Frame, Observer, RunStatus};
 use crate::scenario::{MetricsParams, Scenario};
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
@@ -94,13 +94,18 @@ pub struct FinalErrors {
 }
 
 /// Observer that accumulates every metric of the followers as the run goes.
+///
+/// Its memory is fixed by the number of followers (one accumulator each), whatever the
+/// horizon. With the `parallel` feature large swarms are updated on rayon's pool; each
+/// accumulator reads only its own follower, so the result does not depend on the threads.
 #[derive(Debug, Clone)]
 pub struct MetricsObserver {
     params: MetricsParams,
     tail_start: f64,
     iae_from: f64,
     followers: Vec<FollowerAccumulator>,
-    slot_of_frame: Vec<Option<usize>>,
+    /// Frame position of each follower's agent.
+    frame_index: Vec<usize>,
     h: f64,
     last_step: u64,
 }
@@ -113,21 +118,83 @@ impl MetricsObserver {
             tail_start: scenario.time.horizon - scenario.metrics.tail_window,
             iae_from: scenario.metrics.iae_from,
             followers: Vec::new(),
-            slot_of_frame: Vec::new(),
+            frame_index: Vec::new(),
             h: scenario.time.h,
             last_step: 0,
         }
     }
 }
 
+/// What every follower's update needs from the frame.
+#[derive(Clone, Copy)]
+struct StepInfo {
+    params: MetricsParams,
+    k: u64,
+    t: f64,
+    h: f64,
+    is_final: bool,
+    iae_from: f64,
+    tail_start: f64,
+}
+
+impl FollowerAccumulator {
+    fn update(&mut self, s: &StepInfo, a: &AgentFrame) {
+        let (p, k, t) = (&s.params, s.k, s.t);
+        let m = self;
+        let g = &a.control.guidance;
+        let out_x = m.bound_x.update(t, g.e_x, g.b_x);
+        let out_y = m.bound_y.update(t, g.e_y, g.b_y);
+        if out_x || out_y {
+            m.violation_steps += 1;
+            m.first_violation.get_or_insert(t);
+        }
+        let speed_error = a.state.u - a.target.speed;
+        let heading_error = wrap_angle(a.state.psi - a.target.course);
+        m.settle[0].update(k, g.e_x.abs() > p.position_tolerance);
+        m.settle[1].update(k, g.e_y.abs() > p.position_tolerance);
+        m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
+        m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
+        if !s.is_final {
+            let (th, tq) = (a.applied.thrust, a.applied.torque);
+            m.thrust_effort += th * th * s.h;
+            m.torque_effort += tq * tq * s.h;
+            m.peak_thrust = m.peak_thrust.max(th.abs());
+            m.peak_torque = m.peak_torque.max(tq.abs());
+            let i = &mut m.integrals;
+            i.iae_x += g.e_x.abs() * s.h;
+            i.iae_y += g.e_y.abs() * s.h;
+            i.ise_x += g.e_x * g.e_x * s.h;
+            i.ise_y += g.e_y * g.e_y * s.h;
+            if t >= s.iae_from - 1e-9 * s.h {
+                i.iae_x_after += g.e_x.abs() * s.h;
+                i.iae_y_after += g.e_y.abs() * s.h;
+            }
+        }
+        if t >= s.tail_start - 1e-9 * s.h {
+            m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
+            m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
+        }
+        m.last = FinalErrors {
+            t,
+            e_x: g.e_x,
+            e_y: g.e_y,
+            speed_error,
+            heading_error,
+        };
+        m.last_step = k;
+    }
+}
+
+/// Followers updated per parallel task.
+#[cfg(feature = "parallel")]
+const FOLLOWERS_PER_TASK: usize = 256;
+
 impl Observer for MetricsObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
-        if self.slot_of_frame.is_empty() {
-            for a in frame.agents {
-                if a.id == 0 {
-                    self.slot_of_frame.push(None);
-                } else {
-                    self.slot_of_frame.push(Some(self.followers.len()));
+        if self.followers.is_empty() {
+            for (i, a) in frame.agents.iter().enumerate() {
+                if a.id != 0 {
+                    self.frame_index.push(i);
                     self.followers.push(FollowerAccumulator {
                         id: a.id,
                         ..Default::default()
@@ -135,54 +202,29 @@ impl Observer for MetricsObserver {
                 }
             }
         }
-        let p = self.params;
-        let k = frame.step;
-        let t = frame.t;
-        self.last_step = k;
-        for (a, slot) in frame.agents.iter().zip(&self.slot_of_frame) {
-            let Some(slot) = *slot else { continue };
-            let m = &mut self.followers[slot];
-            let g = &a.control.guidance;
-            let out_x = m.bound_x.update(t, g.e_x, g.b_x);
-            let out_y = m.bound_y.update(t, g.e_y, g.b_y);
-            if out_x || out_y {
-                m.violation_steps += 1;
-                m.first_violation.get_or_insert(t);
-            }
-            let speed_error = a.state.u - a.target.speed;
-            let heading_error = wrap_angle(a.state.psi - a.target.course);
-            m.settle[0].update(k, g.e_x.abs() > p.position_tolerance);
-            m.settle[1].update(k, g.e_y.abs() > p.position_tolerance);
-            m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
-            m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
-            if !frame.is_final {
-                let (th, tq) = (a.applied.thrust, a.applied.torque);
-                m.thrust_effort += th * th * frame.h;
-                m.torque_effort += tq * tq * frame.h;
-                m.peak_thrust = m.peak_thrust.max(th.abs());
-                m.peak_torque = m.peak_torque.max(tq.abs());
-                let i = &mut m.integrals;
-                i.iae_x += g.e_x.abs() * frame.h;
-                i.iae_y += g.e_y.abs() * frame.h;
-                i.ise_x += g.e_x * g.e_x * frame.h;
-                i.ise_y += g.e_y * g.e_y * frame.h;
-                if t >= self.iae_from - 1e-9 * frame.h {
-                    i.iae_x_after += g.e_x.abs() * frame.h;
-                    i.iae_y_after += g.e_y.abs() * frame.h;
-                }
-            }
-            if t >= self.tail_start - 1e-9 * frame.h {
-                m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
-                m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
-            }
-            m.last = FinalErrors {
-                t,
-                e_x: g.e_x,
-                e_y: g.e_y,
-                speed_error,
-                heading_error,
-            };
-            m.last_step = k;
+        self.last_step = frame.step;
+        let info = StepInfo {
+            params: self.params,
+            k: frame.step,
+            t: frame.t,
+            h: frame.h,
+            is_final: frame.is_final,
+            iae_from: self.iae_from,
+            tail_start: self.tail_start,
+        };
+        let agents = frame.agents;
+        #[cfg(feature = "parallel")]
+        if self.followers.len() > FOLLOWERS_PER_TASK && rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            self.followers
+                .par_iter_mut()
+                .zip(self.frame_index.par_iter())
+                .with_min_len(FOLLOWERS_PER_TASK)
+                .for_each(|(m, &i)| m.update(&info, &agents[i]));
+            return;
+        }
+        for (m, &i) in self.followers.iter_mut().zip(&self.frame_index) {
+            m.update(&info, &agents[i]);
         }
     }
 }
@@ -393,15 +435,13 @@ impl MetricsObserver {
         stats: &[(usize, TriggerStats, TriggerStats)],
     ) -> Summary {
         let h = self.h;
+        let by_id: std::collections::HashMap<usize, (TriggerStats, TriggerStats)> =
+            stats.iter().map(|(id, y, t)| (*id, (*y, *t))).collect();
         let agents: Vec<AgentSummary> = self
             .followers
             .iter()
             .map(|m| {
-                let (yaw, thrust) = stats
-                    .iter()
-                    .find(|(id, _, _)| *id == m.id)
-                    .map(|(_, y, t)| (*y, *t))
-                    .unwrap_or_default();
+                let (yaw, thrust) = by_id.get(&m.id).copied().unwrap_or_default();
                 let heading = ChannelEvents::from_stats(&yaw, h);
                 let velocity = ChannelEvents::from_stats(&thrust, h);
                 let n = yaw.steps.max(1) as f64;
@@ -474,9 +514,69 @@ impl MetricsObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::AgentFrame;
     use crate::reference::ReferenceState;
     use crate::scenario::TimeParams;
+
+    /// 600 followers (and a leader) updated on 1 and on 3 threads give the same summary, each
+    /// follower's accumulator fed by its own agent only.
+    #[test]
+    fn parallel_updates_match_serial_ones() {
+        let scenario = Scenario {
+            time: TimeParams {
+                h: 0.01,
+                horizon: 0.5,
+            },
+            ..Scenario::default()
+        };
+        let n = scenario.time.steps();
+        let frames: Vec<Vec<AgentFrame>> = (0..=n)
+            .map(|k| {
+                (0..=600)
+                    .map(|i| {
+                        let mut a = AgentFrame {
+                            id: i,
+                            ..AgentFrame::default()
+                        };
+                        let g = &mut a.control.guidance;
+                        g.e_x = ((i * 7 + k as usize) as f64 * 0.013).sin() * 3.0;
+                        g.e_y = i as f64 * 0.01 - k as f64 * 0.02;
+                        g.b_x = 2.5;
+                        g.b_y = 2.5;
+                        a.applied.thrust = i as f64 * 0.001;
+                        a
+                    })
+                    .collect()
+            })
+            .collect();
+        let summarise = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut obs = MetricsObserver::new(&scenario);
+                for (k, agents) in frames.iter().enumerate() {
+                    obs.observe(&Frame {
+                        step: k as u64,
+                        t: k as f64 * 0.01,
+                        h: 0.01,
+                        is_final: k as u64 == n,
+                        reference: ReferenceState::default(),
+                        agents,
+                    });
+                }
+                obs.summary(&scenario, &RunStatus::Completed, &[])
+            })
+        };
+        let one = summarise(1);
+        assert_eq!(one.agents.len(), 600, "the leader (id 0) is not a follower");
+        assert_eq!(one, summarise(3));
+        // Follower 300 starts with e_y = 3 − 0.02k ≥ b = 2.5 for k = 0..=25: its own 26 steps.
+        let f = &one.agents[299];
+        assert_eq!(f.id, 300);
+        assert_eq!(f.bound.violation_steps_y, 26);
+        assert_eq!(f.bound.first_violation_t, Some(0.0));
+    }
 
     /// Feeds N + 1 synthetic frames (e_x = 2, e_y = t − 0.5) and checks the integrals against
     /// their closed-form rectangle sums over the N driving steps.

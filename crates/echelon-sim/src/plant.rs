@@ -89,7 +89,17 @@ pub fn derivative(
     input: &PlantInput,
     d: &ChannelDisturbance,
 ) -> PointMassState {
-    let (sin_psi, cos_psi) = s.psi.sin_cos();
+    derivative_with(s, s.psi.sin_cos(), input, d)
+}
+
+/// [`derivative`] with `(sin ψ, cos ψ)` of `s` given.
+#[inline]
+fn derivative_with(
+    s: &PointMassState,
+    (sin_psi, cos_psi): (f64, f64),
+    input: &PlantInput,
+    d: &ChannelDisturbance,
+) -> PointMassState {
     PointMassState {
         x: s.u * cos_psi,
         y: s.u * sin_psi,
@@ -110,8 +120,21 @@ pub fn rk4_step(
     d: &[ChannelDisturbance; 3],
     h: f64,
 ) -> PointMassState {
+    rk4_step_with(s, s.psi.sin_cos(), input, d, h)
+}
+
+/// [`rk4_step`] with `(sin ψ, cos ψ)` of `s` given (computed once per step and shared with the
+/// guidance of the followers tracking this agent); bit-identical to [`rk4_step`] when
+/// `sin_cos_psi` is `s.psi.sin_cos()`.
+pub fn rk4_step_with(
+    s: &PointMassState,
+    sin_cos_psi: (f64, f64),
+    input: &PlantInput,
+    d: &[ChannelDisturbance; 3],
+    h: f64,
+) -> PointMassState {
     let half = 0.5 * h;
-    let k1 = derivative(s, input, &d[0]);
+    let k1 = derivative_with(s, sin_cos_psi, input, &d[0]);
     let k2 = derivative(&s.add_scaled(&k1, half), input, &d[1]);
     let k3 = derivative(&s.add_scaled(&k2, half), input, &d[1]);
     let k4 = derivative(&s.add_scaled(&k3, h), input, &d[2]);

@@ -55,10 +55,10 @@ pub struct CalibratedChannel {
 /// on the paper-faithful default scenario (docs/deviations.md, "Reproduction and calibration").
 /// γ̄ = 1.25·(γ + φ) and ξ = 0.1·(γ̄/0.15)² follow the thresholds by the calibration's rule.
 pub const CALIBRATED_YAW: CalibratedChannel = CalibratedChannel {
-    gamma: 1.07,
-    phi: 0.0536,
-    robust_gain: 1.4044999999999999,
-    robust_xi: 8.767201111111111,
+    gamma: 0.566,
+    phi: 0.0566,
+    robust_gain: 0.7782499999999998,
+    robust_xi: 2.691880277777776,
 };
 
 /// Thrust ("velocity loop") channel of `calibrated_triggers`.
@@ -136,10 +136,13 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
         }
         other => {
             let known: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+            let hint = crate::diagnostics::suggest(other, &known)
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
             return Err(ConfigError::new(
                 "preset",
                 format!(
-                    "unknown preset `{other}`; known presets: {}",
+                    "unknown preset `{other}`{hint}; known presets: {}",
                     known.join(", ")
                 ),
             ));

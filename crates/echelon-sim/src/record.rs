@@ -1,6 +1,11 @@
 //! Time-series recording: one CSV row per step and agent, written as the run goes.
+//!
+//! Memory does not grow with the horizon: a recorded step is formatted into reusable buffers
+//! and handed to the writer. With the `parallel` feature, large steps are formatted in chunks
+//! on rayon's pool and written in agent order, so the bytes are the same for any thread count.
 
 use crate::engine::{AgentFrame, Frame, Observer};
+use std::fmt::Write as _;
 use std::io::{self, Write};
 
 /// A recorded signal: its column name and how to read it from a frame.
@@ -59,8 +64,21 @@ pub fn header() -> String {
 pub struct RecordFilter {
     /// Write every k-th step (1 = all). The final step is always written.
     pub every: u64,
-    /// Only these vertex ids (empty = all).
+    /// Only these vertex ids (empty = all). Ids that are not in the run are ignored.
     pub agents: Vec<usize>,
+}
+
+/// Rows formatted per parallel task.
+const ROWS_PER_CHUNK: usize = 256;
+
+/// Appends one CSV row (with its newline) to `buf`.
+fn format_row(buf: &mut String, t: f64, a: &AgentFrame) {
+    // Writing to a String cannot fail.
+    let _ = write!(buf, "{t},{}", a.id);
+    for (_, value) in COLUMNS {
+        let _ = write!(buf, ",{}", value(a));
+    }
+    buf.push('\n');
 }
 
 /// Writes frames as CSV to any writer. An I/O error stops writing and is reported by `finish`.
@@ -70,6 +88,12 @@ pub struct CsvRecorder<W: Write> {
     error: Option<io::Error>,
     header_written: bool,
     rows: u64,
+    /// Frame positions of the agents written (from the first frame; recomputed if the number
+    /// of agents changes).
+    selected: Vec<usize>,
+    selected_for: Option<usize>,
+    /// Text of one recorded step, reused: one buffer per chunk of rows.
+    buffers: Vec<String>,
 }
 
 impl<W: Write> CsvRecorder<W> {
@@ -81,12 +105,63 @@ impl<W: Write> CsvRecorder<W> {
             error: None,
             header_written: false,
             rows: 0,
+            selected: Vec::new(),
+            selected_for: None,
+            buffers: Vec::new(),
         }
     }
 
     /// Number of data rows written.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    fn select(&mut self, frame: &Frame<'_>) {
+        if self.selected_for == Some(frame.agents.len()) {
+            return;
+        }
+        let mut wanted = self.filter.agents.clone();
+        wanted.sort_unstable();
+        self.selected = frame
+            .agents
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| wanted.is_empty() || wanted.binary_search(&a.id).is_ok())
+            .map(|(i, _)| i)
+            .collect();
+        self.selected_for = Some(frame.agents.len());
+    }
+
+    /// Formats the selected rows of `frame` into `self.buffers` (one per chunk).
+    fn format(&mut self, frame: &Frame<'_>) {
+        let chunks = self.selected.len().div_ceil(ROWS_PER_CHUNK).max(1);
+        self.buffers.resize_with(chunks, String::new);
+        let (t, agents) = (frame.t, frame.agents);
+        let fill = |buf: &mut String, rows: &[usize]| {
+            buf.clear();
+            for &i in rows {
+                format_row(buf, t, &agents[i]);
+            }
+        };
+        #[cfg(feature = "parallel")]
+        if chunks > 1 && rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            self.buffers
+                .par_iter_mut()
+                .zip(self.selected.par_chunks(ROWS_PER_CHUNK))
+                .for_each(|(buf, rows)| fill(buf, rows));
+            return;
+        }
+        if self.selected.is_empty() {
+            self.buffers[0].clear();
+        }
+        for (buf, rows) in self
+            .buffers
+            .iter_mut()
+            .zip(self.selected.chunks(ROWS_PER_CHUNK))
+        {
+            fill(buf, rows);
+        }
     }
 
     fn write_frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
@@ -98,17 +173,12 @@ impl<W: Write> CsvRecorder<W> {
         if !frame.step.is_multiple_of(every) && !frame.is_final {
             return Ok(());
         }
-        for a in frame.agents {
-            if !self.filter.agents.is_empty() && !self.filter.agents.contains(&a.id) {
-                continue;
-            }
-            write!(self.out, "{},{}", frame.t, a.id)?;
-            for (_, value) in COLUMNS {
-                write!(self.out, ",{}", value(a))?;
-            }
-            writeln!(self.out)?;
-            self.rows += 1;
+        self.select(frame);
+        self.format(frame);
+        for buf in &self.buffers {
+            self.out.write_all(buf.as_bytes())?;
         }
+        self.rows += self.selected.len() as u64;
         Ok(())
     }
 
@@ -129,5 +199,101 @@ impl<W: Write> Observer for CsvRecorder<W> {
                 self.error = Some(e);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::ReferenceState;
+
+    /// `n` agents with distinct, awkward values (long decimals, negatives, integers).
+    fn agents(n: usize) -> Vec<AgentFrame> {
+        (0..n)
+            .map(|i| {
+                let mut a = AgentFrame {
+                    id: i + 1,
+                    ..AgentFrame::default()
+                };
+                let v = i as f64;
+                a.state.x = v * 0.1 + 1.0 / 3.0;
+                a.state.y = -v * 1e-7;
+                a.state.u = v;
+                a.control.guidance.e_x = (v * 0.37).sin();
+                a.yaw.fired = i % 3 == 0;
+                a
+            })
+            .collect()
+    }
+
+    fn record(frames: &[AgentFrame], filter: RecordFilter, steps: u64) -> (String, u64) {
+        let mut rec = CsvRecorder::new(Vec::new(), filter);
+        for step in 0..=steps {
+            rec.observe(&Frame {
+                step,
+                t: step as f64 * 0.01,
+                h: 0.01,
+                is_final: step == steps,
+                reference: ReferenceState::default(),
+                agents: frames,
+            });
+        }
+        let rows = rec.rows();
+        (String::from_utf8(rec.finish().unwrap()).unwrap(), rows)
+    }
+
+    #[test]
+    fn rows_are_the_same_bytes_whatever_the_threads() {
+        // 1000 agents: four chunks of rows, formatted on different threads when there are some.
+        let frames = agents(1000);
+        let all = RecordFilter {
+            every: 1,
+            agents: vec![],
+        };
+        let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+        let one = pool(1).install(|| record(&frames, all.clone(), 2));
+        let three = pool(3).install(|| record(&frames, all.clone(), 2));
+        assert!(one == three);
+        // Header plus 3 steps × 1000 agents, in agent order within each step.
+        let lines: Vec<&str> = one.0.lines().collect();
+        assert_eq!(lines.len(), 1 + 3000);
+        assert_eq!(one.1, 3000);
+        assert_eq!(lines[0], header());
+        for (k, line) in lines[1..].iter().enumerate() {
+            let id: usize = line.split(',').nth(1).unwrap().parse().unwrap();
+            assert_eq!(id, k % 1000 + 1);
+            assert_eq!(line.split(',').count(), 2 + COLUMNS.len());
+        }
+        // Shortest round-trip floats: the values read back exactly.
+        let x: f64 = lines[2].split(',').nth(2).unwrap().parse().unwrap();
+        assert_eq!(x, frames[1].state.x);
+    }
+
+    #[test]
+    fn subsets_and_strides_select_rows_and_keep_the_final_step() {
+        let frames = agents(50);
+        let filter = RecordFilter {
+            every: 4,
+            // Unknown ids and duplicates are harmless; order follows the frame.
+            agents: vec![9, 1, 5, 77, 5],
+        };
+        let (text, rows) = record(&frames, filter, 10);
+        let got: Vec<(String, usize)> = text
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let mut f = l.split(',');
+                (f.next().unwrap().to_string(), f.next().unwrap().parse().unwrap())
+            })
+            .collect();
+        // Steps 0, 4, 8 and the final step 10; agents 1, 5, 9.
+        let mut expected = Vec::new();
+        for t in ["0", "0.04", "0.08", "0.1"] {
+            for id in [1, 5, 9] {
+                expected.push((t.to_string(), id));
+            }
+        }
+        assert_eq!(got, expected);
+        assert_eq!(rows, 12);
     }
 }

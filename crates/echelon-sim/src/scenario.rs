@@ -3,12 +3,13 @@
 
 use crate::disturbance::DisturbanceParams;
 use crate::fault::FaultParams;
+use crate::formation::{GeneratedFormation, TrackingParams};
 use crate::graph::CommGraph;
 use crate::plant::PointMassState;
 use crate::reference::Trajectory;
 use crate::ConfigError;
 use echelon_control::baseline::{FixedTimeSmcParams, FIXED_TIME_SMC_DESCRIPTION};
-use echelon_control::config::{require_finite, require_non_negative, require_positive};
+use echelon_control::config::{require_finite, require_non_negative, require_positive, show};
 use echelon_control::guidance::GuidanceParams;
 use echelon_control::proposed::ProposedParams;
 use echelon_control::trigger::{TriggerParams, UpdatePolicy};
@@ -23,11 +24,25 @@ pub const PAPER_SCENARIO_TOML: &str = include_str!("../../../scenarios/paper.tom
 #[derive(Debug, Error)]
 pub enum ScenarioError {
     /// The text is not valid TOML or does not fit the scenario's shape (unknown or mistyped key).
+    /// The message names the field with its line and column (see [`crate::diagnostics`]).
     #[error("{0}")]
     Parse(String),
     /// A value is out of range or inconsistent with another.
     #[error(transparent)]
     Invalid(#[from] ConfigError),
+}
+
+impl ScenarioError {
+    /// The error for people, located in the scenario's source `text`: the field with its line
+    /// and column (or a note that it is a default), what is allowed, and an excerpt.
+    pub fn explain(&self, text: &str) -> String {
+        match self {
+            ScenarioError::Parse(message) => message.clone(),
+            ScenarioError::Invalid(e) => {
+                crate::diagnostics::config_error(Some(text), e).to_string()
+            }
+        }
+    }
 }
 
 /// Step and horizon (§15.1).
@@ -169,6 +184,9 @@ pub enum FormationSpec {
         /// Followers 1..=n in order.
         followers: Vec<FollowerSpec>,
     },
+    /// N followers from a pattern and a graph (`crate::formation`), placed around the
+    /// leader's start.
+    Generated(GeneratedFormation),
 }
 
 impl Default for FormationSpec {
@@ -181,11 +199,19 @@ impl Default for FormationSpec {
 }
 
 impl FormationSpec {
-    /// The followers this spec describes.
+    /// The followers this spec describes; a generated formation is placed around the start
+    /// of the paper's trajectory (use [`Scenario::followers`] for the scenario's own leader).
     pub fn followers(&self) -> Vec<FollowerSpec> {
+        self.followers_for(&Trajectory::Paper)
+    }
+
+    /// The followers this spec describes, a generated formation placed around the start of
+    /// `trajectory`. A generated formation's parameters must have passed `validate`.
+    pub fn followers_for(&self, trajectory: &Trajectory) -> Vec<FollowerSpec> {
         match self {
             FormationSpec::Explicit { followers } => followers.clone(),
             FormationSpec::Table1 { preset, mode } => table1_followers(*preset, *mode),
+            FormationSpec::Generated(g) => g.followers_for(trajectory),
         }
     }
 }
@@ -456,6 +482,8 @@ pub struct Scenario {
     pub metrics: MetricsParams,
     /// Divergence detection.
     pub divergence: DivergenceLimits,
+    /// How the desired point of a follower tracking another follower moves (multi-hop graphs).
+    pub tracking: TrackingParams,
 }
 
 impl Default for Scenario {
@@ -472,6 +500,7 @@ impl Default for Scenario {
             actuator: ActuatorLimits::default(),
             metrics: MetricsParams::default(),
             divergence: DivergenceLimits::default(),
+            tracking: TrackingParams::default(),
         }
     }
 }
@@ -491,14 +520,16 @@ impl Scenario {
 
     /// Parses a scenario without the range checks (for applying presets before `validate`).
     pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+        toml::from_str(text).map_err(|e| {
+            ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
+        })
     }
 
     /// The scenario with every default written out: followers explicit, gains resolved.
     pub fn resolved(&self) -> Self {
         let mut out = self.clone();
         out.formation = FormationSpec::Explicit {
-            followers: self.formation.followers(),
+            followers: self.followers(),
         };
         out.controller = match &self.controller {
             ControllerSpec::Proposed(p) => ControllerSpec::Proposed(p.explicit()),
@@ -520,6 +551,12 @@ impl Scenario {
         t
     }
 
+    /// The followers of this scenario, a generated formation placed around the start of the
+    /// leader's trajectory.
+    pub fn followers(&self) -> Vec<FollowerSpec> {
+        self.formation.followers_for(&self.leader.trajectory)
+    }
+
     /// TOML text of the resolved scenario; `from_toml` of it gives the same run.
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.resolved()).expect("a scenario always serialises")
@@ -528,7 +565,6 @@ impl Scenario {
     /// The communication graph of the followers (§5).
     pub fn graph(&self) -> Result<CommGraph, ConfigError> {
         let neighbours: Vec<usize> = self
-            .formation
             .followers()
             .iter()
             .map(|f| f.neighbour)
@@ -546,15 +582,59 @@ impl Scenario {
         })
     }
 
+    /// Checks that the disturbance sums stay finite over the run: ω·t + φ up to the horizon and
+    /// the sum of each channel's amplitudes (finite terms can still overflow together).
+    fn check_disturbance_arithmetic(&self) -> Result<(), ConfigError> {
+        let d = &self.disturbance;
+        let horizon = self.time.horizon;
+        for (name, terms) in [
+            ("d_u", &d.d_u),
+            ("d_r", &d.d_r),
+            ("follower_u", &d.follower_u),
+            ("follower_psi", &d.follower_psi),
+        ] {
+            let mut total = 0.0_f64;
+            for (k, s) in terms.iter().enumerate() {
+                let argument = s.omega.abs() * horizon + s.phase.abs();
+                if !argument.is_finite() {
+                    return Err(ConfigError::new(
+                        format!("disturbance.{name}[{k}].omega"),
+                        format!(
+                            "|ω|·horizon + |φ| overflows (ω = {}, horizon = {horizon} s, φ = {})",
+                            show(s.omega),
+                            show(s.phase)
+                        ),
+                    ));
+                }
+                total += s.amplitude.abs();
+                if !total.is_finite() {
+                    return Err(ConfigError::new(
+                        format!("disturbance.{name}[{k}].amplitude"),
+                        "the amplitudes of the channel add up to more than the largest finite number",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Checks every field and the rules between fields.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.time.validate().map_err(|e| e.within("time"))?;
         let h = self.time.h;
+        // The divergence limits first: the initial states are checked against them.
+        let d = &self.divergence;
+        require_positive("divergence.max_position_error", d.max_position_error)?;
+        require_positive("divergence.max_speed", d.max_speed)?;
+        require_positive("divergence.max_yaw_rate", d.max_yaw_rate)?;
         self.leader
             .trajectory
             .validate()
             .map_err(|e| e.within("leader.trajectory"))?;
-        let followers = self.formation.followers();
+        if let FormationSpec::Generated(g) = &self.formation {
+            g.validate().map_err(|e| e.within("formation"))?;
+        }
+        let followers = self.followers();
         if followers.is_empty() {
             return Err(ConfigError::new(
                 "formation.followers",
@@ -577,8 +657,37 @@ impl Scenario {
             if let Some(fault) = &f.fault {
                 fault.validate().map_err(|e| e.within(&field("fault")))?;
             }
+            // A start beyond the divergence limits would be reported as a divergence at once.
+            let d = &self.divergence;
+            for (name, v, limit, limit_name) in [
+                ("initial.u", f.initial.u, d.max_speed, "max_speed"),
+                ("initial.r", f.initial.r, d.max_yaw_rate, "max_yaw_rate"),
+            ] {
+                if v.abs() > limit {
+                    return Err(ConfigError::new(
+                        field(name),
+                        format!(
+                            "|{v}| exceeds divergence.{limit_name} = {limit}: the run would diverge at its first step; start within the limit or raise it"
+                        ),
+                    ));
+                }
+            }
         }
         self.graph()?;
+        check_distinct_slots(&followers, self.leader.mode == LeaderMode::Controlled)?;
+        let end = self.leader.trajectory.at(self.time.horizon);
+        if ![end.x, end.y, end.speed, end.course]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(ConfigError::new(
+                "leader.trajectory",
+                format!(
+                    "the reference is not finite at the horizon t = {} s (position ({}, {}), speed {})",
+                    self.time.horizon, end.x, end.y, end.speed
+                ),
+            ));
+        }
         self.controller
             .validate(h)
             .map_err(|e| e.within("controller"))?;
@@ -591,24 +700,29 @@ impl Scenario {
             .validate()
             .map_err(|e| e.within("trigger.thrust"))?;
         let (yaw_robust, thrust_robust) = self.controller.robust_gains();
-        for (field, robust, trig) in [
+        for (field, robust, trig, trigger) in [
             (
                 "controller.yaw_rate.robust_gain",
                 yaw_robust,
                 &self.trigger.yaw,
+                "trigger.yaw",
             ),
             (
                 "controller.speed.robust_gain",
                 thrust_robust,
                 &self.trigger.thrust,
+                "trigger.thrust",
             ),
         ] {
-            if robust <= trig.gamma + trig.phi {
+            let sum = trig.gamma + trig.phi;
+            if robust <= sum {
                 return Err(ConfigError::new(
                     field,
                     format!(
-                        "γ̄ must exceed γ + φ = {} of its trigger (§11.1) (got {robust})",
-                        trig.gamma + trig.phi
+                        "γ̄ must exceed {trigger}.gamma + {trigger}.phi = {} + {} = {} (§11.1) (got {robust}); raise γ̄ or lower the trigger thresholds",
+                        trig.gamma,
+                        trig.phi,
+                        (sum * 1e9).round() / 1e9
                     ),
                 ));
             }
@@ -617,6 +731,7 @@ impl Scenario {
         self.disturbance
             .validate()
             .map_err(|e| e.within("disturbance"))?;
+        self.check_disturbance_arithmetic()?;
         for (name, v) in [
             ("actuator.thrust_max", self.actuator.thrust_max),
             ("actuator.torque_max", self.actuator.torque_max),
@@ -640,10 +755,52 @@ impl Scenario {
                 ),
             ));
         }
-        let d = &self.divergence;
-        require_positive("divergence.max_position_error", d.max_position_error)?;
-        require_positive("divergence.max_speed", d.max_speed)?;
-        require_positive("divergence.max_yaw_rate", d.max_yaw_rate)?;
         Ok(())
     }
+}
+
+/// Checks that no two followers fly to the same point, nor onto a simulated (`controlled`)
+/// leader: slot s_k = Δ_k + s_j of the vertex j follower k tracks (s_0 = 0, the leader), for a
+/// graph already known to be a tree. (A virtual leader is only a point: a follower may fly it.)
+fn check_distinct_slots(followers: &[FollowerSpec], controlled: bool) -> Result<(), ConfigError> {
+    use std::collections::HashMap;
+    let n = followers.len();
+    let mut slots: Vec<Option<[f64; 2]>> = vec![None; n + 1];
+    slots[0] = Some([0.0, 0.0]);
+    let mut chain = Vec::new();
+    for k in 1..=n {
+        let mut v = k;
+        while slots[v].is_none() && chain.len() <= n {
+            chain.push(v);
+            v = followers[v - 1].neighbour;
+        }
+        while let Some(u) = chain.pop() {
+            let base = slots[followers[u - 1].neighbour].unwrap_or([0.0, 0.0]);
+            let o = followers[u - 1].offset;
+            slots[u] = Some([base[0] + o[0], base[1] + o[1]]);
+        }
+    }
+    // +0.0 makes −0 and 0 the same key.
+    let mut seen: HashMap<[u64; 2], usize> = HashMap::with_capacity(n);
+    for (k, slot) in slots.iter().enumerate().skip(1) {
+        let s = slot.unwrap_or([0.0, 0.0]);
+        let key = [(s[0] + 0.0).to_bits(), (s[1] + 0.0).to_bits()];
+        if let Some(&j) = seen.get(&key) {
+            return Err(ConfigError::new(
+                format!("formation.followers[{}].offset", k - 1),
+                format!(
+                    "follower {k} would hold the same slot ({}, {}) relative to the leader as follower {j}; two UAVs cannot fly to one point",
+                    s[0], s[1]
+                ),
+            ));
+        }
+        if controlled && s == [0.0, 0.0] {
+            return Err(ConfigError::new(
+                format!("formation.followers[{}].offset", k - 1),
+                format!("follower {k} would hold the controlled leader's own slot (0, 0); give it a non-zero offset"),
+            ));
+        }
+        seen.insert(key, k);
+    }
+    Ok(())
 }

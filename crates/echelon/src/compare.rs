@@ -35,6 +35,10 @@ pub struct CompareArgs {
     /// Write every K-th step to each run's timeseries.csv (the last step is always written).
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub record_every: u64,
+    /// Scale the scenario (--agents, --horizon, --formation, --graph, --seed,
+    /// --desired-motion) and choose the worker threads (--threads).
+    #[command(flatten)]
+    pub scale: crate::scale::ScaleArgs,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -331,13 +335,17 @@ fn compare(
 
 /// The `compare` subcommand; returns the exit status.
 pub fn run(args: &CompareArgs) -> u8 {
-    let base = match load_scenario(args.scenario.as_deref(), &args.presets) {
+    let mut base = match load_scenario(args.scenario.as_deref(), &args.presets) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_BAD_SCENARIO;
         }
     };
+    if let Err(e) = args.scale.apply(&mut base) {
+        eprintln!("error: {e}");
+        return EXIT_BAD_SCENARIO;
+    }
     let names = match controller_list(&args.controllers) {
         Ok(n) => n,
         Err(e) => {
@@ -356,11 +364,18 @@ pub fn run(args: &CompareArgs) -> u8 {
             }
         }
     }
-    let summaries = match compare(&base, &variants, &args.out, args.record_every) {
-        Ok(s) => s,
-        Err(e) => {
+    let outcome = args
+        .scale
+        .install(|| compare(&base, &variants, &args.out, args.record_every));
+    let summaries = match outcome {
+        Ok(Ok(s)) => s,
+        Ok(Err(e)) => {
             eprintln!("error: {e:#}");
             return EXIT_IO;
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_SCENARIO;
         }
     };
     if !args.quiet {

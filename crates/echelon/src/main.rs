@@ -3,7 +3,10 @@
 mod calibrate;
 mod compare;
 mod output;
+mod progress;
+mod reproduce;
 mod run;
+mod scale;
 mod table;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +41,8 @@ enum Command {
     Run(run::RunArgs),
     /// Run several controllers on the identical scenario and tabulate them (exit 3 if any diverged).
     Compare(compare::CompareArgs),
+    /// Reproduce the paper: figures, Table 2 and a claim-by-claim report in one directory.
+    Reproduce(reproduce::ReproduceArgs),
     /// Fit the trigger parameters once to the paper's Table 2 (preset `calibrated_triggers`).
     Calibrate(calibrate::CalibrateArgs),
     /// List the named presets.
@@ -55,6 +60,7 @@ fn main() -> ExitCode {
     let code = match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Compare(args) => compare::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Presets => {
             for (name, what) in echelon_sim::presets::PRESETS {

@@ -1,5 +1,11 @@
 //! Output files written atomically: a temporary file in the same directory, then a rename, so a
 //! killed run never leaves a truncated file that looks complete.
+//!
+//! The `.partial` convention: `NAME` is written as `NAME.partial` (e.g. `timeseries.csv.partial`
+//! while a run is going) and renamed to `NAME` only once it is complete and synced. A file
+//! ending in `.partial` is never an output: it is what a killed or failed run left behind, and
+//! the next run into the same directory removes it. `summary.json` is written last, so its
+//! presence means the run (completed or diverged, see its `status`) finished writing.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};

@@ -1,6 +1,10 @@
 //! `echelon run`: one scenario, its outputs and a short report beside the paper's values.
 
 use crate::output::{write_atomic, AtomicFile};
+use crate::progress::ProgressObserver;
+use crate::scale::{
+    check_record_agents, deep_graph_warning, fleet_report, ScaleArgs, FLEET_REPORT_ABOVE,
+};
 use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
@@ -8,7 +12,7 @@ use echelon_sim::engine::{Observer, Simulation};
 use echelon_sim::metrics::{MetricsObserver, Summary};
 use echelon_sim::presets::apply_preset;
 use echelon_sim::record::{CsvRecorder, RecordFilter};
-use echelon_sim::scenario::{Scenario, PAPER_SCENARIO_TOML};
+use echelon_sim::scenario::{Scenario, ScenarioError, PAPER_SCENARIO_TOML};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -26,6 +30,13 @@ pub struct RunArgs {
     /// Write every K-th step to timeseries.csv (the last step is always written).
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub record_every: u64,
+    /// Write only these agents (vertex ids, comma-separated) to timeseries.csv; default all.
+    #[arg(long, value_delimiter = ',', value_name = "IDS")]
+    pub record_agents: Vec<usize>,
+    /// Scale the scenario (--agents, --horizon, --formation, --graph, --seed) and choose the
+    /// worker threads (--threads).
+    #[command(flatten)]
+    pub scale: ScaleArgs,
     /// Exit with status 4 if any follower leaves its performance bound.
     #[arg(long)]
     pub require_bounds: bool,
@@ -34,7 +45,11 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
-/// Reads the scenario file (or the embedded one) and applies the presets.
+/// Reads the scenario file (or the embedded one), applies the presets and validates the result.
+///
+/// The error is a message for people: the field's dotted path with its line and column in the
+/// file (or a note that the value is a default), what is allowed, a "did you mean" for a
+/// misspelt key, variant or preset, and an excerpt of the offending line.
 pub fn load_scenario(path: Option<&Path>, presets: &[String]) -> Result<Scenario, String> {
     let (text, origin) = match path {
         Some(p) => (
@@ -47,37 +62,88 @@ pub fn load_scenario(path: Option<&Path>, presets: &[String]) -> Result<Scenario
             "embedded paper scenario".to_string(),
         ),
     };
-    let mut scenario =
-        Scenario::parse_toml(&text).map_err(|e| format!("scenario {origin}: {e}"))?;
+    let mut scenario = Scenario::parse_toml(&text)
+        .map_err(|e| format!("scenario {origin}: {}", e.explain(&text)))?;
     for name in presets {
-        apply_preset(&mut scenario, name).map_err(|e| format!("scenario {origin}: {e}"))?;
+        apply_preset(&mut scenario, name).map_err(|e| format!("--preset {name}: {}", e.reason))?;
     }
-    scenario
-        .validate()
-        .map_err(|e| format!("scenario {origin}: {e}"))?;
+    scenario.validate().map_err(|e| {
+        let after = if presets.is_empty() {
+            String::new()
+        } else {
+            format!(" (after the presets {})", presets.join(", "))
+        };
+        format!(
+            "scenario {origin}{after}: {}",
+            ScenarioError::from(e).explain(&text)
+        )
+    })?;
     Ok(scenario)
 }
 
 /// Runs `scenario`, writing scenario.toml, timeseries.csv and summary.json into `out`.
 pub fn execute(scenario: &Scenario, out: &Path, record_every: u64) -> anyhow::Result<Summary> {
+    execute_observed(scenario, out, record_every, &mut [])
+}
+
+/// [`execute`] with `extra` observers watching the same run (e.g. the figures' collector).
+pub fn execute_observed(
+    scenario: &Scenario,
+    out: &Path,
+    record_every: u64,
+    extra: &mut [&mut dyn Observer],
+) -> anyhow::Result<Summary> {
+    let options = RunOptions {
+        record: RecordFilter {
+            every: record_every,
+            agents: Vec::new(),
+        },
+        progress: false,
+    };
+    execute_with(scenario, out, &options, extra)
+}
+
+/// How a run is recorded and shown.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Which steps and agents go to timeseries.csv.
+    pub record: RecordFilter,
+    /// Draw a progress bar on stderr (only when it is a terminal and the run is long).
+    pub progress: bool,
+}
+
+/// [`execute_observed`] with every recording option.
+pub fn execute_with(
+    scenario: &Scenario,
+    out: &Path,
+    options: &RunOptions,
+    extra: &mut [&mut dyn Observer],
+) -> anyhow::Result<Summary> {
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    // An earlier run's results must not sit beside this run's scenario.toml: if this run is
+    // killed, the directory then holds no summary.json at all rather than a stale one.
+    remove_stale_outputs(out)?;
     write_atomic(&out.join("scenario.toml"), scenario.to_toml().as_bytes())
         .context("cannot write scenario.toml")?;
     let mut sim = Simulation::new(scenario)?;
     let csv =
         AtomicFile::create(&out.join("timeseries.csv")).context("cannot create timeseries.csv")?;
-    let mut recorder = CsvRecorder::new(
-        csv,
-        RecordFilter {
-            every: record_every,
-            agents: Vec::new(),
-        },
-    );
+    let mut recorder = CsvRecorder::new(csv, options.record.clone());
     let mut metrics = MetricsObserver::new(scenario);
+    let mut progress = if options.progress {
+        ProgressObserver::for_run(sim.steps(), sim.agent_count(), scenario.time.horizon)
+    } else {
+        None
+    };
     let status = {
-        let mut observers: [&mut dyn Observer; 2] = [&mut recorder, &mut metrics];
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder, &mut metrics];
+        if let Some(p) = progress.as_mut() {
+            observers.push(p);
+        }
+        observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
         sim.run(&mut observers)
     };
+    drop(progress);
     // Keep what was recorded whatever the outcome.
     recorder
         .finish()
@@ -90,24 +156,80 @@ pub fn execute(scenario: &Scenario, out: &Path, record_every: u64) -> anyhow::Re
     Ok(summary)
 }
 
+/// Removes summary.json and timeseries.csv (and leftover `.partial` files) of an earlier run.
+fn remove_stale_outputs(out: &Path) -> anyhow::Result<()> {
+    for name in [
+        "summary.json",
+        "timeseries.csv",
+        "summary.json.partial",
+        "timeseries.csv.partial",
+    ] {
+        let path = out.join(name);
+        match fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("cannot remove stale {}", path.display()))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// The `run` subcommand; returns the exit status.
 pub fn run(args: &RunArgs) -> u8 {
-    let scenario = match load_scenario(args.scenario.as_deref(), &args.presets) {
+    let mut scenario = match load_scenario(args.scenario.as_deref(), &args.presets) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_BAD_SCENARIO;
         }
     };
-    let summary = match execute(&scenario, &args.out, args.record_every) {
-        Ok(s) => s,
-        Err(e) => {
+    if let Err(e) = args
+        .scale
+        .apply(&mut scenario)
+        .and_then(|()| check_record_agents(&scenario, &args.record_agents))
+    {
+        eprintln!("error: {e}");
+        return EXIT_BAD_SCENARIO;
+    }
+    if let Some(w) = deep_graph_warning(&scenario).filter(|_| !args.quiet) {
+        eprintln!("{w}");
+    }
+    let options = RunOptions {
+        record: RecordFilter {
+            every: args.record_every,
+            agents: args.record_agents.clone(),
+        },
+        progress: !args.quiet,
+    };
+    let started = std::time::Instant::now();
+    let outcome = args
+        .scale
+        .install(|| execute_with(&scenario, &args.out, &options, &mut []));
+    let summary = match outcome {
+        Ok(Ok(s)) => s,
+        Ok(Err(e)) => {
             eprintln!("error: {e:#}");
             return EXIT_IO;
         }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_SCENARIO;
+        }
     };
     if !args.quiet {
-        print!("{}", table::report(&summary));
+        if summary.agents.len() > FLEET_REPORT_ABOVE {
+            print!("{}", fleet_report(&summary));
+            let wall = started.elapsed().as_secs_f64();
+            let agent_steps = summary.steps_completed as f64 * summary.agents.len() as f64;
+            println!(
+                "wall time {wall:.2} s ({:.2} M agent-steps/s, {:.0}× real time)",
+                agent_steps / wall / 1e6,
+                summary.steps_completed as f64 * summary.h / wall
+            );
+        } else {
+            print!("{}", table::report(&summary));
+        }
         println!("outputs: {}", args.out.display());
     }
     if let Some(d) = &summary.divergence {

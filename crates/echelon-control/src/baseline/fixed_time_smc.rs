@@ -478,6 +478,7 @@ mod tests {
                 course_rate: 0.0,
                 speed,
             },
+            hints: Default::default(),
         };
         let out = c.step(&on_slot, 0.01);
         assert!(out.heading_error.abs() < 1e-12);

@@ -1,0 +1,91 @@
+//! Memory stays independent of the horizon: a run that records every K-th step and keeps the
+//! online metrics allocates nothing per step (counted with a global allocator that this test
+//! binary installs).
+
+use echelon_sim::engine::{Observer, Parallelism, Simulation};
+use echelon_sim::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_sim::metrics::MetricsObserver;
+use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::scenario::{FormationSpec, Scenario};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+
+/// The system allocator, counting allocations and the peak of live bytes.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Relaxed);
+        let live = LIVE.fetch_add(layout.size(), Relaxed) + layout.size();
+        PEAK.fetch_max(live, Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE.fetch_sub(layout.size(), Relaxed);
+        // SAFETY: `ptr` came from `alloc` above with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static COUNTING: Counting = Counting;
+
+/// (allocations, peak live bytes above the start) during `run` of a 40-follower chain over
+/// `horizon` seconds, recording every 10th step and keeping the metrics.
+fn run_footprint(horizon: f64) -> (usize, usize) {
+    let mut s = Scenario::paper();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        pattern: FormationPattern::Grid,
+        graph: GraphPattern::Nearest,
+        count: 40,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = horizon;
+    let mut sim = Simulation::new(&s)
+        .unwrap()
+        .with_parallelism(Parallelism::Serial);
+    let mut metrics = MetricsObserver::new(&s);
+    let mut csv = CsvRecorder::new(
+        std::io::sink(),
+        RecordFilter {
+            every: 10,
+            agents: vec![],
+        },
+    );
+    let (allocations, live) = (ALLOCATIONS.load(Relaxed), LIVE.load(Relaxed));
+    PEAK.store(live, Relaxed);
+    {
+        let mut obs: [&mut dyn Observer; 2] = [&mut metrics, &mut csv];
+        sim.run(&mut obs);
+    }
+    let used = (
+        ALLOCATIONS.load(Relaxed) - allocations,
+        PEAK.load(Relaxed) - live,
+    );
+    assert!(csv.rows() > 0);
+    used
+}
+
+#[test]
+fn a_run_allocates_nothing_per_step() {
+    let (short_allocs, short_peak) = run_footprint(1.0);
+    let (long_allocs, long_peak) = run_footprint(8.0);
+    // 800 steps × 40 agents: one allocation per agent-step would be 32 000. What is allocated
+    // is the first frame's set-up (metrics accumulators, recorder buffers) and the growth of a
+    // reused text buffer when a later step formats to more characters.
+    assert!(short_allocs < 64, "{short_allocs} allocations in 100 steps");
+    assert!(
+        long_allocs <= short_allocs + 16,
+        "{long_allocs} allocations in 800 steps vs {short_allocs} in 100"
+    );
+    assert!(
+        long_peak <= short_peak + short_peak / 4,
+        "peak {long_peak} B over 800 steps vs {short_peak} B over 100"
+    );
+}

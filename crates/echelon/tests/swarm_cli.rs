@@ -1,0 +1,192 @@
+//! `echelon run` at swarm scale: generated formations from the command line, agent subsets
+//! and strides in the time series, thread counts that change no byte, and clear refusals.
+
+use std::fs;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn echelon(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("echelon-swarm-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_generated_swarm_runs_records_a_subset_and_reproduces() {
+    let dir = scratch("subset");
+    let out = dir.join("run");
+    let o = echelon(&[
+        "run",
+        "--agents",
+        "40",
+        "--formation",
+        "grid",
+        "--graph",
+        "nearest",
+        "--horizon",
+        "1",
+        "--record-every",
+        "10",
+        "--record-agents",
+        "1,5,9",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("40 followers"), "fleet report:\n{stdout}");
+    // Steps 0, 10, …, 100 for agents 1, 5 and 9 only.
+    let csv = fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<(f64, usize)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut f = l.split(',');
+            (
+                f.next().unwrap().parse().unwrap(),
+                f.next().unwrap().parse().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(rows.len(), 11 * 3);
+    for (k, (t, id)) in rows.iter().enumerate() {
+        assert!((t - (k / 3) as f64 * 0.1).abs() < 1e-9, "row {k}: t = {t}");
+        assert_eq!(*id, [1, 5, 9][k % 3]);
+    }
+    // The metrics cover every follower; the saved scenario lists all 40 explicitly.
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["agents"].as_array().unwrap().len(), 40);
+    let saved = fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert_eq!(saved.matches("[[formation.followers]]").count(), 40);
+    // Running the saved scenario gives the same bytes.
+    let again = dir.join("again");
+    let o = echelon(&[
+        "run",
+        out.join("scenario.toml").to_str().unwrap(),
+        "--record-every",
+        "10",
+        "--record-agents",
+        "1,5,9",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(fs::read(again.join("timeseries.csv")).unwrap(), csv.as_bytes());
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_thread_count_changes_no_byte() {
+    let dir = scratch("threads");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(threads);
+        let o = echelon(&[
+            "run",
+            "--agents",
+            "70",
+            "--formation",
+            "random",
+            "--graph",
+            "tree",
+            "--horizon",
+            "0.5",
+            "--threads",
+            threads,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        outputs.push((
+            fs::read(out.join("timeseries.csv")).unwrap(),
+            fs::read(out.join("summary.json")).unwrap(),
+        ));
+    }
+    assert!(outputs[0] == outputs[1]);
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn scaling_options_are_checked_before_running() {
+    let dir = scratch("refusals");
+    let out = dir.join("run");
+    let cases: [(&[&str], &str); 6] = [
+        (&["--formation", "hexagon"], "unknown pattern `hexagon`"),
+        (&["--graph", "mesh"], "unknown graph `mesh`"),
+        (&["--agents", "0"], "formation.count"),
+        (&["--record-agents", "4"], "agent 4 is not simulated"),
+        (&["--seed", "3"], "formation.seed"),
+        (&["--threads", "0"], "--threads"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["run", "--horizon", "0.1", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = echelon(&args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expected), "{extra:?}: {}", stderr(&o));
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_deep_chain_is_warned_about_unless_motion_is_relayed() {
+    let dir = scratch("deep");
+    let out = dir.join("run");
+    let base = [
+        "run",
+        "--agents",
+        "8",
+        "--graph",
+        "chain",
+        "--horizon",
+        "0.1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = echelon(&base);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("8 hops deep"), "{}", stderr(&o));
+    let mut relayed = base.to_vec();
+    relayed.extend(["--desired-motion", "relayed"]);
+    let o = echelon(&relayed);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("hops deep"), "{}", stderr(&o));
+    let saved = fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(saved.contains("desired_motion = \"relayed\""), "{saved}");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn compare_scales_too() {
+    let dir = scratch("compare");
+    let o = echelon(&[
+        "compare",
+        "--controllers",
+        "proposed,fixed_time_smc",
+        "--agents",
+        "20",
+        "--horizon",
+        "0.2",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = fs::read_to_string(dir.join("compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 20);
+    let _ = fs::remove_dir_all(&dir);
+}
