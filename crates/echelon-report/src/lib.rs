@@ -8,6 +8,7 @@
 pub mod base64;
 pub mod claims;
 pub mod collect;
+pub mod comparison;
 pub mod figures;
 pub mod plot;
 pub mod report;

@@ -6,11 +6,15 @@
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
 use crate::output::write_atomic;
-use crate::run::{execute, load_scenario};
+use crate::run::{execute_observed, load_scenario};
 use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
+use echelon_report::collect::{Collected, SeriesCollector};
+use echelon_report::comparison::comparison_figures;
+use echelon_report::plot;
 use echelon_sim::comparison::{scenario_variant, CONTROLLERS};
+use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
 use echelon_sim::scenario::Scenario;
 use serde::Serialize;
@@ -281,6 +285,30 @@ fn controller_list(requested: &[String]) -> Result<Vec<String>, String> {
     Ok(out)
 }
 
+/// Writes the overlaid comparison figures (PNG and SVG) into `out/figures`.
+fn write_figures(
+    base: &Scenario,
+    variants: &[(String, Scenario)],
+    series: &[Collected],
+    out: &Path,
+) -> anyhow::Result<()> {
+    let dir = out.join("figures");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let runs: Vec<(&str, &Collected)> = variants
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .zip(series)
+        .collect();
+    for fig in comparison_figures(&runs, &base.name) {
+        let r = plot::render(&fig)?;
+        write_atomic(&dir.join(format!("{}.png", r.name)), &r.png)
+            .with_context(|| format!("cannot write {}.png", r.name))?;
+        write_atomic(&dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())
+            .with_context(|| format!("cannot write {}.svg", r.name))?;
+    }
+    Ok(())
+}
+
 /// Runs every scenario and writes the comparison files; returns the summaries.
 fn compare(
     base: &Scenario,
@@ -289,12 +317,21 @@ fn compare(
     record_every: u64,
 ) -> anyhow::Result<Vec<Summary>> {
     let mut summaries = Vec::with_capacity(variants.len());
+    let mut series = Vec::with_capacity(variants.len());
     for (name, scenario) in variants {
         let dir = out.join(name);
-        let summary =
-            execute(scenario, &dir, record_every).with_context(|| format!("controller {name}"))?;
+        // Figures need far fewer samples than the CSV: keep about 2000 per agent.
+        let every = (scenario.time.steps() / 2000).max(1);
+        let mut collector = SeriesCollector::new(every);
+        let summary = {
+            let mut extra: [&mut dyn Observer; 1] = [&mut collector];
+            execute_observed(scenario, &dir, record_every, &mut extra)
+                .with_context(|| format!("controller {name}"))?
+        };
         summaries.push(summary);
+        series.push(collector.into_data());
     }
+    write_figures(base, variants, &series, out)?;
     let runs: Vec<(&str, Summary)> = variants
         .iter()
         .map(|(n, _)| n.as_str())

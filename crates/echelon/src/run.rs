@@ -81,12 +81,8 @@ pub fn load_scenario(path: Option<&Path>, presets: &[String]) -> Result<Scenario
     Ok(scenario)
 }
 
-/// Runs `scenario`, writing scenario.toml, timeseries.csv and summary.json into `out`.
-pub fn execute(scenario: &Scenario, out: &Path, record_every: u64) -> anyhow::Result<Summary> {
-    execute_observed(scenario, out, record_every, &mut [])
-}
-
-/// [`execute`] with `extra` observers watching the same run (e.g. the figures' collector).
+/// Runs `scenario`, writing scenario.toml, timeseries.csv and summary.json into `out`, with
+/// `extra` observers watching the same run (e.g. the figures' collector).
 pub fn execute_observed(
     scenario: &Scenario,
     out: &Path,

@@ -194,6 +194,7 @@ fn compare_writes_the_same_files_every_time() {
         "fixed_time_smc/timeseries.csv",
         "proposed_no_nn/scenario.toml",
         "proposed_no_nn/timeseries.csv",
+        "figures/compare_y_error.svg",
     ] {
         let (x, y) = (fs::read(a.join(rel)), fs::read(b.join(rel)));
         let (x, y) = (x.unwrap_or_else(|e| panic!("{rel}: {e}")), y.unwrap());
@@ -201,5 +202,20 @@ fn compare_writes_the_same_files_every_time() {
         assert!(x == y, "{rel} differs between two identical runs");
         compared += 1;
     }
-    assert_eq!(compared, 9);
+    assert_eq!(compared, 10);
+    for stem in [
+        "fig04_trajectories",
+        "compare_x_error",
+        "compare_y_error",
+        "fig15_compare_events",
+    ] {
+        for ext in ["png", "svg"] {
+            let f = a.join("figures").join(format!("{stem}.{ext}"));
+            assert!(
+                fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false),
+                "{} missing or tiny",
+                f.display()
+            );
+        }
+    }
 }

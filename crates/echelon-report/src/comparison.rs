@@ -1,0 +1,250 @@
+//! Overlaid figures of `echelon compare`: every controller of one scenario on shared axes —
+//! trajectories as in the paper's Figs. 3/4, path-frame errors against ±b(t), and event counts
+//! against time-triggered updates as in Fig. 15.
+
+use crate::collect::Collected;
+use crate::figures::{fig03_trajectories, thin, MAX_POINTS};
+use crate::plot::{Figure, LegendAt, Panel, Rgb, Style};
+
+/// Colour of the k-th controller in comparison figures.
+pub fn controller_color(k: usize) -> Rgb {
+    const PALETTE: [Rgb; 8] = [
+        Rgb(31, 119, 180),
+        Rgb(110, 110, 110),
+        Rgb(214, 39, 40),
+        Rgb(44, 160, 44),
+        Rgb(148, 103, 189),
+        Rgb(255, 127, 14),
+        Rgb(23, 190, 207),
+        Rgb(140, 86, 75),
+    ];
+    PALETTE[k % PALETTE.len()]
+}
+
+fn note(scenario: &str) -> Option<String> {
+    Some(format!(
+        "Echelon comparison, scenario `{scenario}`: every controller on the identical scenario; fixed_time_smc is the reconstructed [48]-type baseline (spec §17.2)."
+    ))
+}
+
+/// Fig. 3/4 analogue: one trajectory panel per controller (the whole run).
+pub fn trajectories(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
+    let panels: Vec<Panel> = runs
+        .iter()
+        .map(|(name, d)| {
+            let mut p = fig03_trajectories(d, name).panels.swap_remove(0);
+            p.title = name.to_string();
+            p
+        })
+        .collect();
+    let cols = if panels.len() > 1 { 2 } else { 1 };
+    let rows = panels.len().div_ceil(cols).max(1);
+    Figure {
+        name: "fig04_trajectories".into(),
+        title: "Figs. 3/4 — formation trajectories per controller".into(),
+        size: (700 * cols as u32, 520 * rows as u32 + 80),
+        grid: (rows, cols),
+        panels,
+        note: note(scenario),
+    }
+}
+
+/// Which path-frame error to overlay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorAxis {
+    /// Along-track e_x against b_x.
+    X,
+    /// Cross-track e_y against b_y.
+    Y,
+}
+
+/// e_x or e_y of every controller, one panel per follower, with the bound ±b(t) of the first.
+pub fn errors(runs: &[(&str, &Collected)], axis: ErrorAxis, scenario: &str) -> Figure {
+    let (sym, stem) = match axis {
+        ErrorAxis::X => ("e_x", "compare_x_error"),
+        ErrorAxis::Y => ("e_y", "compare_y_error"),
+    };
+    let ids: Vec<usize> = runs
+        .first()
+        .map(|(_, d)| d.followers().map(|a| a.id).collect())
+        .unwrap_or_default();
+    let mut panels = Vec::new();
+    for id in ids {
+        let mut lim: f64 = 1.0;
+        let mut t_end: f64 = 0.0;
+        let mut p = Panel::new(
+            format!("UAV{id}"),
+            "time t [s]",
+            format!("{sym} [m]"),
+            (0.0, 1.0),
+            (-1.0, 1.0),
+        );
+        for (k, (name, d)) in runs.iter().enumerate() {
+            let Some(a) = d.followers().find(|a| a.id == id) else {
+                continue;
+            };
+            let (e, b) = match axis {
+                ErrorAxis::X => (&a.e_x, &a.b_x),
+                ErrorAxis::Y => (&a.e_y, &a.b_y),
+            };
+            if k == 0 {
+                p = p
+                    .with(
+                        Some("±b(t)"),
+                        Rgb(0, 0, 0),
+                        Style::Dashed(2),
+                        thin(&a.t, b, MAX_POINTS),
+                    )
+                    .with(
+                        None,
+                        Rgb(0, 0, 0),
+                        Style::Dashed(2),
+                        thin(&a.t, &b.iter().map(|v| -v).collect::<Vec<_>>(), MAX_POINTS),
+                    );
+                lim = lim.max(b.first().copied().unwrap_or(1.0));
+            }
+            lim = lim.max(
+                e.iter()
+                    .fold(0.0, |m: f64, v| m.max(v.abs()))
+                    .min(4.0 * lim),
+            );
+            t_end = t_end.max(a.t.last().copied().unwrap_or(0.0));
+            p = p.with(
+                Some(name),
+                controller_color(k),
+                Style::Line(2),
+                thin(&a.t, e, MAX_POINTS),
+            );
+        }
+        p.x_range = (0.0, t_end.max(1e-9));
+        p.y_range = (-1.05 * lim, 1.05 * lim);
+        p.legend = LegendAt::UpperRight;
+        panels.push(p);
+    }
+    let rows = panels.len().max(1);
+    Figure {
+        name: stem.into(),
+        title: format!("{sym} of each follower under every controller, with ±b(t)"),
+        size: (1400, 380 * rows as u32 + 80),
+        grid: (rows, 1),
+        panels,
+        note: note(scenario),
+    }
+}
+
+/// Fig. 15 analogue: events of both channels (summed over followers) per controller, beside
+/// the time-triggered update count.
+pub fn event_counts(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
+    let w = 0.25;
+    let mut heading = Vec::new();
+    let mut velocity = Vec::new();
+    let mut every = Vec::new();
+    let mut top: f64 = 1.0;
+    let mut p = Panel::new(
+        "actuator updates summed over the followers",
+        "controller",
+        "number of actuator updates",
+        (0.4, runs.len() as f64 + 0.6),
+        (0.0, 1.0),
+    );
+    for (k, (name, d)) in runs.iter().enumerate() {
+        let x = k as f64 + 1.0;
+        let (h, v, n) = d.followers().fold((0.0, 0.0, 0.0), |(h, v, n), a| {
+            (
+                h + a.yaw_event_times.len() as f64,
+                v + a.thrust_event_times.len() as f64,
+                n + d.driving_steps as f64,
+            )
+        });
+        heading.push((x - w, h));
+        velocity.push((x, v));
+        every.push((x + w, n));
+        top = top.max(n).max(h).max(v);
+        p.categories.push((x, (*name).to_string()));
+    }
+    p = p
+        .with(
+            Some("heading loop (τ)"),
+            Rgb(31, 119, 180),
+            Style::Bars(w * 0.9),
+            heading,
+        )
+        .with(
+            Some("velocity loop (T)"),
+            Rgb(230, 115, 0),
+            Style::Bars(w * 0.9),
+            velocity,
+        )
+        .with(
+            Some("time-triggered: every step"),
+            Rgb(150, 150, 150),
+            Style::Bars(w * 0.9),
+            every,
+        );
+    p.y_range = (0.0, 1.3 * top);
+    p.legend = LegendAt::UpperLeft;
+    Figure {
+        name: "fig15_compare_events".into(),
+        title: "Fig. 15 — actuator updates per controller".into(),
+        size: (1400, 700),
+        grid: (1, 1),
+        panels: vec![p],
+        note: note(scenario),
+    }
+}
+
+/// Every comparison figure.
+pub fn comparison_figures(runs: &[(&str, &Collected)], scenario: &str) -> Vec<Figure> {
+    vec![
+        trajectories(runs, scenario),
+        errors(runs, ErrorAxis::X, scenario),
+        errors(runs, ErrorAxis::Y, scenario),
+        event_counts(runs, scenario),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collect::SeriesCollector;
+    use crate::plot::render;
+    use echelon_sim::engine::{Observer, Simulation};
+    use echelon_sim::scenario::Scenario;
+
+    fn collect(s: &Scenario) -> Collected {
+        let mut sim = Simulation::new(s).unwrap();
+        let mut c = SeriesCollector::new(5);
+        let mut obs: [&mut dyn Observer; 1] = [&mut c];
+        sim.run(&mut obs);
+        c.into_data()
+    }
+
+    #[test]
+    fn overlays_carry_each_runs_own_data_and_render() {
+        let mut a = Scenario::paper();
+        a.time.horizon = 5.0;
+        let mut b = a.clone();
+        b.trigger.yaw.policy = echelon_control::trigger::UpdatePolicy::EveryStep;
+        b.trigger.thrust.policy = echelon_control::trigger::UpdatePolicy::EveryStep;
+        let (da, db) = (collect(&a), collect(&b));
+        let runs = [("event", &da), ("every", &db)];
+        let figs = comparison_figures(&runs, "test");
+        assert_eq!(figs.len(), 4);
+        // The e_y overlay of UAV1 holds both runs' samples, labelled by run.
+        let ey = &figs[2].panels[0];
+        let ua = da.followers().next().unwrap();
+        let line = ey.series_labelled("event").unwrap();
+        assert_eq!(line.points, thin(&ua.t, &ua.e_y, MAX_POINTS));
+        assert!(ey.series_labelled("every").is_some());
+        // Event bars: the every-step run has exactly one update per step and follower.
+        let bars = &figs[3].panels[0];
+        let velocity = bars.series_labelled("velocity loop (T)").unwrap();
+        let n = 3.0 * db.driving_steps as f64;
+        assert_eq!(velocity.points[1].1, n);
+        assert!(velocity.points[0].1 < n);
+        for f in &figs {
+            let r = render(f).unwrap();
+            assert!(r.png.len() > 1000 && r.svg.contains("<path") || r.svg.contains("<polyline"));
+        }
+    }
+}
