@@ -38,8 +38,9 @@ fn swarm(c: &mut Criterion) {
     let mut g = c.benchmark_group("swarm");
     g.sample_size(10);
     for count in [4usize, 100, 1_000, 10_000] {
-        // About 200 000 agent-steps per iteration (at least 20 steps).
-        let steps = (200_000 / count as u64).max(20);
+        // About 2 million agent-steps per iteration (at least 200 steps, so that the first
+        // touches of freshly allocated memory do not dominate).
+        let steps = (2_000_000 / count as u64).max(200);
         let scenario = swarm_scenario(count, steps);
         g.throughput(Throughput::Elements(steps * count as u64));
         for (name, mode) in [

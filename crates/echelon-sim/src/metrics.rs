@@ -187,7 +187,12 @@ impl FollowerAccumulator {
 
 /// Followers updated per parallel task.
 #[cfg(feature = "parallel")]
-const FOLLOWERS_PER_TASK: usize = 256;
+const FOLLOWERS_PER_TASK: usize = 1024;
+
+/// Below this many followers the update runs on the calling thread: it takes about 20 ns per
+/// follower, less than handing work to another thread and waiting for it.
+#[cfg(feature = "parallel")]
+const PARALLEL_MIN_FOLLOWERS: usize = 4096;
 
 impl Observer for MetricsObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
@@ -214,7 +219,7 @@ impl Observer for MetricsObserver {
         };
         let agents = frame.agents;
         #[cfg(feature = "parallel")]
-        if self.followers.len() > FOLLOWERS_PER_TASK && rayon::current_num_threads() > 1 {
+        if self.followers.len() >= PARALLEL_MIN_FOLLOWERS && rayon::current_num_threads() > 1 {
             use rayon::prelude::*;
             self.followers
                 .par_iter_mut()
@@ -517,7 +522,7 @@ mod tests {
     use crate::reference::ReferenceState;
     use crate::scenario::TimeParams;
 
-    /// 600 followers (and a leader) updated on 1 and on 3 threads give the same summary, each
+    /// 5000 followers (and a leader) updated on 1 and on 3 threads give the same summary, each
     /// follower's accumulator fed by its own agent only.
     #[test]
     fn parallel_updates_match_serial_ones() {
@@ -531,7 +536,7 @@ mod tests {
         let n = scenario.time.steps();
         let frames: Vec<Vec<AgentFrame>> = (0..=n)
             .map(|k| {
-                (0..=600)
+                (0..=5000)
                     .map(|i| {
                         let mut a = AgentFrame {
                             id: i,
@@ -569,7 +574,7 @@ mod tests {
             })
         };
         let one = summarise(1);
-        assert_eq!(one.agents.len(), 600, "the leader (id 0) is not a follower");
+        assert_eq!(one.agents.len(), 5000, "the leader (id 0) is not a follower");
         assert_eq!(one, summarise(3));
         // Follower 300 starts with e_y = 3 − 0.02k ≥ b = 2.5 for k = 0..=25: its own 26 steps.
         let f = &one.agents[299];
