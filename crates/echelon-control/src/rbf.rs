@@ -401,7 +401,12 @@ impl RbfNetwork {
         let acc = match basis.centre(x) {
             Some(c) => {
                 self.last_lo = c.nearest - c.below;
-                update_window(&mut self.stored, c, &basis.offsets[basis.half_window..], push)
+                update_window(
+                    &mut self.stored,
+                    c,
+                    &basis.offsets[basis.half_window..],
+                    push,
+                )
             }
             None => 0.0,
         };
@@ -521,7 +526,10 @@ mod tests {
             let x = -5.2 + k as f64 * 0.0052;
             let a = sparse.step(&gains, x, 1.0, 0.01);
             let b = dense.step(&gains, x, 1.0, 0.01);
-            assert!(a.is_finite() && (a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{x}: {a} vs {b}");
+            assert!(
+                a.is_finite() && (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "{x}: {a} vs {b}"
+            );
         }
     }
 

@@ -18,6 +18,9 @@ mod tests {
         let uri = data_uri("image/png", &data);
         let payload = uri.strip_prefix("data:image/png;base64,").unwrap();
         assert_eq!(STANDARD.decode(payload).unwrap(), data);
-        assert_eq!(data_uri("text/plain", b"foobar"), "data:text/plain;base64,Zm9vYmFy");
+        assert_eq!(
+            data_uri("text/plain", b"foobar"),
+            "data:text/plain;base64,Zm9vYmFy"
+        );
     }
 }

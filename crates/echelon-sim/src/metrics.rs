@@ -574,7 +574,11 @@ mod tests {
             })
         };
         let one = summarise(1);
-        assert_eq!(one.agents.len(), 5000, "the leader (id 0) is not a follower");
+        assert_eq!(
+            one.agents.len(),
+            5000,
+            "the leader (id 0) is not a follower"
+        );
         assert_eq!(one, summarise(3));
         // Follower 300 starts with e_y = 3 − 0.02k ≥ b = 2.5 for k = 0..=25: its own 26 steps.
         let f = &one.agents[299];

@@ -250,7 +250,12 @@ mod tests {
             every: 1,
             agents: vec![],
         };
-        let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+        let pool = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+        };
         let one = pool(1).install(|| record(&frames, all.clone(), 2));
         let three = pool(3).install(|| record(&frames, all.clone(), 2));
         assert!(one == three);
@@ -283,7 +288,10 @@ mod tests {
             .skip(1)
             .map(|l| {
                 let mut f = l.split(',');
-                (f.next().unwrap().to_string(), f.next().unwrap().parse().unwrap())
+                (
+                    f.next().unwrap().to_string(),
+                    f.next().unwrap().parse().unwrap(),
+                )
             })
             .collect();
         // Steps 0, 4, 8 and the final step 10; agents 1, 5, 9.

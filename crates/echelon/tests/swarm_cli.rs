@@ -84,7 +84,10 @@ fn a_generated_swarm_runs_records_a_subset_and_reproduces() {
         again.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(fs::read(again.join("timeseries.csv")).unwrap(), csv.as_bytes());
+    assert_eq!(
+        fs::read(again.join("timeseries.csv")).unwrap(),
+        csv.as_bytes()
+    );
     let _ = fs::remove_dir_all(&dir);
 }
 
