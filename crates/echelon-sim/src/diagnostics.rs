@@ -387,7 +387,13 @@ const TAGGED: &[(&str, &str)] = &[
     ("controller", "type"),
     ("formation", "source"),
     ("leader.trajectory", "type"),
+    ("plant", "type"),
 ];
+
+/// `plant` with `type = "point_mass"`: no options.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointMassProbe {}
 
 /// `formation` with `source = "table1"`.
 #[derive(Deserialize)]
@@ -472,6 +478,8 @@ fn probe_section(map: &SourceMap<'_>, section: &str, tag: &str) -> Option<Probe>
         ("controller", "proposed" | "time_triggered") => probe::<ProposedParams>(value, base, span),
         ("controller", "fixed_time_smc") => probe::<FixedTimeSmcParams>(value, base, span),
         ("formation", "table1") => probe::<Table1Probe>(value, base, span),
+        ("plant", "point_mass") => probe::<PointMassProbe>(value, base, span),
+        ("plant", "fixed_wing") => probe::<crate::fixed_wing::FixedWingParams>(value, base, span),
         ("formation", "generated") => {
             probe::<crate::formation::GeneratedFormation>(value, base, span)
         }

@@ -10,6 +10,7 @@
 
 use crate::disturbance::DisturbanceParams;
 use crate::fault::{ChannelFault, FaultParams};
+use crate::fixed_wing::{FixedWing, PlantSpec};
 use crate::formation::DesiredMotion;
 use crate::plant::{rk4_step_with, ChannelDisturbance, PlantInput, PointMassState};
 use crate::reference::{ReferenceState, Trajectory};
@@ -178,9 +179,21 @@ impl AgentController {
     }
 }
 
-/// Everything of one agent that changes during a run, except its state.
+/// What an agent flies. The point-mass state lives in the engine's state buffers (the planar
+/// view every agent reads); a fixed-wing agent also keeps its aircraft here, and its planar
+/// view is written to the same buffers.
+#[derive(Clone)]
+enum AgentPlant {
+    /// The §4.1 point-mass model, integrated by `rk4_step_with`.
+    PointMass,
+    /// The 6-DOF Aerosonde behind its autopilot (`crate::fixed_wing`).
+    FixedWing(Box<FixedWing>),
+}
+
+/// Everything of one agent that changes during a run, except its planar state.
 struct Agent {
     id: usize,
+    plant: AgentPlant,
     is_follower: bool,
     controller: AgentController,
     yaw_trigger: EventTrigger,
@@ -378,15 +391,21 @@ fn step_agent(
             }
         },
     };
+    // What the controller measures: the planar state, or a fixed-wing agent's measurement
+    // (its speed and yaw rate may be the commanded ones, `fixed_wing::RateFeedback`).
+    let m = match &agent.plant {
+        AgentPlant::PointMass => s,
+        AgentPlant::FixedWing(fw) => fw.measurement(),
+    };
     let input = ControlInput {
         t,
         pose: PlanarPose {
-            x: s.x,
-            y: s.y,
-            psi: s.psi,
-            u: s.u,
+            x: m.x,
+            y: m.y,
+            psi: m.psi,
+            u: m.u,
         },
-        yaw_rate: s.r,
+        yaw_rate: m.r,
         target,
         hints,
     };
@@ -468,7 +487,16 @@ fn step_agent(
         return issue;
     }
     // Integrate over [t_k, t_k + h] (§15.5 step 5) and check for runaway.
-    *next = rk4_step_with(&s, ctx.trig[idx], &applied, samples, h);
+    let aircraft_issue = match &mut agent.plant {
+        AgentPlant::PointMass => {
+            *next = rk4_step_with(&s, ctx.trig[idx], &applied, samples, h);
+            None
+        }
+        AgentPlant::FixedWing(fw) => {
+            *next = fw.step(&applied, samples, h);
+            fw.first_non_finite()
+        }
+    };
     *next_trig = next.psi.sin_cos();
     if issue.is_some() {
         return issue;
@@ -477,7 +505,7 @@ fn step_agent(
     let limits = ctx.limits;
     let e = &control.guidance;
     let position_error = e.e_x.abs().max(e.e_y.abs());
-    if let Some(name) = n.first_non_finite() {
+    if let Some(name) = aircraft_issue.or_else(|| n.first_non_finite()) {
         Some((name, f64::NAN))
     } else if n.u.abs() > limits.max_speed {
         Some(("u", n.u))
@@ -551,6 +579,7 @@ impl Simulation {
             });
             agents.push(Agent {
                 id: 0,
+                plant: AgentPlant::PointMass,
                 is_follower: false,
                 controller: prototype.clone(),
                 yaw_trigger: EventTrigger::default(),
@@ -561,6 +590,27 @@ impl Simulation {
             });
         }
         let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
+        let aircraft = match &scenario.plant {
+            PlantSpec::PointMass {} => None,
+            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aerosonde()?, *p)),
+        };
+        // Every simulated agent flies the scenario's plant; a fixed-wing agent's initial planar
+        // state is its trimmed aircraft's view (speed clamped, see `FixedWing::new`).
+        let plant_for = |initial: &mut PointMassState| -> Result<AgentPlant, ConfigError> {
+            match &aircraft {
+                None => Ok(AgentPlant::PointMass),
+                Some((ac, p)) => {
+                    let fw = FixedWing::new(ac, p, initial, scenario.time.h)
+                        .map_err(|e| e.within("plant"))?;
+                    *initial = fw.planar();
+                    Ok(AgentPlant::FixedWing(Box::new(fw)))
+                }
+            }
+        };
+        if controlled_leader {
+            let plant = plant_for(&mut states[0])?;
+            agents[0].plant = plant;
+        }
         for (k, f) in followers.into_iter().enumerate() {
             let source = if f.neighbour == 0 && !controlled_leader {
                 TargetSource::Reference
@@ -571,9 +621,12 @@ impl Simulation {
                 Some(own) if own != scenario.fault => FaultSlot::Own(Box::new(own)),
                 _ => FaultSlot::Shared,
             };
-            states.push(f.initial);
+            let mut initial = f.initial;
+            let plant = plant_for(&mut initial)?;
+            states.push(initial);
             agents.push(Agent {
                 id: k + 1,
+                plant,
                 is_follower: true,
                 controller: prototype.clone(),
                 yaw_trigger: EventTrigger::default(),

@@ -5,6 +5,7 @@ pub mod diagnostics;
 pub mod disturbance;
 pub mod engine;
 pub mod fault;
+pub mod fixed_wing;
 pub mod formation;
 pub mod graph;
 pub mod metrics;

@@ -3,6 +3,7 @@
 
 use crate::disturbance::DisturbanceParams;
 use crate::fault::FaultParams;
+use crate::fixed_wing::PlantSpec;
 use crate::formation::{GeneratedFormation, TrackingParams};
 use crate::graph::CommGraph;
 use crate::plant::PointMassState;
@@ -484,6 +485,10 @@ pub struct Scenario {
     pub divergence: DivergenceLimits,
     /// How the desired point of a follower tracking another follower moves (multi-hop graphs).
     pub tracking: TrackingParams,
+    /// What every simulated agent flies: `[plant] type = "point_mass"` (default, not written
+    /// out) or `"fixed_wing"` (the 6-DOF Aerosonde, `crate::fixed_wing`).
+    #[serde(skip_serializing_if = "PlantSpec::is_point_mass")]
+    pub plant: PlantSpec,
 }
 
 impl Default for Scenario {
@@ -501,6 +506,7 @@ impl Default for Scenario {
             metrics: MetricsParams::default(),
             divergence: DivergenceLimits::default(),
             tracking: TrackingParams::default(),
+            plant: PlantSpec::default(),
         }
     }
 }
@@ -564,11 +570,7 @@ impl Scenario {
 
     /// The communication graph of the followers (§5).
     pub fn graph(&self) -> Result<CommGraph, ConfigError> {
-        let neighbours: Vec<usize> = self
-            .followers()
-            .iter()
-            .map(|f| f.neighbour)
-            .collect();
+        let neighbours: Vec<usize> = self.followers().iter().map(|f| f.neighbour).collect();
         CommGraph::from_neighbours(&neighbours).map_err(|mut e| {
             // The graph names `graph.neighbours[k]`; in a scenario that is follower k's field.
             if let Some(rest) = e.field.strip_prefix("graph.neighbours[") {
@@ -691,6 +693,7 @@ impl Scenario {
         self.controller
             .validate(h)
             .map_err(|e| e.within("controller"))?;
+        self.plant.validate(h).map_err(|e| e.within("plant"))?;
         self.trigger
             .yaw
             .validate()

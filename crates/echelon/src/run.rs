@@ -225,6 +225,9 @@ pub fn run(args: &RunArgs) -> u8 {
             );
         } else {
             print!("{}", table::report(&summary));
+            if !scenario.plant.is_point_mass() {
+                println!("plant: 6-DOF Aerosonde behind its autopilot (docs/architecture.md, \"6-DOF plant\")");
+            }
         }
         println!("outputs: {}", args.out.display());
     }

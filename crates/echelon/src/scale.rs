@@ -33,6 +33,10 @@ pub struct ScaleArgs {
     /// the graph; keeps deep chains stable). Sets `[tracking] desired_motion`.
     #[arg(long, value_name = "NAME")]
     pub desired_motion: Option<String>,
+    /// What the agents fly: `point_mass` (§4.1) or `fixed_wing` (the 6-DOF Aerosonde behind
+    /// its autopilot; docs/architecture.md, "6-DOF plant"). Sets `[plant] type`.
+    #[arg(long, value_name = "NAME")]
+    pub plant: Option<String>,
     /// Worker threads (default: one per core). Results are bit-identical for any number.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -78,7 +82,13 @@ impl ScaleArgs {
         if let Some(m) = motion {
             scenario.tracking.desired_motion = m;
         }
-        if overrides.is_empty() && motion.is_none() {
+        if let Some(name) = self.plant.as_deref() {
+            scenario.plant = scenario
+                .plant
+                .named(name)
+                .map_err(|e| format!("--plant: {}", e.reason))?;
+        }
+        if overrides.is_empty() && motion.is_none() && self.plant.is_none() {
             return Ok(());
         }
         overrides
@@ -206,6 +216,39 @@ pub fn fleet_report(summary: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plant_is_chosen_by_name_and_validated() {
+        use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec};
+        let fw = ScaleArgs {
+            plant: Some("fixed_wing".into()),
+            ..ScaleArgs::default()
+        };
+        let mut s = Scenario::paper();
+        fw.apply(&mut s).unwrap();
+        assert_eq!(s.plant, PlantSpec::FixedWing(FixedWingParams::default()));
+        // Back to the point mass.
+        let pm = ScaleArgs {
+            plant: Some("point_mass".into()),
+            ..ScaleArgs::default()
+        };
+        pm.apply(&mut s).unwrap();
+        assert_eq!(s.plant, PlantSpec::PointMass {});
+        let bad = ScaleArgs {
+            plant: Some("helicopter".into()),
+            ..ScaleArgs::default()
+        };
+        let err = bad.apply(&mut s).unwrap_err();
+        assert!(
+            err.starts_with("--plant: unknown plant `helicopter`"),
+            "{err}"
+        );
+        // The fixed-wing plant refuses steps the autopilot was not designed for.
+        s.time.h = 0.05;
+        s.time.horizon = 1.0;
+        let err = fw.apply(&mut s).unwrap_err();
+        assert!(err.contains("plant.type"), "{err}");
+    }
 
     #[test]
     fn names_are_checked_and_overrides_validated() {

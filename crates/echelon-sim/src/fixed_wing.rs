@@ -1,0 +1,604 @@
+//! The 6-DOF fixed-wing plant (issue #7): any formation controller flies the Aerosonde of
+//! `echelon-sixdof` through its successive-loop-closure autopilot.
+//!
+//! Frames (docs/architecture.md, "6-DOF plant"). The aircraft lives in NED (x north, y east,
+//! h up) with the course χ clockwise from north. The formation loop is planar with ψ
+//! counter-clockwise from +x (ẋ = u cos ψ, ẏ = u sin ψ). The planar view of an aircraft is
+//!
+//! ```text
+//! x = p_north,  y = −p_east,  ψ = −χ (unwrapped),  u = V_a,  r = −ψ̇_e
+//! ```
+//!
+//! with ψ̇_e = (q sin φ + r cos φ)/cos θ the Euler yaw rate (in calm air and coordinated flight
+//! the course rate). So the planar frame is x north, y west, and a right (clockwise) turn of the
+//! aircraft is a negative planar yaw rate.
+//!
+//! Commands. The held, faulted applied inputs T, τ and the matched disturbances d_u, d_r, d_ψ
+//! drive a *virtual point mass* exactly as the point-mass plant would receive them (the same
+//! RK4 with the same samples); its speed, yaw rate and heading become the autopilot's
+//! set-points:
+//!
+//! ```text
+//! V_c ← V_c + ∫(T + d_u),   clamped to [speed_min, speed_max]        → Setpoints.airspeed
+//! r_c ← r_c + ∫(τ + d_r),   r̄_c = r_c clamped to |r̄_c| ≤ g tan(bank_limit)/V_c
+//! ψ_c ← ψ_c + ∫(r̄_c + d_ψ), χ_c = −ψ_c                                → Setpoints.course
+//! φ_ff = atan(V_a (−r̄_c) / g)                                         → Setpoints.roll_feedforward
+//! h_c  = altitude (constant)                                         → Setpoints.altitude
+//! ```
+//!
+//! r_c itself is not clamped (the controller's rate loop must not wind up); the course moves
+//! at the clamped rate and the feed-forward uses the clamped rate.
+//!
+//! The event trigger and the actuator fault therefore act where they act on the point-mass
+//! model (on T and τ, before the plant). By default ([`RateFeedback::ReferenceModel`]) the
+//! controller measures the aircraft's position and the virtual point mass's u, ψ, r: its inner
+//! loops run on the reference model the autopilot follows and the formation loop closes on the
+//! aircraft (docs/deviations.md, "6-DOF plant").
+
+use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
+use crate::ConfigError;
+use echelon_control::config::require_positive;
+use echelon_sixdof::autopilot::AutopilotOutput;
+use echelon_sixdof::state::{wrap_angle, Observation};
+use echelon_sixdof::{trim, Aircraft, Airframe, Autopilot, AutopilotParams, Setpoints, State};
+use echelon_sixdof::{TrimRequest, Wind};
+use serde::{Deserialize, Serialize};
+
+/// Where the formation controller's speed and yaw-rate measurements come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RateFeedback {
+    /// u = V_c and r = r_c of the virtual point mass: the speed and yaw-rate loops close on
+    /// the integrators they command, the guidance and heading loop on the aircraft's position
+    /// and course. The heading loop (adaptive gain k_ψ1 = 10) then oscillates against the
+    /// autopilot's lag and diverges.
+    Commanded,
+    /// u, ψ and r of the virtual point mass, the position of the aircraft (default): the
+    /// controller's inner loops run on the reference model the autopilot follows, and the
+    /// formation (guidance) loop closes on where the aircraft really is.
+    #[default]
+    ReferenceModel,
+    /// u = V_a and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
+    /// paper's gains the yaw-rate loop is then unstable (the course loop's lag inside it).
+    Measured,
+}
+
+/// Options of the fixed-wing plant (`[plant] type = "fixed_wing"`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FixedWingParams {
+    /// Constant altitude command h_c \[m\] (default 100); every aircraft starts level there.
+    pub altitude: f64,
+    /// Lowest airspeed set-point V_c \[m/s\] (default 18).
+    pub speed_min: f64,
+    /// Highest airspeed set-point V_c \[m/s\] (default 35).
+    pub speed_max: f64,
+    /// Lowest initial airspeed \[m/s\] (default 20): an aircraft starts trimmed at its
+    /// follower's initial speed clamped to [initial_speed_min, speed_max] (Table 1's 1 m/s is
+    /// far below the Aerosonde's stall speed).
+    pub initial_speed_min: f64,
+    /// Bank limit of the yaw-rate set-point, |r_c| ≤ g tan(bank_limit)/V_c \[rad\]
+    /// (default 30°, the autopilot's roll limit).
+    pub bank_limit: f64,
+    /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
+    /// (default), `commanded` or `measured` (see [`RateFeedback`]).
+    pub rate_feedback: RateFeedback,
+}
+
+impl Default for FixedWingParams {
+    fn default() -> Self {
+        Self {
+            altitude: 100.0,
+            speed_min: 18.0,
+            speed_max: 35.0,
+            initial_speed_min: 20.0,
+            bank_limit: 30f64.to_radians(),
+            rate_feedback: RateFeedback::ReferenceModel,
+        }
+    }
+}
+
+/// Largest scenario step the fixed-wing plant accepts \[s\]: the autopilot runs once per step
+/// and was designed for T_s = 0.01 s (roll bandwidth 20 rad/s).
+pub const MAX_STEP: f64 = 0.02;
+
+impl FixedWingParams {
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("altitude", self.altitude)?;
+        require_positive("speed_min", self.speed_min)?;
+        require_positive("speed_max", self.speed_max)?;
+        require_positive("initial_speed_min", self.initial_speed_min)?;
+        require_positive("bank_limit", self.bank_limit)?;
+        if self.speed_max <= self.speed_min {
+            return Err(ConfigError::new(
+                "speed_max",
+                format!(
+                    "must exceed speed_min = {} (got {})",
+                    self.speed_min, self.speed_max
+                ),
+            ));
+        }
+        if self.initial_speed_min > self.speed_max {
+            return Err(ConfigError::new(
+                "initial_speed_min",
+                format!(
+                    "must not exceed speed_max = {} (got {})",
+                    self.speed_max, self.initial_speed_min
+                ),
+            ));
+        }
+        if self.bank_limit >= std::f64::consts::FRAC_PI_2 {
+            return Err(ConfigError::new(
+                "bank_limit",
+                format!("must be below π/2 rad (got {})", self.bank_limit),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which plant every simulated agent flies (`[plant] type = ...`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlantSpec {
+    /// The planar point-mass model of §4.1 (default). Takes no options.
+    PointMass {},
+    /// The 6-DOF Aerosonde with its autopilot, driven through [`FixedWing`].
+    FixedWing(FixedWingParams),
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        PlantSpec::PointMass {}
+    }
+}
+
+impl PlantSpec {
+    /// Whether this is the point-mass model (the default, not written to scenario files).
+    pub fn is_point_mass(&self) -> bool {
+        matches!(self, PlantSpec::PointMass {})
+    }
+
+    /// The plant named `name` (`point_mass` or `fixed_wing`); keeps `self`'s fixed-wing
+    /// options when it already is `fixed_wing`.
+    pub fn named(&self, name: &str) -> Result<Self, ConfigError> {
+        match (name, self) {
+            ("point_mass", _) => Ok(PlantSpec::PointMass {}),
+            ("fixed_wing", PlantSpec::FixedWing(p)) => Ok(PlantSpec::FixedWing(*p)),
+            ("fixed_wing", PlantSpec::PointMass {}) => {
+                Ok(PlantSpec::FixedWing(FixedWingParams::default()))
+            }
+            _ => Err(ConfigError::new(
+                "plant.type",
+                format!("unknown plant `{name}`; expected `point_mass` or `fixed_wing`"),
+            )),
+        }
+    }
+
+    /// Checks the options for scenario step `h`.
+    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
+        match self {
+            PlantSpec::PointMass {} => Ok(()),
+            PlantSpec::FixedWing(p) => {
+                p.validate()?;
+                if h > MAX_STEP {
+                    return Err(ConfigError::new(
+                        "type",
+                        format!(
+                            "the fixed-wing plant needs time.h ≤ {MAX_STEP} s (the autopilot runs once per step; got h = {h})"
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Names of the aircraft's 13 states in divergence reports (`echelon_sixdof::state::STATE_NAMES`
+/// with a prefix, so that the body velocity `u` is not taken for the planar speed).
+pub const AIRCRAFT_STATE_NAMES: [&str; 13] = [
+    "aircraft.pn",
+    "aircraft.pe",
+    "aircraft.pd",
+    "aircraft.u",
+    "aircraft.v",
+    "aircraft.w",
+    "aircraft.e0",
+    "aircraft.e1",
+    "aircraft.e2",
+    "aircraft.e3",
+    "aircraft.p",
+    "aircraft.q",
+    "aircraft.r",
+];
+
+/// Euler yaw rate ψ̇ = (q sin φ + r cos φ)/cos θ of an observation \[rad/s\].
+pub fn euler_yaw_rate(y: &Observation) -> f64 {
+    (y.q * y.phi.sin() + y.r * y.phi.cos()) / y.theta.cos()
+}
+
+/// The planar view of an aircraft: x = p_n, y = −p_e, ψ = −χ on the branch nearest
+/// `psi_previous`, u = V_a, r = −ψ̇_e.
+pub fn planar_view(y: &Observation, psi_previous: f64) -> PointMassState {
+    PointMassState {
+        x: y.north,
+        y: -y.east,
+        psi: psi_previous + wrap_angle(-y.chi - psi_previous),
+        u: y.va,
+        r: -euler_yaw_rate(y),
+    }
+}
+
+/// One Aerosonde with its autopilot and the virtual point mass that turns the formation
+/// controller's applied inputs into set-points.
+#[derive(Debug, Clone)]
+pub struct FixedWing {
+    params: FixedWingParams,
+    gravity: f64,
+    aircraft: Aircraft,
+    autopilot: Autopilot,
+    state: State,
+    /// Virtual point mass: u = V_c, r = r_c, ψ = −χ_c (its x, y are not used).
+    command: PointMassState,
+    /// Planar view of `state`.
+    planar: PointMassState,
+    last: AutopilotOutput,
+}
+
+impl FixedWing {
+    /// An aircraft starting at `initial`'s position and heading, trimmed for level straight
+    /// flight at `initial.u` clamped to [initial_speed_min, speed_max], at `params.altitude`;
+    /// the autopilot runs with T_s = `h`.
+    pub fn new(
+        aircraft: &Aircraft,
+        params: &FixedWingParams,
+        initial: &PointMassState,
+        h: f64,
+    ) -> Result<Self, ConfigError> {
+        params.validate()?;
+        let airspeed = initial.u.clamp(params.initial_speed_min, params.speed_max);
+        let t = trim(
+            aircraft,
+            &TrimRequest {
+                airspeed,
+                flight_path_angle: 0.0,
+                turn_radius: None,
+            },
+        )
+        .map_err(|e| {
+            ConfigError::new(
+                "initial_speed_min",
+                format!("no trim at {airspeed} m/s: {e}"),
+            )
+        })?;
+        let mut euler = t.euler;
+        euler.pn = initial.x;
+        euler.pe = -initial.y;
+        euler.pd = -params.altitude;
+        euler.psi = -initial.psi;
+        let state = State::from_euler(&euler);
+        let autopilot = Autopilot::new(&AutopilotParams::default(), h)?;
+        let mut planar = planar_view(&state.observe(&Wind::CALM), initial.psi);
+        // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
+        planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
+        Ok(Self {
+            params: *params,
+            gravity: aircraft.airframe().environment.gravity,
+            aircraft: *aircraft,
+            autopilot,
+            state,
+            command: PointMassState {
+                x: 0.0,
+                y: 0.0,
+                psi: initial.psi,
+                u: airspeed,
+                r: 0.0,
+            },
+            planar,
+            last: AutopilotOutput {
+                controls: t.controls,
+                ..AutopilotOutput::default()
+            },
+        })
+    }
+
+    /// The planar view of the aircraft (recorded, and what followers tracking it see).
+    pub fn planar(&self) -> PointMassState {
+        self.planar
+    }
+
+    /// What the formation controller measures: the planar view, with u, r (and ψ) of the
+    /// virtual point mass as [`FixedWingParams::rate_feedback`] says.
+    pub fn measurement(&self) -> PointMassState {
+        match self.params.rate_feedback {
+            RateFeedback::Measured => self.planar,
+            RateFeedback::Commanded => PointMassState {
+                u: self.command.u,
+                r: self.command.r,
+                ..self.planar
+            },
+            RateFeedback::ReferenceModel => PointMassState {
+                u: self.command.u,
+                psi: self.command.psi,
+                r: self.command.r,
+                ..self.planar
+            },
+        }
+    }
+
+    /// The 13-state aircraft state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Name of the first non-finite aircraft state (`aircraft.pn`, …, `aircraft.r`), if any.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        self.state
+            .to_array()
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|i| AIRCRAFT_STATE_NAMES[i])
+    }
+
+    /// The virtual point mass: u = V_c, r = r_c, ψ = −χ_c.
+    pub fn command(&self) -> PointMassState {
+        self.command
+    }
+
+    /// What the autopilot computed at the last step (trim controls before the first).
+    pub fn autopilot_output(&self) -> &AutopilotOutput {
+        &self.last
+    }
+
+    /// One step of length `h`: the virtual point mass integrates `applied` and the
+    /// disturbance samples `d` (t, t + h/2, t + h) as the point-mass plant would, the autopilot
+    /// turns it into surface and throttle commands from the measurements at t_k, and the
+    /// aircraft is integrated over h. Returns the new planar view. Does not allocate.
+    pub fn step(
+        &mut self,
+        applied: &PlantInput,
+        d: &[ChannelDisturbance; 3],
+        h: f64,
+    ) -> PointMassState {
+        let p = &self.params;
+        let g = self.gravity;
+        // Simpson's rule on the disturbance samples is what RK4 gives for a time-only term.
+        let simpson =
+            |f: fn(&ChannelDisturbance) -> f64| (f(&d[0]) + 4.0 * f(&d[1]) + f(&d[2])) / 6.0;
+        let c0 = self.command;
+        let mut c = c0;
+        c.u = (c0.u + h * (applied.thrust + simpson(|d| d.u))).clamp(p.speed_min, p.speed_max);
+        c.r = c0.r + h * (applied.torque + simpson(|d| d.r));
+        // The course moves at most at the bank-limited rate (trapezoid in r, as RK4 for a
+        // linear r); r_c itself is not clamped, so the controller's rate loop does not wind up.
+        let r_max = g * p.bank_limit.tan() / c.u;
+        let rate = (0.5 * (c0.r + c.r)).clamp(-r_max, r_max);
+        c.psi = c0.psi + h * (rate + simpson(|d| d.psi));
+        self.command = c;
+        let r_c = c.r.clamp(-r_max, r_max);
+        let y = self.state.observe(&Wind::CALM);
+        let setpoints = Setpoints {
+            airspeed: c.u,
+            course: -c.psi,
+            altitude: p.altitude,
+            roll_feedforward: (y.va * -r_c / g).atan(),
+        };
+        self.last = self.autopilot.step(&setpoints, &y);
+        self.state = self.aircraft.step(&self.state, &self.last.controls, h);
+        self.planar = planar_view(&self.state.observe(&Wind::CALM), self.planar.psi);
+        self.planar
+    }
+}
+
+/// The Aerosonde of `echelon-sixdof` (the only airframe a scenario can choose for now).
+pub fn aerosonde() -> Result<Aircraft, ConfigError> {
+    Aircraft::new(Airframe::aerosonde())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ZERO_D: [ChannelDisturbance; 3] = [ChannelDisturbance {
+        u: 0.0,
+        r: 0.0,
+        psi: 0.0,
+    }; 3];
+
+    fn aircraft() -> Aircraft {
+        aerosonde().unwrap()
+    }
+
+    /// Straight level flight north at trim: ψ_pm = 0, u = V_a, r = 0, and the planar position
+    /// moves along +x (north) only.
+    #[test]
+    fn straight_level_flight_north_is_planar_heading_zero() {
+        let start = PointMassState {
+            x: 10.0,
+            y: -5.0,
+            psi: 0.0,
+            u: 25.0,
+            r: 0.0,
+        };
+        let mut fw =
+            FixedWing::new(&aircraft(), &FixedWingParams::default(), &start, 0.01).unwrap();
+        let v0 = fw.planar();
+        assert_eq!((v0.x, v0.y), (10.0, -5.0));
+        // The trim banks by 1e-4 rad against the propeller torque, so χ is 8e-6 rad, not 0.
+        assert!(v0.psi.abs() < 1e-4 && (v0.u - 25.0).abs() < 1e-6 && v0.r.abs() < 1e-9);
+        let mut s = v0;
+        for _ in 0..200 {
+            s = fw.step(&PlantInput::default(), &ZERO_D, 0.01);
+        }
+        // 2 s at 25 m/s: 50 m north, no drift west or east, heading and speed held.
+        assert!((s.x - 60.0).abs() < 0.5, "x = {}", s.x);
+        assert!((s.y + 5.0).abs() < 0.05, "y = {}", s.y);
+        assert!(
+            s.psi.abs() < 1e-3 && (s.u - 25.0).abs() < 0.1 && s.r.abs() < 2e-3,
+            "{s:?}"
+        );
+        // The altitude PI starts at zero (θ_c = 0 against the trim's θ = 0.05 rad): the first
+        // 2 s lose 0.58 m before the integrator takes over.
+        assert!(
+            (fw.state().pd + 100.0).abs() < 1.0,
+            "h = {}",
+            -fw.state().pd
+        );
+    }
+
+    /// Heading east (χ = +90°) is planar ψ = −90°, and the aircraft moves along −y.
+    #[test]
+    fn east_is_minus_y() {
+        let start = PointMassState {
+            x: 0.0,
+            y: 0.0,
+            psi: -std::f64::consts::FRAC_PI_2,
+            u: 22.0,
+            r: 0.0,
+        };
+        let mut fw =
+            FixedWing::new(&aircraft(), &FixedWingParams::default(), &start, 0.01).unwrap();
+        assert!((fw.state().observe(&Wind::CALM).chi - std::f64::consts::FRAC_PI_2).abs() < 1e-4);
+        let mut s = fw.planar();
+        for _ in 0..100 {
+            s = fw.step(&PlantInput::default(), &ZERO_D, 0.01);
+        }
+        assert!(s.y < -21.0 && s.x.abs() < 0.1, "{s:?}");
+    }
+
+    /// A positive planar yaw-acceleration demand (counter-clockwise, a left turn in NED) makes
+    /// the aircraft bank left (φ < 0), its course decrease, and the planar yaw rate positive.
+    #[test]
+    fn a_left_turn_demand_gives_positive_planar_yaw_rate() {
+        let start = PointMassState {
+            x: 0.0,
+            y: 0.0,
+            psi: 0.0,
+            u: 25.0,
+            r: 0.0,
+        };
+        let mut fw =
+            FixedWing::new(&aircraft(), &FixedWingParams::default(), &start, 0.01).unwrap();
+        let turn = PlantInput {
+            thrust: 0.0,
+            torque: 0.2,
+        };
+        let mut s = fw.planar();
+        for _ in 0..300 {
+            s = fw.step(&turn, &ZERO_D, 0.01);
+        }
+        let y = fw.state().observe(&Wind::CALM);
+        // r_c integrates τ without a clamp (0.2·3 s); the course moves at the bank-limited
+        // rate g tan 30°/V_c = 0.2265 rad/s once r_c exceeds it (at t = 1.13 s).
+        assert!((fw.command().r - 0.6).abs() < 1e-12);
+        let r_max = 9.81 * 30f64.to_radians().tan() / 25.0;
+        let t_sat = r_max / 0.2;
+        let psi_c = 0.1 * t_sat * t_sat + r_max * (3.0 - t_sat);
+        assert!(
+            (fw.command().psi - psi_c).abs() < 1e-3,
+            "{}",
+            fw.command().psi
+        );
+        assert!(y.phi < -0.3, "bank {}", y.phi);
+        assert!(y.chi < -0.2, "course {}", y.chi);
+        assert!(s.r > 0.15 && s.psi > 0.2, "{s:?}");
+        // The planar view is the mapping of the observation.
+        assert!((s.psi + y.chi).abs() < 1e-15);
+        assert!((s.r + euler_yaw_rate(&y)).abs() < 1e-15);
+        // Nearly coordinated turn: ψ̇ within 15 % of g tan φ / V_a (same sign).
+        let coordinated = 9.81 * y.phi.tan() / y.va;
+        assert!(
+            (-s.r - coordinated).abs() < 0.15 * coordinated.abs(),
+            "{s:?} {y:?}"
+        );
+    }
+
+    /// The virtual point mass integrates T exactly as the point-mass plant and clamps V_c.
+    #[test]
+    fn speed_command_integrates_thrust_and_clamps() {
+        let start = PointMassState {
+            u: 25.0,
+            ..PointMassState::default()
+        };
+        let mut fw =
+            FixedWing::new(&aircraft(), &FixedWingParams::default(), &start, 0.01).unwrap();
+        let push = PlantInput {
+            thrust: 1.0,
+            torque: 0.0,
+        };
+        for _ in 0..100 {
+            fw.step(&push, &ZERO_D, 0.01);
+        }
+        assert!((fw.command().u - 26.0).abs() < 1e-9);
+        for _ in 0..2000 {
+            fw.step(&push, &ZERO_D, 0.01);
+        }
+        assert_eq!(fw.command().u, 35.0);
+        let s = fw.planar();
+        assert!(s.u > 30.0, "airspeed follows the command: {}", s.u);
+    }
+
+    #[test]
+    fn a_non_finite_aircraft_state_is_named() {
+        let mut fw = FixedWing::new(
+            &aircraft(),
+            &FixedWingParams::default(),
+            &PointMassState {
+                u: 25.0,
+                ..PointMassState::default()
+            },
+            0.01,
+        )
+        .unwrap();
+        assert_eq!(fw.first_non_finite(), None);
+        fw.state.q = f64::NAN;
+        assert_eq!(fw.first_non_finite(), Some("aircraft.q"));
+        // (A NaN input does not reach the aircraft: the autopilot's saturations clamp it, and
+        // the engine stops on the non-finite applied input before integrating.)
+    }
+
+    #[test]
+    fn heading_view_stays_on_its_branch() {
+        let y = Observation {
+            chi: -3.1,
+            ..Observation::default()
+        };
+        // −χ = 3.1; previous ψ near −π − 0.05 + 2π·(−1): stays continuous.
+        let v = planar_view(&y, -3.2);
+        assert!((v.psi - (3.1 - 2.0 * std::f64::consts::PI)).abs() < 1e-12);
+        let v = planar_view(&y, 3.0);
+        assert!((v.psi - 3.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn options_are_checked_by_name() {
+        let bad = FixedWingParams {
+            speed_max: 10.0,
+            ..FixedWingParams::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "speed_max");
+        let bad = FixedWingParams {
+            bank_limit: 2.0,
+            ..FixedWingParams::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "bank_limit");
+        let spec = PlantSpec::FixedWing(FixedWingParams::default());
+        assert_eq!(spec.validate(0.05).unwrap_err().field, "type");
+        assert!(spec.validate(0.01).is_ok());
+        assert_eq!(
+            PlantSpec::PointMass {}.named("bogus").unwrap_err().field,
+            "plant.type"
+        );
+        let p: PlantSpec = toml::from_str("type = \"fixed_wing\"\naltitude = 50.0").unwrap();
+        assert_eq!(
+            p,
+            PlantSpec::FixedWing(FixedWingParams {
+                altitude: 50.0,
+                ..FixedWingParams::default()
+            })
+        );
+        assert!(toml::from_str::<PlantSpec>("type = \"fixed_wing\"\naltitud = 50.0").is_err());
+    }
+}

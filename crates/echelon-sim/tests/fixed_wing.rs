@@ -1,0 +1,131 @@
+//! The formation flown on 6-DOF Aerosonde followers (`[plant] type = "fixed_wing"`): it
+//! settles with the robust preset, the run is deterministic for any thread count, and the
+//! plant choice round-trips through scenario files.
+
+use echelon_sim::engine::{Observer, Parallelism, RunStatus, Simulation};
+use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec};
+use echelon_sim::formation::GeneratedFormation;
+use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::presets::apply_preset;
+use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::scenario::{FormationSpec, Scenario};
+
+/// The paper scenario with the robust preset, `count` generated followers (pattern `v`, star,
+/// each within ±1 m, ±0.05 rad and ±0.5 m/s of its slot's motion) on the fixed-wing plant.
+fn fixed_wing_scenario(count: usize, horizon: f64) -> Scenario {
+    let mut s = Scenario::paper();
+    apply_preset(&mut s, "robust").unwrap();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        count,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = horizon;
+    s.plant = PlantSpec::FixedWing(FixedWingParams::default());
+    s.validate().unwrap();
+    s
+}
+
+fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
+    let mut sim = Simulation::new(scenario).unwrap().with_parallelism(mode);
+    let mut metrics = MetricsObserver::new(scenario);
+    let mut csv = CsvRecorder::new(
+        Vec::new(),
+        RecordFilter {
+            every: 1,
+            agents: vec![],
+        },
+    );
+    let status = {
+        let mut obs: [&mut dyn Observer; 2] = [&mut metrics, &mut csv];
+        sim.run(&mut obs)
+    };
+    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
+    (status, summary, csv.finish().unwrap())
+}
+
+#[test]
+fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
+    let s = fixed_wing_scenario(3, 100.0);
+    let (status, summary, _) = run(&s, Parallelism::Serial);
+    assert_eq!(status, RunStatus::Completed);
+    assert!(summary.bounds_held, "a follower left its bound");
+    for a in &summary.agents {
+        eprintln!(
+            "UAV {}: max|e|/b = {:.4}, {:.4}; tail max |e_x| = {:.4} m, |e_y| = {:.4} m; settle {:?}; ratio {:.4}",
+            a.id, a.bound.max_ratio_x, a.bound.max_ratio_y, a.tail.max_abs_e_x, a.tail.max_abs_e_y,
+            a.settle, a.trigger_ratio_mean
+        );
+        assert!(
+            a.bound.max_ratio_x < 0.1 && a.bound.max_ratio_y < 0.1,
+            "UAV {}",
+            a.id
+        );
+        assert!(
+            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+            "UAV {}: tail {:?}",
+            a.id,
+            a.tail
+        );
+        assert!(a.settle.x.is_some_and(|t| t < 5.0) && a.settle.y.is_some_and(|t| t < 5.0));
+    }
+}
+
+/// Tail tolerance on |e_x|, |e_y| over the last 20 s [m]: a tenth of the terminal bound
+/// b_∞ = 2 m (the run measures 0.027–0.061 m, see docs/results.md, "6-DOF fixed-wing plant").
+const TAIL_TOLERANCE: f64 = 0.2;
+
+#[test]
+fn a_fixed_wing_run_is_deterministic_for_any_thread_count() {
+    // 20 followers, 5 s: enough agents for several chunks on the pool.
+    let s = fixed_wing_scenario(20, 5.0);
+    let (status, summary, csv) = run(&s, Parallelism::Serial);
+    assert_eq!(status, RunStatus::Completed);
+    let (_, _, again) = run(&s, Parallelism::Serial);
+    assert!(csv == again, "a repeated run differs");
+    for threads in [2, 4] {
+        let (st, su, bytes) = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&s, Parallelism::Parallel));
+        assert_eq!(st, status);
+        assert!(bytes == csv, "{threads} threads change the time series");
+        assert_eq!(
+            serde_json::to_string(&su).unwrap(),
+            serde_json::to_string(&summary).unwrap()
+        );
+    }
+}
+
+#[test]
+fn the_fixed_wing_plant_differs_from_the_point_mass_and_round_trips() {
+    let fw = fixed_wing_scenario(3, 2.0);
+    let mut pm = fw.clone();
+    pm.plant = PlantSpec::PointMass {};
+    // The point-mass scenario file is unchanged by the plant field; the fixed-wing one names it.
+    assert!(!pm.to_toml().contains("[plant]"));
+    let text = fw.to_toml();
+    assert!(text.contains("[plant]") && text.contains("type = \"fixed_wing\""));
+    assert_eq!(Scenario::from_toml(&text).unwrap().plant, fw.plant);
+    // The plants fly differently (the aircraft's speed is not the commanded one).
+    assert!(run(&fw, Parallelism::Serial).2 != run(&pm, Parallelism::Serial).2);
+    // Options are checked by name, with the section.
+    let bad = Scenario::from_toml("[plant]\ntype = \"fixed_wing\"\nspeed_min = -1.0\n");
+    assert!(bad.unwrap_err().to_string().contains("plant.speed_min"));
+    // A misspelt option is located (field, line) and a spelling suggested.
+    let typo = Scenario::from_toml("[plant]\ntype = \"fixed_wing\"\naltitud = 5.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        typo.contains("`plant.altitud` at line 3") && typo.contains("did you mean `altitude`"),
+        "{typo}"
+    );
+    // The point mass takes no options: a fixed-wing key beside it is an error, not ignored.
+    assert!(Scenario::from_toml("[plant]\ntype = \"point_mass\"\naltitude = 5.0\n").is_err());
+    assert_eq!(
+        Scenario::from_toml("[plant]\ntype = \"point_mass\"\n").unwrap(),
+        Scenario::from_toml("").unwrap()
+    );
+    let coarse = Scenario::from_toml("[time]\nh = 0.05\n[plant]\ntype = \"fixed_wing\"\n");
+    assert!(coarse.unwrap_err().to_string().contains("plant.type"));
+}
