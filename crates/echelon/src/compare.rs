@@ -7,7 +7,7 @@
 
 use crate::output::write_atomic;
 use crate::run::{execute_observed, load_scenario};
-use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
+use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
@@ -401,19 +401,12 @@ pub fn run(args: &CompareArgs) -> u8 {
             }
         }
     }
-    let outcome = args
+    let summaries = match args
         .scale
-        .install(|| compare(&base, &variants, &args.out, args.record_every));
-    let summaries = match outcome {
-        Ok(Ok(s)) => s,
-        Ok(Err(e)) => {
-            eprintln!("error: {e:#}");
-            return EXIT_IO;
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
+        .run_or_exit(|| compare(&base, &variants, &args.out, args.record_every))
+    {
+        Ok(value) => value,
+        Err(code) => return code,
     };
     if !args.quiet {
         println!(

@@ -5,7 +5,7 @@ use crate::progress::ProgressObserver;
 use crate::scale::{
     check_record_agents, deep_graph_warning, fleet_report, ScaleArgs, FLEET_REPORT_ABOVE,
 };
-use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
+use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use echelon_sim::engine::{Observer, Simulation};
@@ -199,19 +199,12 @@ pub fn run(args: &RunArgs) -> u8 {
         progress: !args.quiet,
     };
     let started = std::time::Instant::now();
-    let outcome = args
+    let summary = match args
         .scale
-        .install(|| execute_with(&scenario, &args.out, &options, &mut []));
-    let summary = match outcome {
-        Ok(Ok(s)) => s,
-        Ok(Err(e)) => {
-            eprintln!("error: {e:#}");
-            return EXIT_IO;
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
+        .run_or_exit(|| execute_with(&scenario, &args.out, &options, &mut []))
+    {
+        Ok(value) => value,
+        Err(code) => return code,
     };
     if !args.quiet {
         if summary.agents.len() > FLEET_REPORT_ABOVE {

@@ -99,6 +99,25 @@ impl ScaleArgs {
             .map_err(|e| format!("scenario after the command-line overrides: {e}"))
     }
 
+    /// Runs `f` like [`Self::install`] and turns the outcome into the value or the exit status
+    /// (a bad `--threads` is a usage error, a failed run an I/O error), printing the error.
+    pub fn run_or_exit<T: Send>(
+        &self,
+        f: impl FnOnce() -> anyhow::Result<T> + Send,
+    ) -> Result<T, u8> {
+        match self.install(f) {
+            Ok(Ok(value)) => Ok(value),
+            Ok(Err(e)) => {
+                eprintln!("error: {e:#}");
+                Err(crate::EXIT_IO)
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                Err(crate::EXIT_BAD_SCENARIO)
+            }
+        }
+    }
+
     /// Runs `f` on a pool of `--threads` threads, or on the global pool when not given.
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> Result<R, String> {
         match self.threads {
