@@ -15,3 +15,4 @@ pub mod presets;
 pub mod record;
 pub mod reference;
 pub mod scenario;
+pub mod session;

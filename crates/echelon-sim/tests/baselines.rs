@@ -4,10 +4,10 @@
 
 use echelon_control::trigger::UpdatePolicy;
 use echelon_sim::comparison::{scenario_variant, CONTROLLERS};
+use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{Frame, Observer, Simulation};
-use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
 use echelon_sim::scenario::{ControllerSpec, Scenario, TimeParams};
 
 /// The paper scenario cut to `horizon` seconds.
@@ -20,21 +20,9 @@ fn paper(horizon: f64) -> Scenario {
 
 /// Runs `scenario`, returning its summary and its full time series as CSV bytes.
 fn run(scenario: &Scenario) -> (Summary, Vec<u8>) {
-    let mut sim = Simulation::new(scenario).unwrap();
-    let mut recorder = CsvRecorder::new(
-        Vec::new(),
-        RecordFilter {
-            every: 1,
-            agents: Vec::new(),
-        },
-    );
-    let mut metrics = MetricsObserver::new(scenario);
-    let status = {
-        let mut observers: [&mut dyn Observer; 2] = [&mut recorder, &mut metrics];
-        sim.run(&mut observers)
-    };
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
-    (summary, recorder.finish().unwrap())
+    let (_, summary, csv) =
+        echelon_sim::session::run_in_memory(scenario, Parallelism::Auto).unwrap();
+    (summary, csv)
 }
 
 /// Runs several scenarios on scoped threads (independent runs, so the results do not depend

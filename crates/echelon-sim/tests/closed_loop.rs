@@ -2,11 +2,13 @@
 
 use echelon_control::bound::PerformanceBound;
 use echelon_control::math::wrap_angle;
-use echelon_sim::engine::{Frame, Observer, RunStatus, Simulation};
-use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::engine::Parallelism;
+use echelon_sim::engine::{Frame, Observer, RunStatus};
+use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::record::RecordFilter;
 use echelon_sim::scenario::{FollowerSpec, FormationSpec, Scenario};
+use echelon_sim::session::run_recorded;
 
 /// Keeps a copy of every frame's agents (small runs only).
 #[derive(Default)]
@@ -22,22 +24,25 @@ impl Observer for Tape {
 }
 
 fn run(scenario: &Scenario) -> (RunStatus, Summary, Tape, Vec<u8>) {
-    let mut sim = Simulation::new(scenario).expect("valid scenario");
-    let mut metrics = MetricsObserver::new(scenario);
     let mut tape = Tape::default();
-    let mut csv = CsvRecorder::new(
-        Vec::new(),
-        RecordFilter {
-            every: 1,
-            agents: vec![],
-        },
-    );
-    let status = {
-        let mut obs: [&mut dyn Observer; 3] = [&mut metrics, &mut tape, &mut csv];
-        sim.run(&mut obs)
+    let all = RecordFilter {
+        every: 1,
+        agents: vec![],
     };
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
-    (status, summary, tape, csv.finish().unwrap())
+    let run = run_recorded(
+        scenario,
+        Parallelism::Auto,
+        Vec::new(),
+        all,
+        &mut [&mut tape],
+    )
+    .expect("valid scenario");
+    (
+        run.status,
+        run.summary,
+        tape,
+        run.recorder.finish().unwrap(),
+    )
 }
 
 fn with_presets(names: &[&str]) -> Scenario {

@@ -2,12 +2,11 @@
 //! settles with the robust preset, the run is deterministic for any thread count, and the
 //! plant choice round-trips through scenario files.
 
-use echelon_sim::engine::{Observer, Parallelism, RunStatus, Simulation};
+use echelon_sim::engine::{Parallelism, RunStatus};
 use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec};
 use echelon_sim::formation::GeneratedFormation;
-use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
 use echelon_sim::scenario::{FormationSpec, Scenario};
 
 /// The paper scenario with the robust preset, `count` generated followers (pattern `v`, star,
@@ -26,22 +25,10 @@ fn fixed_wing_scenario(count: usize, horizon: f64) -> Scenario {
 }
 
 fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
-    let mut sim = Simulation::new(scenario).unwrap().with_parallelism(mode);
-    let mut metrics = MetricsObserver::new(scenario);
-    let mut csv = CsvRecorder::new(
-        Vec::new(),
-        RecordFilter {
-            every: 1,
-            agents: vec![],
-        },
-    );
-    let status = {
-        let mut obs: [&mut dyn Observer; 2] = [&mut metrics, &mut csv];
-        sim.run(&mut obs)
-    };
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
-    (status, summary, csv.finish().unwrap())
+    run_in_memory(scenario, mode).unwrap()
 }
+
+use echelon_sim::session::run_in_memory;
 
 #[test]
 fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {

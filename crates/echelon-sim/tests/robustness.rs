@@ -8,37 +8,25 @@ use echelon_control::proposed::{InnerLoopGains, ProposedParams};
 use echelon_control::trigger::TriggerParams;
 use echelon_sim::diagnostics::{config_error, parse_error};
 use echelon_sim::disturbance::Sinusoid;
-use echelon_sim::engine::{Observer, RunStatus, Simulation};
+use echelon_sim::engine::Parallelism;
+use echelon_sim::engine::{RunStatus, Simulation};
 use echelon_sim::fault::{ChannelFault, FaultParams};
-use echelon_sim::metrics::MetricsObserver;
 use echelon_sim::plant::PointMassState;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
 use echelon_sim::scenario::{
     ActuatorLimits, ControllerSpec, FollowerSpec, FormationSpec, LeaderMode, Scenario,
     ScenarioError,
 };
+use echelon_sim::session::run_in_memory;
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
 /// Runs a scenario with the recorder and the metrics attached; returns the status, the CSV and
 /// the summary as JSON.
 fn run(s: &Scenario) -> (RunStatus, Vec<u8>, String) {
-    let mut sim = Simulation::new(s).expect("a valid scenario builds");
-    let mut metrics = MetricsObserver::new(s);
-    let mut csv = CsvRecorder::new(
-        Vec::new(),
-        RecordFilter {
-            every: 1,
-            agents: vec![],
-        },
-    );
-    let status = {
-        let mut obs: [&mut dyn Observer; 2] = [&mut metrics, &mut csv];
-        sim.run(&mut obs)
-    };
-    let summary = metrics.summary(s, &status, &sim.trigger_stats());
+    let (status, summary, csv) =
+        run_in_memory(s, Parallelism::Auto).expect("a valid scenario builds");
     let json = serde_json::to_string(&summary).expect("a summary always serialises");
-    (status, csv.finish().expect("writing to memory"), json)
+    (status, csv, json)
 }
 
 fn channel_fault() -> impl Strategy<Value = ChannelFault> {

@@ -3,14 +3,13 @@
 
 use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::proposed::ProposedController;
-use echelon_sim::engine::{Observer, Parallelism, RunStatus, Simulation};
+use echelon_sim::engine::{Parallelism, RunStatus, Simulation};
 use echelon_sim::formation::{
     DesiredMotion, FormationPattern, GeneratedFormation, GraphPattern, TrackingParams,
 };
 use echelon_sim::graph::CommGraph;
-use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
 use echelon_sim::scenario::{FormationSpec, Scenario};
 
 fn swarm(count: usize, pattern: FormationPattern, graph: GraphPattern, horizon: f64) -> Scenario {
@@ -30,21 +29,7 @@ fn swarm(count: usize, pattern: FormationPattern, graph: GraphPattern, horizon: 
 /// Runs `scenario` with `mode` (inside whatever rayon pool is current): status, summary and
 /// the CSV bytes of every step.
 fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
-    let mut sim = Simulation::new(scenario).unwrap().with_parallelism(mode);
-    let mut metrics = MetricsObserver::new(scenario);
-    let mut csv = CsvRecorder::new(
-        Vec::new(),
-        RecordFilter {
-            every: 1,
-            agents: vec![],
-        },
-    );
-    let status = {
-        let mut obs: [&mut dyn Observer; 2] = [&mut metrics, &mut csv];
-        sim.run(&mut obs)
-    };
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
-    (status, summary, csv.finish().unwrap())
+    run_in_memory(scenario, mode).unwrap()
 }
 
 fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
@@ -54,6 +39,8 @@ fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
         .unwrap()
         .install(f)
 }
+
+use echelon_sim::session::run_in_memory;
 
 #[test]
 fn the_thread_count_changes_no_byte() {

@@ -8,11 +8,12 @@ use crate::scale::{
 use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
-use echelon_sim::engine::{Observer, Simulation};
-use echelon_sim::metrics::{MetricsObserver, Summary};
+use echelon_sim::engine::{Observer, Parallelism};
+use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::record::RecordFilter;
 use echelon_sim::scenario::{Scenario, ScenarioError, PAPER_SCENARIO_TOML};
+use echelon_sim::session::run_recorded;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -121,31 +122,35 @@ pub fn execute_with(
     remove_stale_outputs(out)?;
     write_atomic(&out.join("scenario.toml"), scenario.to_toml().as_bytes())
         .context("cannot write scenario.toml")?;
-    let mut sim = Simulation::new(scenario)?;
     let csv =
         AtomicFile::create(&out.join("timeseries.csv")).context("cannot create timeseries.csv")?;
-    let mut recorder = CsvRecorder::new(csv, options.record.clone());
-    let mut metrics = MetricsObserver::new(scenario);
     let mut progress = if options.progress {
-        ProgressObserver::for_run(sim.steps(), sim.agent_count(), scenario.time.horizon)
+        let agents = scenario.followers().len();
+        ProgressObserver::for_run(scenario.time.steps(), agents, scenario.time.horizon)
     } else {
         None
     };
-    let status = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder, &mut metrics];
+    let run = {
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
         if let Some(p) = progress.as_mut() {
             observers.push(p);
         }
         observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
-        sim.run(&mut observers)
+        run_recorded(
+            scenario,
+            Parallelism::Auto,
+            csv,
+            options.record.clone(),
+            &mut observers,
+        )?
     };
     drop(progress);
     // Keep what was recorded whatever the outcome.
-    recorder
+    run.recorder
         .finish()
         .and_then(|f| f.commit())
         .context("cannot write timeseries.csv")?;
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
+    let summary = run.summary;
     let json = serde_json::to_string_pretty(&summary)? + "\n";
     write_atomic(&out.join("summary.json"), json.as_bytes())
         .context("cannot write summary.json")?;

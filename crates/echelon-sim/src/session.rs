@@ -1,0 +1,62 @@
+//! One complete run with the standard observers attached: the CSV recorder and the online
+//! metrics, plus any extra observers. The CLI, the comparison harness and the tests all run
+//! scenarios through this, so there is one way to get a status, a summary and a time series.
+
+use crate::engine::{Observer, Parallelism, RunStatus, Simulation};
+use crate::metrics::{MetricsObserver, Summary};
+use crate::record::{CsvRecorder, RecordFilter};
+use crate::scenario::Scenario;
+use crate::ConfigError;
+use std::io::Write;
+
+/// What a recorded run produced.
+pub struct RecordedRun<W: Write> {
+    /// How the run ended.
+    pub status: RunStatus,
+    /// Every metric (summary.json).
+    pub summary: Summary,
+    /// The recorder, holding the writer; call `finish` to flush it and see any I/O error.
+    pub recorder: CsvRecorder<W>,
+}
+
+/// Runs `scenario` with `parallelism`, recording the time series into `csv` (rows chosen by
+/// `filter`), the metrics, and `extra` observers watching the same steps.
+pub fn run_recorded<W: Write>(
+    scenario: &Scenario,
+    parallelism: Parallelism,
+    csv: W,
+    filter: RecordFilter,
+    extra: &mut [&mut dyn Observer],
+) -> Result<RecordedRun<W>, ConfigError> {
+    let mut sim = Simulation::new(scenario)?.with_parallelism(parallelism);
+    let mut recorder = CsvRecorder::new(csv, filter);
+    let mut metrics = MetricsObserver::new(scenario);
+    let status = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder, &mut metrics];
+        observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
+        sim.run(&mut observers)
+    };
+    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
+    Ok(RecordedRun {
+        status,
+        summary,
+        recorder,
+    })
+}
+
+/// [`run_recorded`] into memory with every row recorded: status, summary and CSV bytes.
+pub fn run_in_memory(
+    scenario: &Scenario,
+    parallelism: Parallelism,
+) -> Result<(RunStatus, Summary, Vec<u8>), ConfigError> {
+    let all = RecordFilter {
+        every: 1,
+        agents: Vec::new(),
+    };
+    let run = run_recorded(scenario, parallelism, Vec::new(), all, &mut [])?;
+    let csv = run
+        .recorder
+        .finish()
+        .expect("writing to memory cannot fail");
+    Ok((run.status, run.summary, csv))
+}
