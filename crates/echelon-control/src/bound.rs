@@ -7,11 +7,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PerformanceBound {
-    /// Initial bound b(0) [m]. Default 42.
+    /// Initial bound b(0) \[m\]. Default 42.
     pub initial: f64,
-    /// Final bound b(∞) [m]. Default 2.
+    /// Final bound b(∞) \[m\]. Default 2.
     pub terminal: f64,
-    /// Decay rate λ [1/s]. Default 0.2.
+    /// Decay rate λ \[1/s\]. Default 0.2.
     pub decay: f64,
 }
 
@@ -28,9 +28,9 @@ impl Default for PerformanceBound {
 /// Value and time derivative of the bound at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoundValue {
-    /// b(t) [m].
+    /// b(t) \[m\].
     pub b: f64,
-    /// ḃ(t) [m/s].
+    /// ḃ(t) \[m/s\].
     pub b_dot: f64,
 }
 

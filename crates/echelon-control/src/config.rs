@@ -6,7 +6,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("invalid scenario field `{field}`: {reason}")]
 pub struct ConfigError {
-    /// Dotted path of the offending field, e.g. `guidance.k_y` or `followers[2].offset`.
+    /// Dotted path of the offending field, e.g. `guidance.k_y` or `followers\[2\].offset`.
     pub field: String,
     /// What is wrong and what is allowed.
     pub reason: String,

@@ -6,11 +6,11 @@ use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
 /// What a controller receives at one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlInput {
-    /// Time t_k [s].
+    /// Time t_k \[s\].
     pub t: f64,
     /// Measured position, heading and speed of the follower.
     pub pose: PlanarPose,
-    /// Measured yaw rate r [rad/s].
+    /// Measured yaw rate r \[rad/s\].
     pub yaw_rate: f64,
     /// The follower's desired point and its motion (§7.1).
     pub target: TargetPoint,

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterParams {
-    /// Damping ratio ζ [-]. Default 0.8.
+    /// Damping ratio ζ \[-\]. Default 0.8.
     pub zeta: f64,
-    /// Natural frequency ω_n [rad/s]. Default 20.
+    /// Natural frequency ω_n \[rad/s\]. Default 20.
     pub omega_n: f64,
 }
 

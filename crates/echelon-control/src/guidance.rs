@@ -13,35 +13,35 @@ pub enum GuidanceMode {
     /// The printed law: sin(π e²/b²) everywhere; |e| → √2·b is a stable trap once |e| > b.
     #[default]
     Paper,
-    /// [OPT] sin(π e²/b²) replaced by 1 when π e²/b² > π/2, giving ż = −k/π out there.
+    /// \[OPT\] sin(π e²/b²) replaced by 1 when π e²/b² > π/2, giving ż = −k/π out there.
     Robust,
 }
 
 /// Where the follower's desired point is and how it moves (§7.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetPoint {
-    /// Desired position x_i,d = x_j + Δx_ij [m].
+    /// Desired position x_i,d = x_j + Δx_ij \[m\].
     pub x: f64,
-    /// Desired position y_i,d = y_j + Δy_ij [m].
+    /// Desired position y_i,d = y_j + Δy_ij \[m\].
     pub y: f64,
-    /// Course of the desired point ψ_ij,d [rad] (A1).
+    /// Course of the desired point ψ_ij,d \[rad\] (A1).
     pub course: f64,
-    /// Course rate ψ̇_ij,d [rad/s], used only with frame rotation on.
+    /// Course rate ψ̇_ij,d \[rad/s\], used only with frame rotation on.
     pub course_rate: f64,
-    /// Speed of the desired point U_ij,d [m/s] (A2).
+    /// Speed of the desired point U_ij,d \[m/s\] (A2).
     pub speed: f64,
 }
 
 /// Planar kinematic state the guidance needs from the follower.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlanarPose {
-    /// Position x [m].
+    /// Position x \[m\].
     pub x: f64,
-    /// Position y [m].
+    /// Position y \[m\].
     pub y: f64,
-    /// Heading ψ [rad].
+    /// Heading ψ \[rad\].
     pub psi: f64,
-    /// Speed u [m/s].
+    /// Speed u \[m/s\].
     pub u: f64,
 }
 
@@ -49,9 +49,9 @@ pub struct PlanarPose {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GuidanceParams {
-    /// Cross-track gain k_y [1/s]. Default 1.01.
+    /// Cross-track gain k_y \[1/s\]. Default 1.01.
     pub k_y: f64,
-    /// Along-track gain k_v [1/s]. Default 1.1.
+    /// Along-track gain k_v \[1/s\]. Default 1.1.
     pub k_v: f64,
     /// Bound on the along-track error b_x(t). Default 2 + 40 e^{−0.2t} m.
     pub bound_x: PerformanceBound,
@@ -59,17 +59,17 @@ pub struct GuidanceParams {
     pub bound_y: PerformanceBound,
     /// `paper` (default) or `robust` (A7).
     pub mode: GuidanceMode,
-    /// [OPT] Add the frame-rotation terms dropped by the paper (A5). Default false.
+    /// \[OPT\] Add the frame-rotation terms dropped by the paper (A5). Default false.
     pub frame_rotation: bool,
-    /// Floor on the speed dividing Φ_y in the arcsin [m/s] (A6). Default 0.5.
+    /// Floor on the speed dividing Φ_y in the arcsin \[m/s\] (A6). Default 0.5.
     pub u_min: f64,
     /// Clip of the arcsin argument, in (0, 1] (A6). Default 0.99.
     pub asin_clip: f64,
     /// Floor on cos β in the speed law (A6). Default 0.1.
     pub cos_beta_min: f64,
-    /// Lower saturation of u_d [m/s]. Default 0.
+    /// Lower saturation of u_d \[m/s\]. Default 0.
     pub u_d_min: f64,
-    /// Upper saturation of u_d [m/s]. Default 60.
+    /// Upper saturation of u_d \[m/s\]. Default 60.
     pub u_d_max: f64,
 }
 
@@ -143,23 +143,23 @@ impl GuidanceParams {
 /// Everything the guidance computed at one instant (for recording and the inner loops).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GuidanceOutput {
-    /// Along-track error e_x [m] (§7.2); > 0 means ahead of the slot.
+    /// Along-track error e_x \[m\] (§7.2); > 0 means ahead of the slot.
     pub e_x: f64,
-    /// Cross-track error e_y [m] (§7.2); > 0 means left of the path.
+    /// Cross-track error e_y \[m\] (§7.2); > 0 means left of the path.
     pub e_y: f64,
-    /// b_x(t) [m].
+    /// b_x(t) \[m\].
     pub b_x: f64,
-    /// b_y(t) [m].
+    /// b_y(t) \[m\].
     pub b_y: f64,
-    /// Φ(e_x, …, k_v) [m/s].
+    /// Φ(e_x, …, k_v) \[m/s\].
     pub phi_x: f64,
-    /// Φ(e_y, …, k_y) [m/s].
+    /// Φ(e_y, …, k_y) \[m/s\].
     pub phi_y: f64,
-    /// β = ψ_ij,d − ψ [rad].
+    /// β = ψ_ij,d − ψ \[rad\].
     pub beta: f64,
-    /// Desired heading ψ_d (§7.5) [rad], in (course − π/2, course + π/2).
+    /// Desired heading ψ_d (§7.5) \[rad\], in (course − π/2, course + π/2).
     pub psi_d: f64,
-    /// Desired speed u_d (§7.5) [m/s], after the guards.
+    /// Desired speed u_d (§7.5) \[m/s\], after the guards.
     pub u_d: f64,
 }
 
@@ -181,7 +181,7 @@ pub fn barrier_phi(e: f64, b: f64, b_dot: f64, k: f64, mode: GuidanceMode) -> f6
     b_dot * ratio - k * b * s / (2.0 * PI * ratio)
 }
 
-/// Path-frame errors [e_x, e_y] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
+/// Path-frame errors \[e_x, e_y\] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
 pub fn path_frame_errors(
     pose: &PlanarPose,
     target: &TargetPoint,

@@ -1,7 +1,7 @@
 //! Cache hints for stepping many controllers in a sweep: ask the processor to start loading
 //! memory that is about to be used. Hints change no value; off x86-64 they do nothing.
 
-/// Size of a cache line on the processors this targets [bytes].
+/// Size of a cache line on the processors this targets \[bytes\].
 const LINE: usize = 64;
 
 /// Asks the processor to bring every cache line of `value` into the cache.

@@ -222,7 +222,7 @@ pub struct ProposedParams {
     pub use_network: Option<bool>,
     /// Use the adaptive estimates d̂_ψ, d̂_r, d̂_u (false: ablation). Default true.
     pub use_estimates: Option<bool>,
-    /// [OPT] add −e_ψ to τ_d, cancelling the cross-term of the proof (A22). Default false.
+    /// \[OPT\] add −e_ψ to τ_d, cancelling the cross-term of the proof (A22). Default false.
     pub backstep_cross_term: bool,
 }
 

@@ -123,7 +123,7 @@ pub struct RbfBasis {
     offsets: Vec<f64>,
 }
 
-/// The nodes that matter for one input: S_{lo+i}(x) = start · qⁱ · offsets[i].
+/// The nodes that matter for one input: S_{lo+i}(x) = start · qⁱ · offsets\[i\].
 #[derive(Debug, Clone, Copy)]
 pub struct ActiveWindow<'a> {
     /// Index of the first node of the window.

@@ -33,9 +33,9 @@ pub enum UpdatePolicy {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TriggerParams {
-    /// Relative part γ of the threshold [input units].
+    /// Relative part γ of the threshold \[input units\].
     pub gamma: f64,
-    /// Absolute part φ of the threshold [input units]; φ/Γ bounds the inter-event time below.
+    /// Absolute part φ of the threshold \[input units\]; φ/Γ bounds the inter-event time below.
     pub phi: f64,
     /// Argument of tanh (A13). Default `held`.
     #[serde(default)]
@@ -91,11 +91,11 @@ pub struct TriggerStats {
     pub steps: u64,
     /// Step of the latest event.
     pub last_event_step: u64,
-    /// Smallest gap between consecutive events [steps] (0 while fewer than two events).
+    /// Smallest gap between consecutive events \[steps\] (0 while fewer than two events).
     pub min_gap: u64,
-    /// Largest gap between consecutive events [steps].
+    /// Largest gap between consecutive events \[steps\].
     pub max_gap: u64,
-    /// Sum of gaps [steps], = last_event_step − first event step.
+    /// Sum of gaps \[steps\], = last_event_step − first event step.
     pub gap_sum: u64,
 }
 

@@ -81,7 +81,7 @@ pub const RULES: &[&str] = &[
 
 /// Settling tolerance factor on claimed times (+25 %).
 const LATE: f64 = 1.25;
-/// Start of the window of the estimation check [s].
+/// Start of the window of the estimation check \[s\].
 pub const ESTIMATE_FROM: f64 = 20.0;
 
 /// What the time series say about one follower, beyond summary.json.
@@ -89,17 +89,17 @@ pub const ESTIMATE_FROM: f64 = 20.0;
 pub struct FollowerSeriesMetrics {
     /// Vertex id.
     pub id: usize,
-    /// Distance to the slot at t = 0 [m].
+    /// Distance to the slot at t = 0 \[m\].
     pub initial_distance: f64,
-    /// Largest speed over the first 10 s [m/s].
+    /// Largest speed over the first 10 s \[m/s\].
     pub peak_speed_first_10s: f64,
-    /// Time from which the applied thrust is stable [s] (rule 2).
+    /// Time from which the applied thrust is stable \[s\] (rule 2).
     pub thrust_stable: f64,
-    /// Time from which the applied yaw moment is stable [s].
+    /// Time from which the applied yaw moment is stable \[s\].
     pub torque_stable: f64,
-    /// Time the heading-loop event density drops [s] (rule 3).
+    /// Time the heading-loop event density drops \[s\] (rule 3).
     pub heading_density_drop: f64,
-    /// Time the velocity-loop event density drops [s].
+    /// Time the velocity-loop event density drops \[s\].
     pub velocity_density_drop: f64,
     /// Event rate over the first 5 s / over the second half, heading loop.
     pub heading_early_late: f64,
@@ -109,9 +109,9 @@ pub struct FollowerSeriesMetrics {
     pub thrust_estimate_r2: f64,
     /// R² of the yaw-channel estimate over t ≥ 20 s.
     pub torque_estimate_r2: f64,
-    /// b_x at the last sample [m].
+    /// b_x at the last sample \[m\].
     pub final_b_x: f64,
-    /// b_y at the last sample [m].
+    /// b_y at the last sample \[m\].
     pub final_b_y: f64,
 }
 
@@ -135,7 +135,7 @@ fn stable_from(t: &[f64], v: &[f64]) -> f64 {
     }
 }
 
-/// Length of the sliding window of the event-density rule [s].
+/// Length of the sliding window of the event-density rule \[s\].
 pub const DENSITY_WINDOW: f64 = 4.0;
 
 /// (drop time, early/late rate ratio) of an event list over a run of length `end`: the drop

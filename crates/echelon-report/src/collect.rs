@@ -10,63 +10,63 @@ use echelon_sim::engine::{AgentFrame, Frame, Observer};
 pub struct AgentSeries {
     /// Vertex id: 0 is the leader, 1..=n the followers.
     pub id: usize,
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t: Vec<f64>,
-    /// Position x [m].
+    /// Position x \[m\].
     pub x: Vec<f64>,
-    /// Position y [m].
+    /// Position y \[m\].
     pub y: Vec<f64>,
-    /// Desired point x_d [m].
+    /// Desired point x_d \[m\].
     pub x_d: Vec<f64>,
-    /// Desired point y_d [m].
+    /// Desired point y_d \[m\].
     pub y_d: Vec<f64>,
-    /// Along-track error e_x [m].
+    /// Along-track error e_x \[m\].
     pub e_x: Vec<f64>,
-    /// Cross-track error e_y [m].
+    /// Cross-track error e_y \[m\].
     pub e_y: Vec<f64>,
-    /// Bound b_x(t) the controller used [m].
+    /// Bound b_x(t) the controller used \[m\].
     pub b_x: Vec<f64>,
-    /// Bound b_y(t) the controller used [m].
+    /// Bound b_y(t) the controller used \[m\].
     pub b_y: Vec<f64>,
-    /// Speed u [m/s].
+    /// Speed u \[m/s\].
     pub u: Vec<f64>,
-    /// Desired speed u_d from the guidance [m/s].
+    /// Desired speed u_d from the guidance \[m/s\].
     pub u_d: Vec<f64>,
-    /// Speed of the desired point U_ij,d (the leader's speed) [m/s].
+    /// Speed of the desired point U_ij,d (the leader's speed) \[m/s\].
     pub speed_d: Vec<f64>,
-    /// Heading ψ [rad].
+    /// Heading ψ \[rad\].
     pub psi: Vec<f64>,
-    /// Desired heading ψ_d from the guidance [rad].
+    /// Desired heading ψ_d from the guidance \[rad\].
     pub psi_d: Vec<f64>,
-    /// Course of the desired point ψ_ij,d (the leader's course) [rad].
+    /// Course of the desired point ψ_ij,d (the leader's course) \[rad\].
     pub course: Vec<f64>,
-    /// Yaw-rate loop disturbance estimate d̂_r [rad/s²].
+    /// Yaw-rate loop disturbance estimate d̂_r \[rad/s²\].
     pub d_hat_r: Vec<f64>,
-    /// Yaw-rate loop network output Â_rᵀS_r [rad/s²].
+    /// Yaw-rate loop network output Â_rᵀS_r \[rad/s²\].
     pub nn_r: Vec<f64>,
-    /// Speed loop disturbance estimate d̂_u [m/s²].
+    /// Speed loop disturbance estimate d̂_u \[m/s²\].
     pub d_hat_u: Vec<f64>,
-    /// Speed loop network output Â_uᵀS_u [m/s²].
+    /// Speed loop network output Â_uᵀS_u \[m/s²\].
     pub nn_u: Vec<f64>,
-    /// True lumped disturbance ϑ_τ on ṙ [rad/s²].
+    /// True lumped disturbance ϑ_τ on ṙ \[rad/s²\].
     pub lumped_torque: Vec<f64>,
-    /// True lumped disturbance ϑ_T on u̇ [m/s²].
+    /// True lumped disturbance ϑ_T on u̇ \[m/s²\].
     pub lumped_thrust: Vec<f64>,
-    /// Applied thrust T (after trigger hold and fault) [m/s²].
+    /// Applied thrust T (after trigger hold and fault) \[m/s²\].
     pub thrust: Vec<f64>,
-    /// Applied yaw moment τ (after trigger hold and fault) [rad/s²].
+    /// Applied yaw moment τ (after trigger hold and fault) \[rad/s²\].
     pub torque: Vec<f64>,
-    /// Continuous thrust command T_d [m/s²].
+    /// Continuous thrust command T_d \[m/s²\].
     pub thrust_d: Vec<f64>,
-    /// Continuous yaw-moment command τ_d [rad/s²].
+    /// Continuous yaw-moment command τ_d \[rad/s²\].
     pub torque_d: Vec<f64>,
     /// Whether the yaw-moment ("heading") channel fired at the sample step.
     pub yaw_event: Vec<bool>,
     /// Whether the thrust ("velocity") channel fired at the sample step.
     pub thrust_event: Vec<bool>,
-    /// Every yaw-moment event instant [s], at full rate.
+    /// Every yaw-moment event instant \[s\], at full rate.
     pub yaw_event_times: Vec<f64>,
-    /// Every thrust event instant [s], at full rate.
+    /// Every thrust event instant \[s\], at full rate.
     pub thrust_event_times: Vec<f64>,
 }
 
@@ -134,22 +134,22 @@ impl AgentSeries {
 /// The reference (virtual leader) at the kept samples.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReferenceSeries {
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t: Vec<f64>,
-    /// x_0 [m].
+    /// x_0 \[m\].
     pub x: Vec<f64>,
-    /// y_0 [m].
+    /// y_0 \[m\].
     pub y: Vec<f64>,
-    /// Course ψ_0 [rad].
+    /// Course ψ_0 \[rad\].
     pub course: Vec<f64>,
-    /// Speed V_0 [m/s].
+    /// Speed V_0 \[m/s\].
     pub speed: Vec<f64>,
 }
 
 /// Everything a run showed the collector.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Collected {
-    /// Step h [s].
+    /// Step h \[s\].
     pub h: f64,
     /// Steps that drove the plant (the final, record-only step excluded).
     pub driving_steps: u64,

@@ -69,7 +69,7 @@ fn pairs(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     thin(t, y, MAX_POINTS)
 }
 
-/// Samples of `v` with t in [t0, t1].
+/// Samples of `v` with t in \[t0, t1\].
 fn window<'a>(t: &'a [f64], v: &'a [f64], t0: f64, t1: f64) -> impl Iterator<Item = f64> + 'a {
     t.iter()
         .zip(v)
@@ -78,7 +78,7 @@ fn window<'a>(t: &'a [f64], v: &'a [f64], t0: f64, t1: f64) -> impl Iterator<Ite
         .filter(|x| x.is_finite())
 }
 
-/// [min, max] of the values widened by `pad` of the span (and never empty).
+/// \[min, max\] of the values widened by `pad` of the span (and never empty).
 fn span(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
@@ -95,7 +95,7 @@ fn span(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     (lo - pad * w, hi + pad * w)
 }
 
-/// The [q, 1 − q] quantile range of the values widened by `pad` of its span.
+/// The \[q, 1 − q\] quantile range of the values widened by `pad` of its span.
 fn quantile_span(values: impl Iterator<Item = f64>, q: f64, pad: f64) -> (f64, f64) {
     let mut v: Vec<f64> = values.collect();
     if v.is_empty() {
@@ -235,7 +235,7 @@ pub enum Axis {
     Y,
 }
 
-/// Start of the zoomed error panels [s].
+/// Start of the zoomed error panels \[s\].
 pub const ERROR_ZOOM_FROM: f64 = 20.0;
 
 /// Figs. 5 and 6: the error of each follower against its ±b(t) envelope, over the whole run
@@ -417,7 +417,7 @@ pub fn fig07_speed(d: &Collected, config: &str) -> Figure {
     }
 }
 
-/// Fig. 8: heading of each follower against the leader's course [deg].
+/// Fig. 8: heading of each follower against the leader's course \[deg\].
 pub fn fig08_heading(d: &Collected, config: &str) -> Figure {
     let (t0, t1) = time_range(d);
     let r = &d.reference;
@@ -477,7 +477,7 @@ pub enum Channel {
     Heading,
 }
 
-/// Start of the window used to choose the zoomed y ranges of Figs. 9–12 [s] (after the
+/// Start of the window used to choose the zoomed y ranges of Figs. 9–12 \[s\] (after the
 /// start-up transient, so the steady behaviour is readable).
 pub const INPUT_ZOOM_FROM: f64 = 20.0;
 
@@ -794,9 +794,9 @@ pub struct FigureOptions {
     pub config: String,
     /// Draw the ±√2·b lines of the paper-mode guidance in Figs. 5–6.
     pub trap: bool,
-    /// Mark the actuator-fault onset [s] on the time axes (when it is after t = 0).
+    /// Mark the actuator-fault onset \[s\] on the time axes (when it is after t = 0).
     pub fault_onset: Option<f64>,
-    /// The paper's implied event counts per follower [heading, velocity] for Fig. 15.
+    /// The paper's implied event counts per follower \[heading, velocity\] for Fig. 15.
     pub paper_counts: Vec<[f64; 2]>,
 }
 

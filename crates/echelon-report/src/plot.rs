@@ -36,11 +36,11 @@ impl Rgb {
 /// How a series is drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Style {
-    /// A solid polyline of the given width [px].
+    /// A solid polyline of the given width \[px\].
     Line(u32),
-    /// A dashed polyline of the given width [px].
+    /// A dashed polyline of the given width \[px\].
     Dashed(u32),
-    /// Filled circles of the given radius [px].
+    /// Filled circles of the given radius \[px\].
     Points(u32),
     /// Vertical lines from y = 0 to each point, with a dot on top.
     Stems,

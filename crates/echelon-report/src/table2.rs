@@ -41,7 +41,7 @@ pub fn paper_row(id: usize, loop_name: &str) -> Option<[f64; 3]> {
     })
 }
 
-/// Event counts the paper's averages imply, N ≈ T_end / avg (§16.2): per UAV [heading, velocity].
+/// Event counts the paper's averages imply, N ≈ T_end / avg (§16.2): per UAV \[heading, velocity\].
 pub fn paper_implied_counts(horizon: f64) -> Vec<[f64; 2]> {
     paper::TABLE2
         .iter()
@@ -62,7 +62,7 @@ fn ms(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "–".into())
 }
 
-/// Markdown rendering of an inter-event time [s] (3 decimals, `–` when undefined).
+/// Markdown rendering of an inter-event time \[s\] (3 decimals, `–` when undefined).
 pub fn fmt_seconds(v: Option<f64>) -> String {
     ms(v)
 }

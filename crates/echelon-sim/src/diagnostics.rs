@@ -5,12 +5,12 @@
 //!
 //! * **Parse errors** from serde/`toml` (syntax, unknown keys, wrong types, missing keys).
 //!   `toml` gives a byte span; [`SourceMap`] turns it into the dotted path of the key or value
-//!   it falls on. Inside the tagged sections (`[controller]` by `type`, `[formation]` by
+//!   it falls on. Inside the tagged sections (`\[controller\]` by `type`, `\[formation\]` by
 //!   `source`, `leader.trajectory` by `type`) serde buffers the table before choosing the
 //!   variant, so `toml` can only point at the whole section; there the section is
 //!   deserialised again on its own (spans kept) to find the exact key.
 //! * **Range errors** ([`ConfigError`]) found by `validate()` after parsing. They carry a
-//!   dotted path (`formation.followers[2].offset[0]`), which [`SourceMap::find`] looks up in
+//!   dotted path (`formation.followers\[2\].offset\[0\]`), which [`SourceMap::find`] looks up in
 //!   the file; a field not written in the file (a default) is reported as such, with the
 //!   nearest enclosing table that is.
 //!
@@ -65,7 +65,7 @@ fn floor_char_boundary(text: &str, offset: usize) -> usize {
 /// A scenario problem explained: the field, where it is, what is wrong and a suggestion.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagnostic {
-    /// Dotted path of the offending field (`time.h`, `formation.followers[1].offset`), when known.
+    /// Dotted path of the offending field (`time.h`, `formation.followers\[1\].offset`), when known.
     pub field: Option<String>,
     /// Where the field (or, if `in_file` is false, its nearest enclosing table) is in the file.
     pub location: Option<Location>,

@@ -1,6 +1,6 @@
 //! External disturbances (spec §12.3, channel assignment A15) as sums of sinusoids.
 //!
-//! Defaults (§12.3): d_u = 0.3 sin(0.1 t + π/6) [m/s²], d_r = 0.2 sin(0.2 t + π/4) [rad/s²] on
+//! Defaults (§12.3): d_u = 0.3 sin(0.1 t + π/6) \[m/s²\], d_r = 0.2 sin(0.2 t + π/4) \[rad/s²\] on
 //! every simulated UAV; followers also get v_id = 0.02 sin(t/10) in u̇ and ψ_id = 0.001 sin(t/10)
 //! in ṙ (or in ψ̇ with `psi_id_channel = heading`). Evaluate them at the RK4 sub-step times (§12.4).
 
@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 pub struct Sinusoid {
     /// Amplitude A in the channel's units (m/s², rad/s² or rad/s). Default 0.
     pub amplitude: f64,
-    /// Angular frequency ω [rad/s]. Default 0.
+    /// Angular frequency ω \[rad/s\]. Default 0.
     pub omega: f64,
     /// Phase φ \[rad\]. Default 0.
     pub phase: f64,
@@ -61,13 +61,13 @@ pub enum PsiIdChannel {
 pub struct DisturbanceParams {
     /// Master switch; `false` gives zero disturbances everywhere. Default true.
     pub enabled: bool,
-    /// d_u in u̇, all UAVs [m/s²]. Default [0.3 sin(0.1 t + π/6)].
+    /// d_u in u̇, all UAVs \[m/s²\]. Default \[0.3 sin(0.1 t + π/6)\].
     pub d_u: Vec<Sinusoid>,
-    /// d_r in ṙ, all UAVs [rad/s²]. Default [0.2 sin(0.2 t + π/4)].
+    /// d_r in ṙ, all UAVs \[rad/s²\]. Default \[0.2 sin(0.2 t + π/4)\].
     pub d_r: Vec<Sinusoid>,
-    /// v_id in u̇, followers only [m/s²]. Default [0.02 sin(t/10)].
+    /// v_id in u̇, followers only \[m/s²\]. Default \[0.02 sin(t/10)\].
     pub follower_u: Vec<Sinusoid>,
-    /// ψ_id, followers only, in ṙ [rad/s²] or ψ̇ [rad/s] per `psi_id_channel`. Default [0.001 sin(t/10)].
+    /// ψ_id, followers only, in ṙ \[rad/s²\] or ψ̇ \[rad/s\] per `psi_id_channel`. Default \[0.001 sin(t/10)\].
     pub follower_psi: Vec<Sinusoid>,
     /// Channel of ψ_id (A15). Default `yaw_rate`.
     pub psi_id_channel: PsiIdChannel,
@@ -123,7 +123,7 @@ impl DisturbanceParams {
         ]
     }
 
-    /// Checks every sinusoid is finite; errors are named e.g. `d_u[0].amplitude`.
+    /// Checks every sinusoid is finite; errors are named e.g. `d_u\[0\].amplitude`.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let channels: [(&str, &[Sinusoid]); 4] = [
             ("d_u", &self.d_u),

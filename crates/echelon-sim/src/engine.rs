@@ -26,9 +26,9 @@ use serde::Serialize;
 /// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LumpedDisturbance {
-    /// ϑ_T = ΔT + d_u (+ v_id) [m/s²].
+    /// ϑ_T = ΔT + d_u (+ v_id) \[m/s²\].
     pub thrust: f64,
-    /// ϑ_τ = Δτ + d_r (+ ψ_id) [rad/s²].
+    /// ϑ_τ = Δτ + d_r (+ ψ_id) \[rad/s²\].
     pub torque: f64,
 }
 
@@ -60,9 +60,9 @@ pub struct AgentFrame {
 pub struct Frame<'a> {
     /// Step index k.
     pub step: u64,
-    /// Time t_k = k·h [s].
+    /// Time t_k = k·h \[s\].
     pub t: f64,
-    /// Step length h [s].
+    /// Step length h \[s\].
     pub h: f64,
     /// Whether this is the final step k = N (recorded, not integrated).
     pub is_final: bool,
@@ -82,7 +82,7 @@ pub trait Observer {
 /// Where and why a run stopped early.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Divergence {
-    /// Time of the offending value [s].
+    /// Time of the offending value \[s\].
     pub t: f64,
     /// Step index of the offending value.
     pub step: u64,
@@ -526,7 +526,7 @@ fn step_agent(
 /// How many agents ahead the step loop asks for the networks' weights (a cache hint).
 const PREFETCH_AHEAD: usize = 8;
 
-/// Steps the agents of one chunk in order (agent `base + i` is `agents[i]`). Returns the first
+/// Steps the agents of one chunk in order (agent `base + i` is `agents\[i\]`). Returns the first
 /// issue in (kind, index) order.
 fn step_chunk(
     ctx: &StepContext<'_>,
@@ -680,7 +680,7 @@ impl Simulation {
         self.n_steps
     }
 
-    /// Step length h [s].
+    /// Step length h \[s\].
     pub fn h(&self) -> f64 {
         self.h
     }

@@ -23,14 +23,14 @@ use serde::{Deserialize, Deserializer, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ChannelFault {
-    /// Effectiveness l, 0 < l ≤ 1 (1 = no loss; the paper requires 0 < l < 1 for a fault) [-]. Default 0.8.
+    /// Effectiveness l, 0 < l ≤ 1 (1 = no loss; the paper requires 0 < l < 1 for a fault) \[-\]. Default 0.8.
     pub effectiveness: f64,
-    /// Additive bias (T̄_c or τ̄_c) in the channel's input units [m/s² or rad/s²].
+    /// Additive bias (T̄_c or τ̄_c) in the channel's input units \[m/s² or rad/s²\].
     /// Default 0 here; 0.5 for thrust and 0.05 for torque in [`FaultParams`].
     pub bias: f64,
     /// Onset time t_f \[s\], ≥ 0. Default 0.
     pub onset: f64,
-    /// Growth rate a of p(s) = 1 − e^{−a s} [1/s], > 0. Default 1.0.
+    /// Growth rate a of p(s) = 1 − e^{−a s} \[1/s\], > 0. Default 1.0.
     pub growth_rate: f64,
     /// Whether the fault acts at all; a disabled channel passes the command through. Default true.
     pub enabled: bool,
@@ -77,7 +77,7 @@ impl ChannelFault {
         }
     }
 
-    /// Fault deviation Δ = p(t − t_f)·[(l − 1)·held + bias] (§12.1); 0 when disabled.
+    /// Fault deviation Δ = p(t − t_f)·\[(l − 1)·held + bias\] (§12.1); 0 when disabled.
     pub fn deviation(&self, held: f64, t: f64) -> f64 {
         if !self.enabled {
             return 0.0;
@@ -85,14 +85,14 @@ impl ChannelFault {
         self.deviation_with_profile(held, self.onset_profile(t))
     }
 
-    /// Δ = p·[(l − 1)·held + bias] for an onset profile value `p` computed elsewhere (once per
+    /// Δ = p·\[(l − 1)·held + bias\] for an onset profile value `p` computed elsewhere (once per
     /// step for every agent sharing this fault); bit-identical to [`ChannelFault::deviation`]
     /// with p = `onset_profile(t)`. Ignores `enabled`.
     pub fn deviation_with_profile(&self, held: f64, p: f64) -> f64 {
         p * ((self.effectiveness - 1.0) * held + self.bias)
     }
 
-    /// Applied output held + p·[(l − 1)·held + bias] for a precomputed profile `p`; `held` when
+    /// Applied output held + p·\[(l − 1)·held + bias\] for a precomputed profile `p`; `held` when
     /// disabled. Bit-identical to [`ChannelFault::apply`] with p = `onset_profile(t)`.
     pub fn apply_with_profile(&self, held: f64, p: f64) -> f64 {
         let deviation = if self.enabled {
@@ -103,7 +103,7 @@ impl ChannelFault {
         held + deviation
     }
 
-    /// Applied actuator output held + p·[(l − 1)·held + bias] (§12.1); `held` when disabled.
+    /// Applied actuator output held + p·\[(l − 1)·held + bias\] (§12.1); `held` when disabled.
     pub fn apply(&self, held: f64, t: f64) -> f64 {
         held + self.deviation(held, t)
     }

@@ -63,7 +63,7 @@ pub enum RateFeedback {
     Measured,
 }
 
-/// Options of the fixed-wing plant (`[plant] type = "fixed_wing"`).
+/// Options of the fixed-wing plant (`\[plant\] type = "fixed_wing"`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FixedWingParams {
@@ -74,7 +74,7 @@ pub struct FixedWingParams {
     /// Highest airspeed set-point V_c \[m/s\] (default 35).
     pub speed_max: f64,
     /// Lowest initial airspeed \[m/s\] (default 20): an aircraft starts trimmed at its
-    /// follower's initial speed clamped to [initial_speed_min, speed_max] (Table 1's 1 m/s is
+    /// follower's initial speed clamped to \[initial_speed_min, speed_max\] (Table 1's 1 m/s is
     /// far below the Aerosonde's stall speed).
     pub initial_speed_min: f64,
     /// Bank limit of the yaw-rate set-point, |r_c| ≤ g tan(bank_limit)/V_c \[rad\]
@@ -138,7 +138,7 @@ impl FixedWingParams {
     }
 }
 
-/// Which plant every simulated agent flies (`[plant] type = ...`).
+/// Which plant every simulated agent flies (`\[plant\] type = ...`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlantSpec {
@@ -249,7 +249,7 @@ pub struct FixedWing {
 
 impl FixedWing {
     /// An aircraft starting at `initial`'s position and heading, trimmed for level straight
-    /// flight at `initial.u` clamped to [initial_speed_min, speed_max], at `params.altitude`;
+    /// flight at `initial.u` clamped to \[initial_speed_min, speed_max\], at `params.altitude`;
     /// the autopilot runs with T_s = `h`.
     pub fn new(
         aircraft: &Aircraft,

@@ -129,7 +129,7 @@ impl GraphPattern {
 }
 
 /// A formation of `count` followers generated from a pattern and a graph
-/// (`[formation] source = "generated"`). Every follower uses the scenario's `fault`.
+/// (`\[formation\] source = "generated"`). Every follower uses the scenario's `fault`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GeneratedFormation {
@@ -137,7 +137,7 @@ pub struct GeneratedFormation {
     pub pattern: FormationPattern,
     /// Number of followers n, 1 ≤ n ≤ 1 000 000. Default 16.
     pub count: usize,
-    /// Distance between neighbouring slots s [m], > 0. Default 20.
+    /// Distance between neighbouring slots s \[m\], > 0. Default 20.
     pub spacing: f64,
     /// Communication graph. Default `star`.
     pub graph: GraphPattern,
@@ -146,15 +146,15 @@ pub struct GeneratedFormation {
     /// Seed of the `random` pattern and of the start spread. Default 0.
     pub seed: u64,
     /// Each initial position is the slot moved by a uniform draw in ±`position_spread` on each
-    /// formation axis [m], ≥ 0. Default 1.
+    /// formation axis \[m\], ≥ 0. Default 1.
     pub position_spread: f64,
     /// Initial heading: the leader's course at t = 0 plus a uniform draw in ±`heading_spread`
-    /// [rad], 0 ≤ spread ≤ π. Default 0.05.
+    /// \[rad\], 0 ≤ spread ≤ π. Default 0.05.
     pub heading_spread: f64,
-    /// Initial speed: `initial_speed` plus a uniform draw in ±`speed_spread` [m/s], ≥ 0,
+    /// Initial speed: `initial_speed` plus a uniform draw in ±`speed_spread` \[m/s\], ≥ 0,
     /// floored at 0. Default 0.5.
     pub speed_spread: f64,
-    /// Mean initial speed [m/s], ≥ 0; default (absent): the leader's speed at t = 0.
+    /// Mean initial speed \[m/s\], ≥ 0; default (absent): the leader's speed at t = 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_speed: Option<f64>,
 }
@@ -221,7 +221,7 @@ impl GeneratedFormation {
         Ok(())
     }
 
-    /// Follower k's slot relative to the leader, in the formation frame [forward, left] [m],
+    /// Follower k's slot relative to the leader, in the formation frame \[forward, left\] \[m\],
     /// for k = 1..=count.
     pub fn formation_frame_slots(&self) -> Vec<[f64; 2]> {
         let n = self.count;
@@ -310,7 +310,7 @@ impl GeneratedFormation {
     }
 }
 
-/// Cell k of the grid pattern (k = 1..=n; cell 0 is the leader's) [forward, left].
+/// Cell k of the grid pattern (k = 1..=n; cell 0 is the leader's) \[forward, left\].
 fn grid_cell(k: usize, n: usize, s: f64) -> [f64; 2] {
     let mut width = ((n + 1) as f64).sqrt().ceil() as usize;
     // Exact integer correction of the float square root, then make it odd.
@@ -340,7 +340,7 @@ fn grid_cell(k: usize, n: usize, s: f64) -> [f64; 2] {
 /// to the leader is recovered from its offsets along its path (s_k = Δ_kj + s_j), the new
 /// graph is built over those slots, and the offsets are recomputed (Δ_kj = s_k − s_j).
 /// Initial states and faults are kept. The neighbours must form a valid graph
-/// ([`CommGraph::from_neighbours`]); errors name `formation.followers[k].neighbour`.
+/// ([`CommGraph::from_neighbours`]); errors name `formation.followers\[k\].neighbour`.
 pub fn rewire(
     followers: &[FollowerSpec],
     graph: GraphPattern,
@@ -398,7 +398,7 @@ pub enum DesiredMotion {
     Relayed,
 }
 
-/// How desired points move in multi-hop graphs (`[tracking]`).
+/// How desired points move in multi-hop graphs (`\[tracking\]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackingParams {
@@ -419,7 +419,7 @@ pub struct ScaleOverrides {
     pub graph: Option<GraphPattern>,
     /// Seed of a generated formation.
     pub seed: Option<u64>,
-    /// Horizon T_end [s].
+    /// Horizon T_end \[s\].
     pub horizon: Option<f64>,
 }
 

@@ -7,7 +7,7 @@
 
 use echelon_control::config::ConfigError;
 
-/// Validated directed spanning tree rooted at the leader (§5.1): follower i tracks `neighbour[i-1]`.
+/// Validated directed spanning tree rooted at the leader (§5.1): follower i tracks `neighbour\[i-1\]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CommGraph {
     n_followers: usize,
@@ -23,11 +23,11 @@ impl CommGraph {
         }
     }
 
-    /// Builds a graph where follower k+1 tracks `neighbours[k]` (§5.1), checking that there is at
+    /// Builds a graph where follower k+1 tracks `neighbours\[k\]` (§5.1), checking that there is at
     /// least one follower, every neighbour is a vertex 0..=n other than the follower itself, and
     /// every follower reaches the leader (no cycles).
     ///
-    /// Errors name the field `graph.neighbours[k]` (or `graph.neighbours` if empty), so the
+    /// Errors name the field `graph.neighbours\[k\]` (or `graph.neighbours` if empty), so the
     /// caller should not wrap them with another `graph` prefix.
     pub fn from_neighbours(neighbours: &[usize]) -> Result<Self, ConfigError> {
         let n = neighbours.len();
@@ -231,7 +231,7 @@ impl CommGraph {
     /// the followers closer to the leader than itself, so every edge points towards the
     /// leader and the result is a spanning tree.
     ///
-    /// `slots[k]` is follower k+1's slot relative to the leader (which sits at the origin).
+    /// `slots\[k\]` is follower k+1's slot relative to the leader (which sits at the origin).
     /// Distances are compared at a resolution of 1 µm (ties: the smaller vertex id), so slots
     /// that are equally far up to rounding (a circle) are ordered by id. Expected O(n) for
     /// evenly spread slots (a uniform grid of buckets); non-finite slots are treated as far
@@ -297,7 +297,7 @@ fn cycle_from(neighbours: &[usize], start: usize) -> Option<Vec<usize>> {
     None
 }
 
-/// Distance quantum of [`CommGraph::nearest`] [m].
+/// Distance quantum of [`CommGraph::nearest`] \[m\].
 const NEAREST_RESOLUTION: f64 = 1e-6;
 
 /// A distance in whole micrometres (saturating; NaN counts as far away).

@@ -81,15 +81,15 @@ struct FollowerAccumulator {
 /// Errors at the last recorded step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct FinalErrors {
-    /// Time of the last recorded step [s].
+    /// Time of the last recorded step \[s\].
     pub t: f64,
-    /// e_x [m].
+    /// e_x \[m\].
     pub e_x: f64,
-    /// e_y [m].
+    /// e_y \[m\].
     pub e_y: f64,
-    /// u − U_ij,d [m/s].
+    /// u − U_ij,d \[m/s\].
     pub speed_error: f64,
-    /// wrap(ψ − ψ_ij,d) [rad].
+    /// wrap(ψ − ψ_ij,d) \[rad\].
     pub heading_error: f64,
 }
 
@@ -247,13 +247,13 @@ pub struct BoundSummary {
     pub violation_steps_x: u64,
     /// Steps with |e_y| ≥ b_y.
     pub violation_steps_y: u64,
-    /// Time spent outside the bound [s] (violation_steps · h).
+    /// Time spent outside the bound \[s\] (violation_steps · h).
     pub violation_time: f64,
-    /// First time either axis was outside [s], or null.
+    /// First time either axis was outside \[s\], or null.
     pub first_violation_t: Option<f64>,
 }
 
-/// Settle times [s] (null: not settled by the end).
+/// Settle times \[s\] (null: not settled by the end).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SettleSummary {
     /// Along-track error within the position tolerance.
@@ -273,11 +273,11 @@ pub struct ChannelEvents {
     pub count: u64,
     /// count / N.
     pub ratio: f64,
-    /// Shortest inter-event time [s] (null with fewer than two events).
+    /// Shortest inter-event time \[s\] (null with fewer than two events).
     pub min: Option<f64>,
-    /// Mean inter-event time [s].
+    /// Mean inter-event time \[s\].
     pub mean: Option<f64>,
-    /// Longest inter-event time [s].
+    /// Longest inter-event time \[s\].
     pub max: Option<f64>,
 }
 
@@ -307,43 +307,43 @@ pub struct EventsSummary {
 /// Actuator effort ∫T² dt and ∫τ² dt and peaks of the applied inputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EffortSummary {
-    /// ∫T² dt [m²/s³].
+    /// ∫T² dt \[m²/s³\].
     pub thrust: f64,
-    /// ∫τ² dt [rad²/s³].
+    /// ∫τ² dt \[rad²/s³\].
     pub torque: f64,
-    /// max |T| [m/s²].
+    /// max |T| \[m/s²\].
     pub peak_thrust: f64,
-    /// max |τ| [rad/s²].
+    /// max |τ| \[rad/s²\].
     pub peak_torque: f64,
 }
 
 /// Largest errors over the final window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TailSummary {
-    /// Window length [s].
+    /// Window length \[s\].
     pub window: f64,
-    /// max |e_x| over the window [m].
+    /// max |e_x| over the window \[m\].
     pub max_abs_e_x: f64,
-    /// max |e_y| over the window [m].
+    /// max |e_y| over the window \[m\].
     pub max_abs_e_y: f64,
 }
 
 /// Integrals of the path-frame errors (rectangle rule over the N driving steps).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrackingIntegrals {
-    /// IAE of e_x, Σ|e_x|·h [m·s].
+    /// IAE of e_x, Σ|e_x|·h \[m·s\].
     pub iae_x: f64,
-    /// IAE of e_y [m·s].
+    /// IAE of e_y \[m·s\].
     pub iae_y: f64,
-    /// ISE of e_x, Σe_x²·h [m²·s].
+    /// ISE of e_x, Σe_x²·h \[m²·s\].
     pub ise_x: f64,
-    /// ISE of e_y [m²·s].
+    /// ISE of e_y \[m²·s\].
     pub ise_y: f64,
-    /// Start of the `_after` window, `metrics.iae_from` [s].
+    /// Start of the `_after` window, `metrics.iae_from` \[s\].
     pub iae_from: f64,
-    /// IAE of e_x over t_k ≥ iae_from [m·s].
+    /// IAE of e_x over t_k ≥ iae_from \[m·s\].
     pub iae_x_after: f64,
-    /// IAE of e_y over t_k ≥ iae_from [m·s].
+    /// IAE of e_y over t_k ≥ iae_from \[m·s\].
     pub iae_y_after: f64,
 }
 
@@ -381,7 +381,7 @@ pub struct Summary {
     pub scenario: String,
     /// Controller label.
     pub controller: String,
-    /// What the controller is, e.g. "reconstructed [48]-type baseline (…)" for `fixed_time_smc`.
+    /// What the controller is, e.g. "reconstructed \[48\]-type baseline (…)" for `fixed_time_smc`.
     #[serde(default)]
     pub controller_description: String,
     /// `completed` or `diverged`.
@@ -392,9 +392,9 @@ pub struct Summary {
     pub steps: u64,
     /// Steps actually taken.
     pub steps_completed: u64,
-    /// Step h [s].
+    /// Step h \[s\].
     pub h: f64,
-    /// Horizon [s].
+    /// Horizon \[s\].
     pub horizon: f64,
     /// Per follower.
     pub agents: Vec<AgentSummary>,
@@ -407,7 +407,7 @@ pub struct Summary {
 /// Serialisable copy of a divergence.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DivergenceSummary {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Agent vertex id.
     pub agent: usize,

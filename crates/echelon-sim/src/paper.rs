@@ -1,6 +1,6 @@
 //! Results the paper reports (§16), for putting our numbers beside them.
 
-/// Table 2 row of one follower: inter-event times [s] (§16.1).
+/// Table 2 row of one follower: inter-event times \[s\] (§16.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Table2Row {
     /// Heading (yaw-moment) loop: min, max, average.
@@ -25,14 +25,14 @@ pub const TABLE2: [Table2Row; 3] = [
     },
 ];
 
-/// Reported share of time-triggered updates used, UAV 1–3 (§16.2) [fraction].
+/// Reported share of time-triggered updates used, UAV 1–3 (§16.2) \[fraction\].
 pub const TRIGGER_RATIO: [f64; 3] = [0.082, 0.086, 0.092];
 
-/// Reported convergence times [s] (§16.3): x error, y error, speed, heading.
+/// Reported convergence times \[s\] (§16.3): x error, y error, speed, heading.
 pub const SETTLE_X: f64 = 28.0;
-/// y-error convergence time [s].
+/// y-error convergence time \[s\].
 pub const SETTLE_Y: f64 = 18.0;
-/// Speed convergence time [s].
+/// Speed convergence time \[s\].
 pub const SETTLE_SPEED: f64 = 8.0;
-/// Heading convergence time [s].
+/// Heading convergence time \[s\].
 pub const SETTLE_HEADING: f64 = 14.0;

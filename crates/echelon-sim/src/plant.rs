@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The 5-component state of one UAV (§4.1): position \[m\], heading \[rad\], speed [m/s], yaw rate [rad/s].
+/// The 5-component state of one UAV (§4.1): position \[m\], heading \[rad\], speed \[m/s\], yaw rate \[rad/s\].
 ///
 /// Also used to hold a time derivative (see [`derivative`]). All fields default to 0.
 /// When deserialised, every field must be given and unknown fields are rejected.
@@ -25,9 +25,9 @@ pub struct PointMassState {
     pub y: f64,
     /// Heading ψ from the +x axis, counter-clockwise positive \[rad\] (§2.1). Not wrapped.
     pub psi: f64,
-    /// Airspeed u along the heading [m/s].
+    /// Airspeed u along the heading \[m/s\].
     pub u: f64,
-    /// Yaw rate r [rad/s].
+    /// Yaw rate r \[rad/s\].
     pub r: f64,
 }
 
@@ -65,20 +65,20 @@ impl PointMassState {
 /// Applied plant inputs of §4.1, held over one step: already include the fault deviation (§12.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PlantInput {
-    /// Applied normalised thrust T [m/s²] (enters as u̇ = T, A21).
+    /// Applied normalised thrust T \[m/s²\] (enters as u̇ = T, A21).
     pub thrust: f64,
-    /// Applied normalised yaw moment τ [rad/s²] (enters as ṙ = τ, A21).
+    /// Applied normalised yaw moment τ \[rad/s²\] (enters as ṙ = τ, A21).
     pub torque: f64,
 }
 
 /// Additive external disturbances at one instant (§12.3): terms in u̇, ṙ and ψ̇. Default zeros.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ChannelDisturbance {
-    /// Term added to u̇ [m/s²] (d_u, plus v_id for followers).
+    /// Term added to u̇ \[m/s²\] (d_u, plus v_id for followers).
     pub u: f64,
-    /// Term added to ṙ [rad/s²] (d_r, plus ψ_id for followers when `psi_id_channel = yaw_rate`).
+    /// Term added to ṙ \[rad/s²\] (d_r, plus ψ_id for followers when `psi_id_channel = yaw_rate`).
     pub r: f64,
-    /// Term added to ψ̇ [rad/s] (ψ_id for followers when `psi_id_channel = heading`).
+    /// Term added to ψ̇ \[rad/s\] (ψ_id for followers when `psi_id_channel = heading`).
     pub psi: f64,
 }
 
@@ -111,8 +111,8 @@ fn derivative_with(
 
 /// One classic RK4 step of length `h` \[s\] (§15.1) with `input` held (zero-order hold).
 ///
-/// `d` holds the disturbances at t, t + h/2 and t + h (§12.4): stage k1 uses `d[0]`,
-/// k2 and k3 use `d[1]`, k4 uses `d[2]`. Does not allocate. `h` is not checked here;
+/// `d` holds the disturbances at t, t + h/2 and t + h (§12.4): stage k1 uses `d\[0\]`,
+/// k2 and k3 use `d\[1\]`, k4 uses `d\[2\]`. Does not allocate. `h` is not checked here;
 /// the scenario validates it.
 pub fn rk4_step(
     s: &PointMassState,

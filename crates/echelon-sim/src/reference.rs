@@ -30,7 +30,7 @@ pub enum Trajectory {
         y0: f64,
         /// Direction of travel from the +x axis \[rad\].
         heading: f64,
-        /// Constant speed [m/s], ≥ 0.
+        /// Constant speed \[m/s\], ≥ 0.
         speed: f64,
     },
 }
@@ -75,21 +75,21 @@ pub struct ReferenceState {
     pub x: f64,
     /// y_d \[m\].
     pub y: f64,
-    /// ẋ_d (paper V_xd) [m/s].
+    /// ẋ_d (paper V_xd) \[m/s\].
     pub vx: f64,
-    /// ẏ_d (paper V_yd) [m/s].
+    /// ẏ_d (paper V_yd) \[m/s\].
     pub vy: f64,
-    /// ẍ_d [m/s²].
+    /// ẍ_d \[m/s²\].
     pub ax: f64,
-    /// ÿ_d [m/s²].
+    /// ÿ_d \[m/s²\].
     pub ay: f64,
     /// ψ_0 = atan2(vy, vx) ∈ (−π, π] \[rad\] (paper ψ_d).
     pub course: f64,
-    /// V_0 = hypot(vx, vy) [m/s] (paper V_d).
+    /// V_0 = hypot(vx, vy) \[m/s\] (paper V_d).
     pub speed: f64,
-    /// ψ̇_0 = (vx·ay − vy·ax)/(vx² + vy²) [rad/s]; 0 when the speed is 0.
+    /// ψ̇_0 = (vx·ay − vy·ax)/(vx² + vy²) \[rad/s\]; 0 when the speed is 0.
     pub course_rate: f64,
-    /// V̇_0 = (vx·ax + vy·ay)/V_0 [m/s²]; 0 when the speed is 0.
+    /// V̇_0 = (vx·ax + vy·ay)/V_0 \[m/s²\]; 0 when the speed is 0.
     pub speed_rate: f64,
 }
 
@@ -159,7 +159,7 @@ impl Trajectory {
         }
     }
 
-    /// Third derivative (jerk) [x⃛_d, y⃛_d] at `t` [m/s³] (§15.2: x⃛_d = −0.02 cos(t/10) + 0.16 sin(t/5)).
+    /// Third derivative (jerk) \[x⃛_d, y⃛_d\] at `t` \[m/s³\] (§15.2: x⃛_d = −0.02 cos(t/10) + 0.16 sin(t/5)).
     pub fn jerk(&self, t: f64) -> [f64; 2] {
         match self {
             Trajectory::Paper => [-0.02 * (t / 10.0).cos() + 0.16 * (t / 5.0).sin(), 0.0],

@@ -50,9 +50,9 @@ impl ScenarioError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TimeParams {
-    /// Step h [s]: controller, trigger and integrator step. Default 0.01.
+    /// Step h \[s\]: controller, trigger and integrator step. Default 0.01.
     pub h: f64,
-    /// Horizon T_end [s]. Default 100.
+    /// Horizon T_end \[s\]. Default 100.
     pub horizon: f64,
 }
 
@@ -129,9 +129,9 @@ pub struct LeaderParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FollowerSpec {
-    /// Initial state (x [m], y [m], psi [rad], u [m/s], r [rad/s]).
+    /// Initial state (x \[m\], y \[m\], psi \[rad\], u \[m/s\], r \[rad/s\]).
     pub initial: PointMassState,
-    /// Offset Δ_ij = [Δx, Δy] [m] from the tracked vertex (§7.1).
+    /// Offset Δ_ij = \[Δx, Δy\] \[m\] from the tracked vertex (§7.1).
     pub offset: [f64; 2],
     /// Vertex tracked: 0 is the leader, k ≥ 1 is follower k. Default 0 (the paper's star).
     #[serde(default)]
@@ -160,7 +160,7 @@ pub enum Table1Preset {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Table1Mode {
-    /// [x, y, ψ, r = 0, u = 1 m/s] (default).
+    /// \[x, y, ψ, r = 0, u = 1 m/s\] (default).
     #[default]
     Interpreted,
     /// Initial speed 0 (the guard u_min makes this runnable).
@@ -400,9 +400,9 @@ impl Default for TriggerSection {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActuatorLimits {
-    /// T_max [m/s²]; none by default (the paper has no saturation).
+    /// T_max \[m/s²\]; none by default (the paper has no saturation).
     pub thrust_max: Option<f64>,
-    /// τ_max [rad/s²]; none by default.
+    /// τ_max \[rad/s²\]; none by default.
     pub torque_max: Option<f64>,
 }
 
@@ -410,15 +410,15 @@ pub struct ActuatorLimits {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricsParams {
-    /// |e_x|, |e_y| below this count as settled [m]. Default 0.5.
+    /// |e_x|, |e_y| below this count as settled \[m\]. Default 0.5.
     pub position_tolerance: f64,
-    /// |u − U_d| below this counts as settled [m/s]. Default 0.5.
+    /// |u − U_d| below this counts as settled \[m/s\]. Default 0.5.
     pub speed_tolerance: f64,
-    /// |wrap(ψ − ψ_ij,d)| below this counts as settled [rad]. Default 0.05.
+    /// |wrap(ψ − ψ_ij,d)| below this counts as settled \[rad\]. Default 0.05.
     pub heading_tolerance: f64,
-    /// Length of the final window for tail statistics [s]. Default 20.
+    /// Length of the final window for tail statistics \[s\]. Default 20.
     pub tail_window: f64,
-    /// Start of the window of `iae_x_after`, `iae_y_after` [s], 0 ≤ iae_from ≤ horizon
+    /// Start of the window of `iae_x_after`, `iae_y_after` \[s\], 0 ≤ iae_from ≤ horizon
     /// (e.g. the fault onset, to measure the IAE after the fault). Default 0.
     pub iae_from: f64,
 }
@@ -439,11 +439,11 @@ impl Default for MetricsParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DivergenceLimits {
-    /// Largest |x − x_d|, |y − y_d| allowed [m]. Default 1e5.
+    /// Largest |x − x_d|, |y − y_d| allowed \[m\]. Default 1e5.
     pub max_position_error: f64,
-    /// Largest |u| [m/s]. Default 1e3.
+    /// Largest |u| \[m/s\]. Default 1e3.
     pub max_speed: f64,
-    /// Largest |r| [rad/s]. Default 1e3.
+    /// Largest |r| \[rad/s\]. Default 1e3.
     pub max_yaw_rate: f64,
 }
 
@@ -485,7 +485,7 @@ pub struct Scenario {
     pub divergence: DivergenceLimits,
     /// How the desired point of a follower tracking another follower moves (multi-hop graphs).
     pub tracking: TrackingParams,
-    /// What every simulated agent flies: `[plant] type = "point_mass"` (default, not written
+    /// What every simulated agent flies: `\[plant\] type = "point_mass"` (default, not written
     /// out) or `"fixed_wing"` (the 6-DOF Aerosonde, `crate::fixed_wing`).
     #[serde(skip_serializing_if = "PlantSpec::is_point_mass")]
     pub plant: PlantSpec,

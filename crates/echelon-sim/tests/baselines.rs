@@ -266,14 +266,14 @@ fn iae_after(s: &Summary) -> f64 {
 /// compared with each ablation's. The horizon is cut to 60 s to keep the test fast.
 ///
 /// Measured (fleet IAE of e_x + e_y after 30 s, m·s; 60 s horizon here, 100 s in brackets):
-/// - paper guidance: proposed 127.4 [295.0], no estimates 2142 [4831], no adaptation 3764
-///   [8422], but **no network 99.6 [234.4]**: the proposed law does *not* beat the
+/// - paper guidance: proposed 127.4 \[295.0\], no estimates 2142 \[4831\], no adaptation 3764
+///   \[8422\], but **no network 99.6 \[234.4\]**: the proposed law does *not* beat the
 ///   no-network ablation. In both runs UAV1 sits in a barrier trap of the printed guidance
 ///   (§7.6, A7; |e_x| ≈ 2b with the network, ≈ √2·b without) from before the fault, so the
 ///   fault compensation is not what decides that comparison. It is a reported finding
 ///   (docs/results.md), not asserted;
-/// - robust guidance (no traps): proposed 0.377 [0.973], no network 25.8 [71.7], no estimates
-///   7.29 [17.5], no adaptation 700 [2424]: the proposed law beats every ablation.
+/// - robust guidance (no traps): proposed 0.377 \[0.973\], no network 25.8 \[71.7\], no estimates
+///   7.29 \[17.5\], no adaptation 700 \[2424\]: the proposed law beats every ablation.
 #[test]
 fn fault_late_proposed_beats_the_ablations_after_the_fault() {
     let mut paper_late = paper(60.0);

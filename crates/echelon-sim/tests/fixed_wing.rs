@@ -1,4 +1,4 @@
-//! The formation flown on 6-DOF Aerosonde followers (`[plant] type = "fixed_wing"`): it
+//! The formation flown on 6-DOF Aerosonde followers (`\[plant\] type = "fixed_wing"`): it
 //! settles with the robust preset, the run is deterministic for any thread count, and the
 //! plant choice round-trips through scenario files.
 
@@ -57,7 +57,7 @@ fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
     }
 }
 
-/// Tail tolerance on |e_x|, |e_y| over the last 20 s [m]: a tenth of the terminal bound
+/// Tail tolerance on |e_x|, |e_y| over the last 20 s \[m\]: a tenth of the terminal bound
 /// b_∞ = 2 m (the run measures 0.027–0.061 m, see docs/results.md, "6-DOF fixed-wing plant").
 const TAIL_TOLERANCE: f64 = 0.2;
 

@@ -28,7 +28,7 @@ pub struct MassProperties {
     pub jy: f64,
     /// Yaw inertia J_z \[kg·m²\].
     pub jz: f64,
-    /// Product of inertia J_xz = ∫xz dm \[kg·m²\]; the tensor is `[[J_x, 0, −J_xz], [0, J_y, 0], [−J_xz, 0, J_z]]`.
+    /// Product of inertia J_xz = ∫xz dm \[kg·m²\]; the tensor is `[\[J_x, 0, −J_xz\], \[0, J_y, 0\], \[−J_xz, 0, J_z\]]`.
     pub jxz: f64,
 }
 

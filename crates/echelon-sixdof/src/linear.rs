@@ -41,7 +41,7 @@ const LAT: [usize; 5] = [4, 9, 11, 6, 8];
 pub struct Linearization {
     /// ∂ẋ/∂x for x = (p_n, p_e, p_d, u, v, w, φ, θ, ψ, p, q, r).
     pub a: [[f64; 12]; 12],
-    /// ∂ẋ/∂u, input-major: `b[k][i]` = ∂ẋ_i/∂u_k for u = (δe, δa, δr, δt).
+    /// ∂ẋ/∂u, input-major: `b[k]\[i\]` = ∂ẋ_i/∂u_k for u = (δe, δa, δr, δt).
     pub b: [[f64; 12]; 4],
     /// Longitudinal A for states (u, w, q, θ, h), h = −p_d.
     pub a_lon: [[f64; 5]; 5],
@@ -54,7 +54,7 @@ pub struct Linearization {
 }
 
 /// Linearises the Euler-state model at (`x`, `u`) in calm air by finite differences.
-/// `b` is stored input-major: `b[k][i]` = ∂ẋ_i/∂u_k.
+/// `b` is stored input-major: `b[k]\[i\]` = ∂ẋ_i/∂u_k.
 pub fn linearize(ac: &Aircraft, x: &EulerState, u: &Controls, diff: Difference) -> Linearization {
     let xa = x.to_array();
     let f = |xs: [f64; 12], us: [f64; 4]| {

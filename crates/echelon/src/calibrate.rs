@@ -93,7 +93,7 @@ pub struct Evaluation {
     pub yaw: ChannelChoice,
     /// Thrust ("velocity") channel.
     pub thrust: ChannelChoice,
-    /// Mean inter-event times [s]: per UAV, [heading, velocity] (NaN: fewer than 2 events).
+    /// Mean inter-event times \[s\]: per UAV, \[heading, velocity\] (NaN: fewer than 2 events).
     pub means: Vec<[f64; 2]>,
     /// Objective J (RMS log ratio against Table 2).
     pub objective: f64,
@@ -230,7 +230,7 @@ impl Which {
     }
 }
 
-/// The paper's fleet averages [s] of (heading, velocity) mean inter-event times: the mean
+/// The paper's fleet averages \[s\] of (heading, velocity) mean inter-event times: the mean
 /// over UAVs of Table 2's averages (0.1217, 0.1093).
 pub fn paper_fleet_means() -> [f64; 2] {
     let n = paper::TABLE2.len() as f64;

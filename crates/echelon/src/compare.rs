@@ -67,7 +67,7 @@ struct CompareReport<'a> {
     echelon_version: &'a str,
     /// Scenario name (after presets).
     scenario: &'a str,
-    /// Start of the `iae_*_after` window [s].
+    /// Start of the `iae_*_after` window \[s\].
     iae_from: f64,
     /// How the runs relate.
     note: &'a str,

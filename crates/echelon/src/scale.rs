@@ -14,7 +14,7 @@ pub struct ScaleArgs {
     /// unless --formation / --graph say otherwise).
     #[arg(long, value_name = "N")]
     pub agents: Option<usize>,
-    /// Horizon T_end [s] (a whole number of steps h).
+    /// Horizon T_end \[s\] (a whole number of steps h).
     #[arg(long, value_name = "SECONDS")]
     pub horizon: Option<f64>,
     /// Formation pattern of a generated formation: line, column, v, echelon, grid, circle,
@@ -30,11 +30,11 @@ pub struct ScaleArgs {
     pub seed: Option<u64>,
     /// How a follower tracking another follower sees its desired point move: `neighbour`
     /// (that follower's heading and speed, §7.1) or `relayed` (the reference's, relayed down
-    /// the graph; keeps deep chains stable). Sets `[tracking] desired_motion`.
+    /// the graph; keeps deep chains stable). Sets `\[tracking\] desired_motion`.
     #[arg(long, value_name = "NAME")]
     pub desired_motion: Option<String>,
     /// What the agents fly: `point_mass` (§4.1) or `fixed_wing` (the 6-DOF Aerosonde behind
-    /// its autopilot; docs/architecture.md, "6-DOF plant"). Sets `[plant] type`.
+    /// its autopilot; docs/architecture.md, "6-DOF plant"). Sets `\[plant\] type`.
     #[arg(long, value_name = "NAME")]
     pub plant: Option<String>,
     /// Worker threads (default: one per core). Results are bit-identical for any number.

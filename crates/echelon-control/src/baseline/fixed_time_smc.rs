@@ -24,7 +24,7 @@ use crate::guidance::GuidanceParams;
 use crate::math::{sat, sig_pow};
 use serde::{Deserialize, Deserializer, Serialize};
 
-/// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) [s] of
+/// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
 /// ė = −k₁ sig^{a₁}(e) − k₂ sig^{a₂}(e) (§17.2); requires k₁, k₂ > 0 and 0 < a₁ < 1 < a₂.
 pub fn fixed_time_bound(k1: f64, k2: f64, a1: f64, a2: f64) -> f64 {
     1.0 / (k1 * (1.0 - a1)) + 1.0 / (k2 * (a2 - 1.0))
@@ -34,9 +34,9 @@ pub fn fixed_time_bound(k1: f64, k2: f64, a1: f64, a2: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HeadingSmcGains {
-    /// Gain c₁ of the sig^{a₁} term [rad^{1−a₁}/s]. Default 1.
+    /// Gain c₁ of the sig^{a₁} term \[rad^{1−a₁}/s\]. Default 1.
     pub c1: f64,
-    /// Gain c₂ of the sig^{a₂} term [rad^{1−a₂}/s]. Default 1.
+    /// Gain c₂ of the sig^{a₂} term \[rad^{1−a₂}/s\]. Default 1.
     pub c2: f64,
 }
 
@@ -71,9 +71,9 @@ pub struct SlidingLoopGains {
     pub k1: f64,
     /// Gain k₂ of the sig^{a₂} term. Default 1.
     pub k2: f64,
-    /// Switching gain η of η·sat(e/ε) [input units]; 0 turns it off. Default 0.3 (yaw), 0.5 (speed).
+    /// Switching gain η of η·sat(e/ε) \[input units\]; 0 turns it off. Default 0.3 (yaw), 0.5 (speed).
     pub switching_gain: f64,
-    /// Boundary layer ε of sat(e/ε) [error units]. Default 0.05.
+    /// Boundary layer ε of sat(e/ε) \[error units\]. Default 0.05.
     pub boundary_layer: f64,
     /// Robust-term gain γ̄ (as the proposed law's, §11.4); must exceed γ + φ of its trigger.
     /// Default 0.15 (yaw), 0.7 (speed).
@@ -195,7 +195,7 @@ impl Default for FixedTimeSmcParams {
 }
 
 impl FixedTimeSmcParams {
-    /// Fixed-time bounds T_max [s] of the heading, yaw-rate and speed error systems with their
+    /// Fixed-time bounds T_max \[s\] of the heading, yaw-rate and speed error systems with their
     /// sig terms alone (§17.2).
     pub fn settling_bounds(&self) -> [f64; 3] {
         let (a1, a2) = (self.a1, self.a2);
