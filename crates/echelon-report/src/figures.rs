@@ -787,6 +787,22 @@ pub fn fig15_event_counts(d: &Collected, paper_implied: &[[f64; 2]], config: &st
     }
 }
 
+/// File stems of the paper-equivalent figures that [`paper_figures`] draws, in order.
+pub const PAPER_FIGURES: [&str; 12] = [
+    "fig03_trajectories",
+    "fig05_x_error",
+    "fig06_y_error",
+    "fig07_speed",
+    "fig08_heading",
+    "fig09_velocity_estimate",
+    "fig10_yaw_estimate",
+    "fig11_thrust",
+    "fig12_torque",
+    "fig13_heading_events",
+    "fig14_velocity_events",
+    "fig15_event_counts",
+];
+
 /// How a run's figures are drawn.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FigureOptions {

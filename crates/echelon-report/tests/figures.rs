@@ -82,23 +82,7 @@ fn every_figure_renders_to_a_non_blank_png_and_a_drawn_svg() {
         }
     }
     let names: Vec<&str> = figs.iter().map(|f| f.name.as_str()).collect();
-    assert_eq!(
-        names,
-        [
-            "fig03_trajectories",
-            "fig05_x_error",
-            "fig06_y_error",
-            "fig07_speed",
-            "fig08_heading",
-            "fig09_velocity_estimate",
-            "fig10_yaw_estimate",
-            "fig11_thrust",
-            "fig12_torque",
-            "fig13_heading_events",
-            "fig14_velocity_events",
-            "fig15_event_counts",
-        ]
-    );
+    assert_eq!(names, echelon_report::figures::PAPER_FIGURES);
     for f in &figs {
         let out = plot::render(f).unwrap();
         let (w, h, rgb) = decode(&out.png);

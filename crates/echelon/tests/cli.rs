@@ -1,34 +1,12 @@
 //! End-to-end tests of the `echelon` binary: outputs, reproducibility, exit codes, errors.
 
+mod common;
+use common::*;
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn echelon(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_echelon"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("echelon-cli-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
-}
 
 #[test]
 fn default_run_writes_outputs_that_reproduce_exactly() {
-    let dir = scratch("default");
+    let dir = scratch("cli", "default");
     let first = dir.join("first");
     let o = echelon(&["run", "--out", first.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -87,7 +65,7 @@ fn default_run_writes_outputs_that_reproduce_exactly() {
 
 #[test]
 fn require_bounds_fails_in_paper_mode_and_passes_when_bounds_hold() {
-    let dir = scratch("bounds");
+    let dir = scratch("cli", "bounds");
     // Paper mode: UAV1 leaves its bound (spec §19 E2).
     let o = echelon(&[
         "run",
@@ -128,7 +106,7 @@ type = "proposed"
 
 #[test]
 fn bad_scenarios_name_the_field_and_never_panic() {
-    let dir = scratch("bad");
+    let dir = scratch("cli", "bad");
     let cases: &[(&str, &str)] = &[
         ("[time]\nh = -0.01\n", "time.h"),
         ("[time]\nhorizon = 100.005\n", "time.horizon"),
@@ -184,7 +162,7 @@ fn bad_scenarios_name_the_field_and_never_panic() {
 
 #[test]
 fn a_diverging_run_exits_3_and_keeps_its_data() {
-    let dir = scratch("diverge");
+    let dir = scratch("cli", "diverge");
     let scenario = dir.join("runaway.toml");
     fs::write(&scenario, "[divergence]\nmax_speed = 5.0\n").unwrap();
     let out = dir.join("out");

@@ -2,29 +2,12 @@
 //! a killed run leaves no summary.json that could be taken for a result, and `compare` gives
 //! the same files on every run.
 
+mod common;
+use common::*;
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn echelon(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_echelon"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("echelon-reliability-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Files in `dir` whose names end in `.partial`.
 fn partial_files(dir: &Path) -> Vec<String> {
@@ -41,7 +24,7 @@ fn partial_files(dir: &Path) -> Vec<String> {
 
 #[test]
 fn an_infinite_command_ends_the_run_as_diverged_with_its_data() {
-    let dir = scratch("inf");
+    let dir = scratch("reliability", "inf");
     let scenario = dir.join("absurd.toml");
     // k_5 and γ̄ near f64::MAX: τ_d = −k_5·e_r − γ̄·tanh(…) overflows to −∞ at t = 0.
     fs::write(
@@ -81,7 +64,7 @@ fn an_infinite_command_ends_the_run_as_diverged_with_its_data() {
 
 #[test]
 fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
-    let dir = scratch("kill");
+    let dir = scratch("reliability", "kill");
     let out = dir.join("out");
     fs::create_dir_all(&out).unwrap();
     // An earlier, finished run into the same directory.
@@ -148,7 +131,7 @@ fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
 
 /// Whether `text` is a scenario the binary accepts (checked by running it for one step).
 fn echelon_parses(text: &str) -> bool {
-    let dir = scratch("parses");
+    let dir = scratch("reliability", "parses");
     let path = dir.join("s.toml");
     // Same scenario, one step: only whether the file is whole and valid matters here.
     let one_step = format!("{text}\n").replace("horizon = 100000.0", "horizon = 0.01");
@@ -165,7 +148,7 @@ fn echelon_parses(text: &str) -> bool {
 
 #[test]
 fn compare_writes_the_same_files_every_time() {
-    let dir = scratch("compare");
+    let dir = scratch("reliability", "compare");
     let scenario = dir.join("short.toml");
     fs::write(&scenario, "[time]\nhorizon = 1.0\n").unwrap();
     let run = |name: &str| {

@@ -7,20 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-const FIGURES: [&str; 12] = [
-    "fig03_trajectories",
-    "fig05_x_error",
-    "fig06_y_error",
-    "fig07_speed",
-    "fig08_heading",
-    "fig09_velocity_estimate",
-    "fig10_yaw_estimate",
-    "fig11_thrust",
-    "fig12_torque",
-    "fig13_heading_events",
-    "fig14_velocity_events",
-    "fig15_event_counts",
-];
+use echelon_report::figures::PAPER_FIGURES as FIGURES;
 
 /// Runs the reproduction once for all tests of this file.
 fn out_dir() -> &'static Path {

@@ -1,31 +1,13 @@
 //! `echelon run` at swarm scale: generated formations from the command line, agent subsets
 //! and strides in the time series, thread counts that change no byte, and clear refusals.
 
+mod common;
+use common::*;
 use std::fs;
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn echelon(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_echelon"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("echelon-swarm-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn a_generated_swarm_runs_records_a_subset_and_reproduces() {
-    let dir = scratch("subset");
+    let dir = scratch("swarm", "subset");
     let out = dir.join("run");
     let o = echelon(&[
         "run",
@@ -93,7 +75,7 @@ fn a_generated_swarm_runs_records_a_subset_and_reproduces() {
 
 #[test]
 fn the_thread_count_changes_no_byte() {
-    let dir = scratch("threads");
+    let dir = scratch("swarm", "threads");
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.join(threads);
@@ -125,7 +107,7 @@ fn the_thread_count_changes_no_byte() {
 
 #[test]
 fn scaling_options_are_checked_before_running() {
-    let dir = scratch("refusals");
+    let dir = scratch("swarm", "refusals");
     let out = dir.join("run");
     let cases: [(&[&str], &str); 6] = [
         (&["--formation", "hexagon"], "unknown pattern `hexagon`"),
@@ -147,7 +129,7 @@ fn scaling_options_are_checked_before_running() {
 
 #[test]
 fn a_deep_chain_is_warned_about_unless_motion_is_relayed() {
-    let dir = scratch("deep");
+    let dir = scratch("swarm", "deep");
     let out = dir.join("run");
     let base = [
         "run",
@@ -175,7 +157,7 @@ fn a_deep_chain_is_warned_about_unless_motion_is_relayed() {
 
 #[test]
 fn compare_scales_too() {
-    let dir = scratch("compare");
+    let dir = scratch("swarm", "compare");
     let o = echelon(&[
         "compare",
         "--controllers",
