@@ -10,6 +10,7 @@
 //!
 //! On the first step every filter starts at rest on its first input (A11).
 
+use crate::config::ConfigError;
 use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
 use crate::filter::{CommandFilter, FilterParams};
 use crate::guidance::{self, GuidanceOutput, GuidanceParams};
@@ -124,6 +125,18 @@ impl CommandChain {
         self.yaw_rate.step(yaw_rate, references.yaw_rate_demand, h);
         self.speed.step(speed, references.heading.guidance.u_d, h);
     }
+}
+
+/// Validates the three command filters X, Y, Z of a cascade law at step `h`, naming them
+/// `heading_filter`, `yaw_rate_filter` and `speed_filter`.
+pub fn validate_filters(filters: [&FilterParams; 3], h: f64) -> Result<(), ConfigError> {
+    for (name, f) in ["heading_filter", "yaw_rate_filter", "speed_filter"]
+        .into_iter()
+        .zip(filters)
+    {
+        f.validate(h).map_err(|e| e.within(name))?;
+    }
+    Ok(())
 }
 
 /// The robust term γ̄·tanh(γ̄·e/ξ) that dominates the event-sampling error (§9.5, §11.2).

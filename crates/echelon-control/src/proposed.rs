@@ -270,15 +270,14 @@ impl ProposedParams {
         self.speed_gains()
             .validate(h)
             .map_err(|e| e.within("speed"))?;
-        self.heading_filter
-            .validate(h)
-            .map_err(|e| e.within("heading_filter"))?;
-        self.yaw_rate_filter
-            .validate(h)
-            .map_err(|e| e.within("yaw_rate_filter"))?;
-        self.speed_filter
-            .validate(h)
-            .map_err(|e| e.within("speed_filter"))?;
+        crate::cascade::validate_filters(
+            [
+                &self.heading_filter,
+                &self.yaw_rate_filter,
+                &self.speed_filter,
+            ],
+            h,
+        )?;
         self.network.validate().map_err(|e| e.within("network"))
     }
 }

@@ -224,15 +224,14 @@ impl FixedTimeSmcParams {
         self.heading.validate().map_err(|e| e.within("heading"))?;
         self.yaw_rate.validate().map_err(|e| e.within("yaw_rate"))?;
         self.speed.validate().map_err(|e| e.within("speed"))?;
-        self.heading_filter
-            .validate(h)
-            .map_err(|e| e.within("heading_filter"))?;
-        self.yaw_rate_filter
-            .validate(h)
-            .map_err(|e| e.within("yaw_rate_filter"))?;
-        self.speed_filter
-            .validate(h)
-            .map_err(|e| e.within("speed_filter"))
+        crate::cascade::validate_filters(
+            [
+                &self.heading_filter,
+                &self.yaw_rate_filter,
+                &self.speed_filter,
+            ],
+            h,
+        )
     }
 }
 
