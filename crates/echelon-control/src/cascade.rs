@@ -9,11 +9,17 @@
 //! 3. [`CommandChain::advance`] steps the three filters to t_k + h with the inputs at t_k.
 //!
 //! On the first step every filter starts at rest on its first input (A11).
+//!
+//! The chain also imposes the vehicle's [`Envelope`] on the virtual commands: u_d after the
+//! guidance and r_d after the law's heading loop are clamped, and [`References`] says on which
+//! side, so that the law can stop its heading estimate winding up (the default envelope has no
+//! limits and changes nothing).
 
 use crate::config::ConfigError;
 use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
+use crate::envelope::{Envelope, Saturation};
 use crate::filter::{CommandFilter, FilterParams};
-use crate::guidance::{self, GuidanceOutput, GuidanceParams};
+use crate::guidance::{self, GuidanceMode, GuidanceOutput, GuidanceParams};
 use crate::math::{unwrap_near, wrap_angle};
 
 /// Guidance and heading reference at t_k, handed to the law's heading loop.
@@ -35,8 +41,10 @@ pub struct HeadingReference {
 pub struct References {
     /// Guidance and heading.
     pub heading: HeadingReference,
-    /// Desired yaw rate r_d returned by the law's heading loop.
+    /// Desired yaw rate r_d returned by the law's heading loop, clamped to the envelope.
     pub yaw_rate_demand: f64,
+    /// Whether (and on which side) the envelope clamped r_d.
+    pub yaw_rate_saturation: Saturation,
     /// Yaw-rate filter derivative Y₂, the estimate of ṙ_d.
     pub yaw_rate_rate: f64,
     /// Speed filter derivative Z₂, the estimate of u̇_d.
@@ -77,20 +85,42 @@ pub struct CommandChain {
 
 impl CommandChain {
     /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
-    /// law's desired yaw rate r_d; returns every reference at t_k. Does not advance the filters.
+    /// law's desired yaw rate r_d; clamps u_d and r_d to `envelope` (r_d's limit at the
+    /// measured speed) and returns every reference at t_k. Does not advance the filters.
     pub fn references(
         &mut self,
         guidance_params: &GuidanceParams,
+        envelope: &Envelope,
         input: &ControlInput,
         yaw_rate_law: impl FnOnce(&HeadingReference) -> f64,
     ) -> References {
-        let g = guidance::compute_with(
+        // In `recover` mode the cross-track pull is capped at half the envelope's yaw-rate
+        // limit (unless the scenario sets it): a vehicle cannot steer onto its line faster
+        // than it turns, and a faster pull overshoots the line by a turn radius each pass.
+        let capped;
+        let guidance_params = match guidance_params.mode {
+            GuidanceMode::Recover if guidance_params.recover_gain_y.is_none() => {
+                let turn = envelope.yaw_rate_limit(input.pose.u);
+                if turn.is_finite() {
+                    capped = GuidanceParams {
+                        recover_gain_y: Some(guidance_params.recover_gains().1.min(0.5 * turn)),
+                        ..*guidance_params
+                    };
+                    &capped
+                } else {
+                    guidance_params
+                }
+            }
+            _ => guidance_params,
+        };
+        let mut g = guidance::compute_with(
             guidance_params,
             input.t,
             &input.pose,
             &input.target,
             &input.hints,
         );
+        g.u_d = envelope.clamp_speed(g.u_d).0;
         let psi_d = if self.started {
             unwrap_near(g.psi_d, self.last_psi_d)
         } else {
@@ -104,7 +134,8 @@ impl CommandChain {
             heading_error: wrap_angle(input.pose.psi - psi_d),
             heading_rate: self.heading.rate,
         };
-        let r_d = yaw_rate_law(&heading);
+        let (r_d, yaw_rate_saturation) =
+            envelope.clamp_yaw_rate(yaw_rate_law(&heading), input.pose.u);
         if !self.started {
             self.yaw_rate = CommandFilter::at_rest(r_d);
             self.speed = CommandFilter::at_rest(g.u_d);
@@ -113,6 +144,7 @@ impl CommandChain {
         References {
             heading,
             yaw_rate_demand: r_d,
+            yaw_rate_saturation,
             yaw_rate_rate: self.yaw_rate.rate,
             speed_rate: self.speed.rate,
         }
@@ -175,18 +207,18 @@ mod tests {
         let gp = GuidanceParams::default();
         let fp = FilterParams::default();
         let mut chain = CommandChain::default();
-        let first = chain.references(&gp, &input(0.0, 0.5), |_| 0.25);
+        let first = chain.references(&gp, &Envelope::UNLIMITED, &input(0.0, 0.5), |_| 0.25);
         assert_eq!(first.heading.heading_rate, 0.0);
         assert_eq!(first.yaw_rate_rate, 0.0);
         assert_eq!(first.speed_rate, 0.0);
         assert_eq!(first.yaw_rate_demand, 0.25);
         // Filters at rest on their inputs stay there; a step in r_d moves only Y.
         chain.advance([&fp, &fp, &fp], &first, 0.01);
-        let second = chain.references(&gp, &input(0.0, 0.5), |_| 1.25);
+        let second = chain.references(&gp, &Envelope::UNLIMITED, &input(0.0, 0.5), |_| 1.25);
         assert_eq!(second.heading.heading_rate, 0.0);
         assert_eq!(second.speed_rate, 0.0);
         chain.advance([&fp, &fp, &fp], &second, 0.01);
-        let third = chain.references(&gp, &input(0.0, 0.5), |_| 1.25);
+        let third = chain.references(&gp, &Envelope::UNLIMITED, &input(0.0, 0.5), |_| 1.25);
         // One Euler step of Ẏ₂ = −ω²(Y₁ − r_d) from rest with Y₁ − r_d = −1.
         let expected = 0.01 * fp.omega_n * fp.omega_n;
         assert!((third.yaw_rate_rate - expected).abs() < 1e-12);
@@ -200,10 +232,10 @@ mod tests {
         // A course just below +π, then just above it (wrapped to near −π): ψ_d must stay near π.
         let mut inp = input(0.0, 3.1);
         inp.target.course = core::f64::consts::PI - 0.01;
-        let a = chain.references(&gp, &inp, |_| 0.0);
+        let a = chain.references(&gp, &Envelope::UNLIMITED, &inp, |_| 0.0);
         chain.advance([&fp, &fp, &fp], &a, 0.01);
         inp.target.course = -core::f64::consts::PI + 0.01;
-        let b = chain.references(&gp, &inp, |_| 0.0);
+        let b = chain.references(&gp, &Envelope::UNLIMITED, &inp, |_| 0.0);
         assert!(
             (b.heading.psi_d - a.heading.psi_d).abs() < 0.5,
             "{a:?} {b:?}"

@@ -3,7 +3,7 @@
 
 use crate::bound::{BoundValue, PerformanceBound};
 use crate::config::{require_non_negative, require_positive, ConfigError};
-use core::f64::consts::PI;
+use core::f64::consts::{FRAC_1_SQRT_2, PI};
 use serde::{Deserialize, Serialize};
 
 /// How Φ behaves once |e| leaves the inner half of the bound (§7.7, A7).
@@ -15,6 +15,12 @@ pub enum GuidanceMode {
     Paper,
     /// \[OPT\] sin(π e²/b²) replaced by 1 when π e²/b² > π/2, giving ż = −k/π out there.
     Robust,
+    /// \[OPT\] `robust`, plus a linear pull −(k/2)(e − sgn(e)·b/√2) beyond |e| = b/√2, so
+    /// that a vehicle thrown far outside a bound that has already shrunk comes back at a
+    /// speed set by its distance, not by b (robust's pull there is only about k·b/π). Equal
+    /// to `robust` (and to the paper) inside |e| ≤ b/√2 and continuous at b/√2; outside it
+    /// d/dt(|e| − b/√2) ≤ −(k/2)(|e| − b/√2) under ideal kinematics.
+    Recover,
 }
 
 /// Where the follower's desired point is and how it moves (§7.1).
@@ -71,6 +77,13 @@ pub struct GuidanceParams {
     pub u_d_min: f64,
     /// Upper saturation of u_d \[m/s\]. Default 60.
     pub u_d_max: f64,
+    /// Along-track pull of `recover` mode beyond b_x/√2 \[1/s\]. Default k_v/2 (the small-e
+    /// slope of the barrier law).
+    pub recover_gain_x: Option<f64>,
+    /// Cross-track pull of `recover` mode beyond b_y/√2 \[1/s\]. Default k_y/2, capped at
+    /// half the envelope's yaw-rate limit when the law has one ([`crate::cascade`]): a
+    /// vehicle cannot steer onto its line faster than it turns.
+    pub recover_gain_y: Option<f64>,
 }
 
 impl Default for GuidanceParams {
@@ -87,11 +100,21 @@ impl Default for GuidanceParams {
             cos_beta_min: 0.1,
             u_d_min: 0.0,
             u_d_max: 60.0,
+            recover_gain_x: None,
+            recover_gain_y: None,
         }
     }
 }
 
 impl GuidanceParams {
+    /// The pull gains (x, y) of `recover` mode, defaults filled in.
+    pub fn recover_gains(&self) -> (f64, f64) {
+        (
+            self.recover_gain_x.unwrap_or(0.5 * self.k_v),
+            self.recover_gain_y.unwrap_or(0.5 * self.k_y),
+        )
+    }
+
     /// Checks gains, bounds and guards; the gains must also beat 2·sup|ḃ/b| (§7.6, A9).
     pub fn validate(&self) -> Result<(), ConfigError> {
         require_positive("k_y", self.k_y)?;
@@ -136,6 +159,14 @@ impl GuidanceParams {
                 ),
             ));
         }
+        for (name, gain) in [
+            ("recover_gain_x", self.recover_gain_x),
+            ("recover_gain_y", self.recover_gain_y),
+        ] {
+            if let Some(g) = gain {
+                require_positive(name, g)?;
+            }
+        }
         Ok(())
     }
 }
@@ -167,18 +198,36 @@ pub struct GuidanceOutput {
 const PHI_SERIES_THRESHOLD: f64 = 1e-6;
 
 /// The barrier helper Φ(e, b, ḃ, k) = ḃe/b − (k b²/(2πe))·sin(πe²/b²) (§7.5), or its robust
-/// variant (§7.7). Continuous at e = 0 with Φ(0) = 0.
+/// variant (§7.7), or `recover` with the pull gain k/2. Continuous at e = 0 with Φ(0) = 0.
 pub fn barrier_phi(e: f64, b: f64, b_dot: f64, k: f64, mode: GuidanceMode) -> f64 {
+    barrier_phi_with_pull(e, b, b_dot, k, mode, 0.5 * k)
+}
+
+/// [`barrier_phi`] with the pull gain of `recover` mode given (ignored in the other modes).
+pub fn barrier_phi_with_pull(
+    e: f64,
+    b: f64,
+    b_dot: f64,
+    k: f64,
+    mode: GuidanceMode,
+    pull: f64,
+) -> f64 {
     let ratio = e / b;
     if ratio.abs() < PHI_SERIES_THRESHOLD {
         return (b_dot / b - 0.5 * k) * e;
     }
     let angle = PI * ratio * ratio;
+    let outside = angle > 0.5 * PI;
     let s = match mode {
-        GuidanceMode::Robust if angle > 0.5 * PI => 1.0,
+        GuidanceMode::Robust | GuidanceMode::Recover if outside => 1.0,
         _ => angle.sin(),
     };
-    b_dot * ratio - k * b * s / (2.0 * PI * ratio)
+    let phi = b_dot * ratio - k * b * s / (2.0 * PI * ratio);
+    if mode == GuidanceMode::Recover && outside {
+        phi - pull * (e - FRAC_1_SQRT_2 * b.copysign(e))
+    } else {
+        phi
+    }
 }
 
 /// Path-frame errors \[e_x, e_y\] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
@@ -247,8 +296,9 @@ pub fn compute_with(
         Some(b) => b,
         None => StepHints::bounds_of(params, t),
     };
-    let phi_x = barrier_phi(e_x, bx.b, bx.b_dot, params.k_v, params.mode);
-    let phi_y = barrier_phi(e_y, by.b, by.b_dot, params.k_y, params.mode);
+    let (pull_x, pull_y) = params.recover_gains();
+    let phi_x = barrier_phi_with_pull(e_x, bx.b, bx.b_dot, params.k_v, params.mode, pull_x);
+    let phi_y = barrier_phi_with_pull(e_y, by.b, by.b_dot, params.k_y, params.mode, pull_y);
 
     let (lateral, longitudinal) = if params.frame_rotation {
         (
@@ -384,6 +434,72 @@ mod tests {
                 "z0={z0}: robust ends at e/b={}",
                 e / b
             );
+        }
+    }
+
+    #[test]
+    fn recover_mode_returns_from_far_outside_a_shrunk_bound() {
+        // Thrown to e = 77 m at t = 20 s (b = 2.7 m), as the aircraft of the Table 1 start is:
+        // `recover` re-enters the bound within 10 s and then converges; `robust` is still far
+        // out after 40 s (its pull is about k·b/π, 1 m/s or less).
+        let bound = PerformanceBound::default();
+        let k = 1.01;
+        let run = |mode: GuidanceMode| {
+            let h = 1e-3;
+            let f = |t: f64, e: f64| {
+                let bv = bound.at(t);
+                barrier_phi(e, bv.b, bv.b_dot, k, mode)
+            };
+            let (mut t, mut e): (f64, f64) = (20.0, 77.0);
+            let mut entered = None;
+            let mut prev_gap = f64::INFINITY;
+            while t < 60.0 {
+                let b = bound.at(t).b;
+                let gap = e.abs() - FRAC_1_SQRT_2 * b;
+                if mode == GuidanceMode::Recover && gap > 0.0 {
+                    // The comparison inequality, one RK4 step of 1 ms at a time.
+                    assert!(
+                        gap <= prev_gap * (1.0 - 0.5 * k * h) + 1e-9,
+                        "t={t} gap={gap}"
+                    );
+                }
+                prev_gap = gap;
+                if entered.is_none() && e.abs() < b {
+                    entered = Some(t);
+                }
+                let k1 = f(t, e);
+                let k2 = f(t + h / 2.0, e + h / 2.0 * k1);
+                let k3 = f(t + h / 2.0, e + h / 2.0 * k2);
+                let k4 = f(t + h, e + h * k3);
+                e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                t += h;
+            }
+            (entered, e / bound.at(t).b)
+        };
+        let (entered, end) = run(GuidanceMode::Recover);
+        assert!(entered.is_some_and(|t| t < 30.0), "{entered:?}");
+        assert!(end.abs() < 1e-3, "{end}");
+        let (entered, end) = run(GuidanceMode::Robust);
+        assert!(entered.is_none() && end > 5.0, "{entered:?} {end}");
+    }
+
+    #[test]
+    fn recover_is_robust_inside_half_bound_and_continuous_at_it() {
+        let (b, bd, k) = (10.0, -1.0, 1.0);
+        for i in 0..70 {
+            let e = i as f64 * 0.1;
+            let a = barrier_phi(e, b, bd, k, GuidanceMode::Robust);
+            assert_eq!(a, barrier_phi(e, b, bd, k, GuidanceMode::Recover));
+        }
+        let edge = FRAC_1_SQRT_2 * b;
+        for sign in [1.0, -1.0] {
+            let inside = barrier_phi(sign * edge * (1.0 - 1e-12), b, bd, k, GuidanceMode::Recover);
+            let outside = barrier_phi(sign * edge * (1.0 + 1e-12), b, bd, k, GuidanceMode::Recover);
+            assert!((inside - outside).abs() < 1e-9, "{inside} {outside}");
+            // Outside, the pull is at least robust's and grows with the distance.
+            let far = barrier_phi(sign * 3.0 * b, b, bd, k, GuidanceMode::Recover);
+            let robust = barrier_phi(sign * 3.0 * b, b, bd, k, GuidanceMode::Robust);
+            assert!(sign * far < sign * robust - 0.5 * k * (3.0 - FRAC_1_SQRT_2) * b + 1e-9);
         }
     }
 

@@ -8,6 +8,7 @@ pub mod bound;
 pub mod cascade;
 pub mod config;
 pub mod controller;
+pub mod envelope;
 pub mod filter;
 pub mod guidance;
 pub mod hint;
@@ -18,4 +19,5 @@ pub mod trigger;
 
 pub use baseline::{FixedTimeSmcController, FixedTimeSmcParams};
 pub use controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+pub use envelope::Envelope;
 pub use proposed::{ProposedController, ProposedParams};

@@ -5,6 +5,7 @@ use crate::adaptive::{EstimatorGains, SigmaModEstimator};
 use crate::cascade::{robust_term, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+use crate::envelope::Envelope;
 use crate::filter::FilterParams;
 use crate::guidance::GuidanceParams;
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
@@ -224,6 +225,9 @@ pub struct ProposedParams {
     pub use_estimates: Option<bool>,
     /// \[OPT\] add −e_ψ to τ_d, cancelling the cross-term of the proof (A22). Default false.
     pub backstep_cross_term: bool,
+    /// Limits of the vehicle on r_d and u_d, with anti-windup of d̂_ψ (none by default;
+    /// a fixed-wing plant supplies its own, docs/architecture.md "6-DOF plant").
+    pub envelope: Envelope,
 }
 
 impl ProposedParams {
@@ -278,7 +282,8 @@ impl ProposedParams {
             ],
             h,
         )?;
-        self.network.validate().map_err(|e| e.within("network"))
+        self.network.validate().map_err(|e| e.within("network"))?;
+        self.envelope.validate().map_err(|e| e.within("envelope"))
     }
 }
 
@@ -410,9 +415,11 @@ impl FormationController for ProposedController {
         };
 
         // Heading loop (§8.4): r_d = −k₃e_ψ − d̂_ψ + X₂.
-        let refs = self.chain.references(&p.guidance, input, |hr| {
-            -p.heading.k3 * hr.heading_error - heading_estimate + hr.heading_rate
-        });
+        let refs = self
+            .chain
+            .references(&p.guidance, &p.envelope, input, |hr| {
+                -p.heading.k3 * hr.heading_error - heading_estimate + hr.heading_rate
+            });
         let heading_error = refs.heading.heading_error;
 
         let cross = if p.backstep_cross_term {
@@ -442,12 +449,18 @@ impl FormationController for ProposedController {
         );
 
         // State updates of the heading loop and the filters (§15.5 step 6), with values at t_k.
+        // Conditional integration: while the envelope clamps r_d, d̂_ψ does not move in the
+        // direction that pushes the raw r_d = −k₃e_ψ − d̂_ψ + X₂ further past the limit (the
+        // vehicle cannot remove that heading error any faster; integrating it winds d̂_ψ up).
         if use_estimates {
             let gains = EstimatorGains {
                 gain: p.heading.k1,
                 leak: p.heading.k2,
             };
-            self.heading_estimate.step(&gains, heading_error, h);
+            let rate = self.heading_estimate.rate(&gains, heading_error);
+            if !refs.yaw_rate_saturation.blocks(-rate) {
+                self.heading_estimate.step(&gains, heading_error, h);
+            }
         }
         self.chain.advance(
             [&p.heading_filter, &p.yaw_rate_filter, &p.speed_filter],
@@ -466,6 +479,139 @@ impl FormationController for ProposedController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::guidance::{GuidanceMode, PlanarPose, TargetPoint};
+
+    /// Result of [`turn_limited_run`]: largest |d̂_ψ|, final |e_ψ|, final |e_x|, |e_y|.
+    struct TurnLimitedRun {
+        max_heading_estimate: f64,
+        final_heading_error: f64,
+        final_errors: (f64, f64),
+    }
+
+    /// The proposed law on a vehicle that turns at most at a_max/u (ψ̇ = clamp(r)) and flies
+    /// 18–35 m/s, started facing east, 30 m west of a slot that moves north at 20 m/s: the kinematics
+    /// of the fixed-wing adapter's virtual point mass. Euler at h = 0.01 s for 60 s.
+    fn turn_limited_run(envelope: Envelope) -> TurnLimitedRun {
+        let a_max = 9.81 * 30f64.to_radians().tan();
+        let mut p = ProposedParams {
+            gain_map: GainMap::B,
+            envelope,
+            ..ProposedParams::default()
+        };
+        p.guidance.mode = GuidanceMode::Recover;
+        let mut c = ProposedController::new(&p);
+        let h = 0.01;
+        let (mut x, mut y, mut psi, mut u, mut r) = (-30.0, 0.0, 0.0, 20.0, 0.0);
+        let mut out = TurnLimitedRun {
+            max_heading_estimate: 0.0,
+            final_heading_error: 0.0,
+            final_errors: (0.0, 0.0),
+        };
+        for k in 0..6000 {
+            let t = k as f64 * h;
+            let input = ControlInput {
+                t,
+                pose: PlanarPose { x, y, psi, u },
+                yaw_rate: r,
+                target: TargetPoint {
+                    x: 0.0,
+                    y: 20.0 * t,
+                    course: std::f64::consts::FRAC_PI_2,
+                    course_rate: 0.0,
+                    speed: 20.0,
+                },
+                hints: Default::default(),
+            };
+            let o = c.step(&input, h);
+            out.max_heading_estimate = out.max_heading_estimate.max(o.heading_estimate.abs());
+            out.final_heading_error = o.heading_error.abs();
+            out.final_errors = (o.guidance.e_x.abs(), o.guidance.e_y.abs());
+            let turn = a_max / u;
+            x += h * u * psi.cos();
+            y += h * u * psi.sin();
+            psi += h * r.clamp(-turn, turn);
+            u = (u + h * o.speed.command).clamp(18.0, 35.0);
+            r += h * o.yaw.command;
+        }
+        out
+    }
+
+    /// Without an envelope the heading estimate integrates an error the vehicle cannot remove
+    /// and winds up; with the vehicle's envelope (clamped r_d and u_d, conditional integration
+    /// of d̂_ψ) it stays small, the heading converges and the vehicle reaches its slot.
+    #[test]
+    fn the_envelope_stops_heading_windup_on_a_turn_limited_vehicle() {
+        let envelope = Envelope {
+            lateral_accel_max: Some(9.81 * 30f64.to_radians().tan()),
+            speed_min: Some(18.0),
+            speed_max: Some(35.0),
+            ..Envelope::default()
+        };
+        let held = turn_limited_run(envelope);
+        assert!(
+            held.max_heading_estimate < 2.0,
+            "d̂_ψ reached {}",
+            held.max_heading_estimate
+        );
+        assert!(
+            held.final_heading_error < 0.01,
+            "{}",
+            held.final_heading_error
+        );
+        let (ex, ey) = held.final_errors;
+        assert!(ex < 0.05 && ey < 0.05, "e = ({ex}, {ey})");
+        let wound = turn_limited_run(Envelope::UNLIMITED);
+        assert!(
+            wound.max_heading_estimate > 10.0 * held.max_heading_estimate,
+            "unlimited d̂_ψ peak {} vs {}",
+            wound.max_heading_estimate,
+            held.max_heading_estimate
+        );
+    }
+
+    /// The default (unlimited) envelope changes nothing: bit-identical outputs to a law
+    /// whose envelope limits lie far outside every command of the run.
+    #[test]
+    fn a_slack_envelope_is_bit_identical_to_none() {
+        let slack = Envelope {
+            lateral_accel_max: Some(1e12),
+            yaw_rate_max: Some(1e12),
+            speed_min: Some(1e-12),
+            speed_max: Some(1e12),
+        };
+        let run = |envelope: Envelope| {
+            let p = ProposedParams {
+                envelope,
+                ..ProposedParams::default()
+            };
+            let mut c = ProposedController::new(&p);
+            let mut outs = Vec::new();
+            for k in 0..300 {
+                let t = k as f64 * 0.01;
+                let input = ControlInput {
+                    t,
+                    pose: PlanarPose {
+                        x: 1.0 + t,
+                        y: -3.0,
+                        psi: 0.2,
+                        u: 5.0,
+                    },
+                    yaw_rate: 0.1,
+                    target: TargetPoint {
+                        x: 0.0,
+                        y: 20.0 * t,
+                        course: 1.4,
+                        course_rate: 0.0,
+                        speed: 20.0,
+                    },
+                    hints: Default::default(),
+                };
+                outs.push(c.step(&input, 0.01));
+            }
+            outs
+        };
+        assert_eq!(run(Envelope::UNLIMITED), run(slack));
+    }
 
     #[test]
     fn heading_leakage_must_keep_the_euler_update_contractive() {

@@ -44,6 +44,7 @@ fn proposed_basis(spec: &ControllerSpec) -> ProposedParams {
                 heading_filter: b.heading_filter,
                 yaw_rate_filter: b.yaw_rate_filter,
                 speed_filter: b.speed_filter,
+                envelope: b.envelope,
                 ..ProposedParams::default()
             };
             p.yaw_rate.robust_gain = Some(b.yaw_rate.robust_gain);
@@ -66,6 +67,7 @@ fn baseline_basis(spec: &ControllerSpec) -> FixedTimeSmcParams {
                 heading_filter: p.heading_filter,
                 yaw_rate_filter: p.yaw_rate_filter,
                 speed_filter: p.speed_filter,
+                envelope: p.envelope,
                 ..FixedTimeSmcParams::default()
             };
             let (yaw, speed) = (p.yaw_gains(), p.speed_gains());

@@ -565,7 +565,20 @@ impl Simulation {
         let controlled_leader = scenario.leader.mode == LeaderMode::Controlled;
         // One controller built, then cloned: every agent has its own state and all share the
         // parameters and the RBF basis.
-        let prototype = AgentController::new(&scenario.controller);
+        let aircraft = match &scenario.plant {
+            PlantSpec::PointMass {} => None,
+            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aerosonde()?, *p)),
+        };
+        // A fixed-wing plant holds the law's virtual commands inside its envelope (every limit
+        // the scenario leaves unset), unless `command_envelope = false`.
+        let mut controller = scenario.controller.clone();
+        if let Some((ac, p)) = &aircraft {
+            if p.command_envelope {
+                let own = *controller.envelope();
+                *controller.envelope_mut() = own.or(&p.envelope(ac.airframe().environment.gravity));
+            }
+        }
+        let prototype = AgentController::new(&controller);
         let mut agents = Vec::with_capacity(followers.len() + 1);
         let mut states = Vec::with_capacity(followers.len() + 1);
         if controlled_leader {
@@ -590,10 +603,6 @@ impl Simulation {
             });
         }
         let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
-        let aircraft = match &scenario.plant {
-            PlantSpec::PointMass {} => None,
-            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aerosonde()?, *p)),
-        };
         // Every simulated agent flies the scenario's plant; a fixed-wing agent's initial planar
         // state is its trimmed aircraft's view (speed clamped, see `FixedWing::new`).
         let plant_for = |initial: &mut PointMassState| -> Result<AgentPlant, ConfigError> {

@@ -38,6 +38,7 @@
 use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use crate::ConfigError;
 use echelon_control::config::require_positive;
+use echelon_control::envelope::Envelope;
 use echelon_sixdof::autopilot::AutopilotOutput;
 use echelon_sixdof::state::{wrap_angle, Observation};
 use echelon_sixdof::{trim, Aircraft, Airframe, Autopilot, AutopilotParams, Setpoints, State};
@@ -83,6 +84,11 @@ pub struct FixedWingParams {
     /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
     /// (default), `commanded` or `measured` (see [`RateFeedback`]).
     pub rate_feedback: RateFeedback,
+    /// Hold the controller's virtual commands inside this aircraft's envelope (default true):
+    /// every limit the scenario's `[controller.envelope]` leaves unset is taken from
+    /// [`FixedWingParams::envelope`]. `false` flies the law unlimited (its heading estimate
+    /// then winds up on the paper's start; docs/results.md).
+    pub command_envelope: bool,
 }
 
 impl Default for FixedWingParams {
@@ -94,6 +100,7 @@ impl Default for FixedWingParams {
             initial_speed_min: 20.0,
             bank_limit: 30f64.to_radians(),
             rate_feedback: RateFeedback::ReferenceModel,
+            command_envelope: true,
         }
     }
 }
@@ -103,6 +110,18 @@ impl Default for FixedWingParams {
 pub const MAX_STEP: f64 = 0.02;
 
 impl FixedWingParams {
+    /// What the aircraft can fly, as limits on the controller's virtual commands: lateral
+    /// acceleration g·tan(bank_limit) (the course-rate limit of [`FixedWing::step`]) and
+    /// speeds \[speed_min, speed_max\] (the airspeed set-point's clamp), for gravity `g`.
+    pub fn envelope(&self, g: f64) -> Envelope {
+        Envelope {
+            lateral_accel_max: Some(g * self.bank_limit.tan()),
+            yaw_rate_max: None,
+            speed_min: Some(self.speed_min),
+            speed_max: Some(self.speed_max),
+        }
+    }
+
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), ConfigError> {
         require_positive("altitude", self.altitude)?;

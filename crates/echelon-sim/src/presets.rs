@@ -16,6 +16,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "robust out-of-bound guidance (A7) and gain map B (A8)",
     ),
     (
+        "recover",
+        "as robust, plus a pull proportional to the distance beyond b/√2 (returns a vehicle thrown far outside a shrunk bound)",
+    ),
+    (
         "fault_late",
         "actuator faults start at t_f = 30 s instead of 0 (§12.2); IAE-after measured from 30 s",
     ),
@@ -93,8 +97,12 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
                 set_gain_map(p, GainMap::A);
             }
         }
-        "robust" => {
-            scenario.controller.guidance_mut().mode = GuidanceMode::Robust;
+        "robust" | "recover" => {
+            scenario.controller.guidance_mut().mode = if name == "robust" {
+                GuidanceMode::Robust
+            } else {
+                GuidanceMode::Recover
+            };
             if let Some(p) = scenario.controller.proposed_mut() {
                 set_gain_map(p, GainMap::B);
             }

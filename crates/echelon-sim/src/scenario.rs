@@ -11,6 +11,7 @@ use crate::reference::Trajectory;
 use crate::ConfigError;
 use echelon_control::baseline::{FixedTimeSmcParams, FIXED_TIME_SMC_DESCRIPTION};
 use echelon_control::config::{require_finite, require_non_negative, require_positive, show};
+use echelon_control::envelope::Envelope;
 use echelon_control::guidance::GuidanceParams;
 use echelon_control::proposed::ProposedParams;
 use echelon_control::trigger::{TriggerParams, UpdatePolicy};
@@ -349,6 +350,22 @@ impl ControllerSpec {
         match self {
             ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.guidance,
             ControllerSpec::FixedTimeSmc(b) => &b.guidance,
+        }
+    }
+
+    /// The envelope limits of the law's virtual commands (`[controller.envelope]`).
+    pub fn envelope(&self) -> &Envelope {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.envelope,
+            ControllerSpec::FixedTimeSmc(b) => &b.envelope,
+        }
+    }
+
+    /// Mutable envelope limits.
+    pub fn envelope_mut(&mut self) -> &mut Envelope {
+        match self {
+            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &mut p.envelope,
+            ControllerSpec::FixedTimeSmc(b) => &mut b.envelope,
         }
     }
 

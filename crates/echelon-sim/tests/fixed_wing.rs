@@ -116,3 +116,50 @@ fn the_fixed_wing_plant_differs_from_the_point_mass_and_round_trips() {
     let coarse = Scenario::from_toml("[time]\nh = 0.05\n[plant]\ntype = \"fixed_wing\"\n");
     assert!(coarse.unwrap_err().to_string().contains("plant.type"));
 }
+
+/// The paper's Table 1 start on the aircraft with the `recover` preset, with or without the
+/// aircraft's command envelope.
+fn table1_on_fixed_wing(command_envelope: bool) -> Summary {
+    let mut s = Scenario::paper();
+    apply_preset(&mut s, "recover").unwrap();
+    s.plant = PlantSpec::FixedWing(FixedWingParams {
+        command_envelope,
+        ..FixedWingParams::default()
+    });
+    let (status, summary, _) = run(&s, Parallelism::Serial);
+    assert_eq!(status, RunStatus::Completed);
+    summary
+}
+
+/// Table 1 asks for turns no aircraft can fly (the point mass turns at up to 10 rad/s, the
+/// Aerosonde at ≤ 0.32 rad/s): the followers leave the shrinking bound, but with the envelope
+/// held (clamped r_d and u_d, no d̂_ψ wind-up) and the `recover` pull capped by the turn rate
+/// every follower rejoins its slot; without the envelope the heading estimates wind up and the
+/// aircraft circle.
+#[test]
+fn the_table1_start_flies_on_the_aircraft_only_with_its_envelope_held() {
+    let held = table1_on_fixed_wing(true);
+    for a in &held.agents {
+        eprintln!(
+            "envelope held, UAV {}: tail |e| = {:.4}, {:.4} m; settle {:?}; outside {:.2} s",
+            a.id, a.tail.max_abs_e_x, a.tail.max_abs_e_y, a.settle, a.bound.violation_time
+        );
+        assert!(
+            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+            "UAV {}: tail {:?}",
+            a.id,
+            a.tail
+        );
+        assert!(a.settle.y.is_some_and(|t| t < 60.0), "UAV {}", a.id);
+    }
+    // The physics does not allow the paper's bound: UAV1 starts facing 84° away from its
+    // path and needs a turn radius of 70–216 m against 37 m to its slot.
+    assert!(!held.bounds_held);
+    let unlimited = table1_on_fixed_wing(false);
+    let worst = unlimited
+        .agents
+        .iter()
+        .map(|a| a.tail.max_abs_e_x.max(a.tail.max_abs_e_y))
+        .fold(0.0, f64::max);
+    assert!(worst > 10.0, "without the envelope the tail is {worst} m");
+}

@@ -19,6 +19,7 @@
 use crate::cascade::{robust_term, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+use crate::envelope::Envelope;
 use crate::filter::FilterParams;
 use crate::guidance::GuidanceParams;
 use crate::math::{sat, sig_pow};
@@ -176,6 +177,9 @@ pub struct FixedTimeSmcParams {
     pub yaw_rate_filter: FilterParams,
     /// Command filter on u_d (Z).
     pub speed_filter: FilterParams,
+    /// Limits of the vehicle on r_d and u_d (none by default; the law has no heading
+    /// integrator to wind up).
+    pub envelope: Envelope,
 }
 
 impl Default for FixedTimeSmcParams {
@@ -190,6 +194,7 @@ impl Default for FixedTimeSmcParams {
             heading_filter: FilterParams::default(),
             yaw_rate_filter: FilterParams::default(),
             speed_filter: FilterParams::default(),
+            envelope: Envelope::UNLIMITED,
         }
     }
 }
@@ -231,7 +236,8 @@ impl FixedTimeSmcParams {
                 &self.speed_filter,
             ],
             h,
-        )
+        )?;
+        self.envelope.validate().map_err(|e| e.within("envelope"))
     }
 }
 
@@ -295,10 +301,12 @@ impl FormationController for FixedTimeSmcController {
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
         let p = &self.params;
         let (a1, a2) = (p.a1, p.a2);
-        let refs = self.chain.references(&p.guidance, input, |hr| {
-            p.heading
-                .yaw_rate_demand(a1, a2, hr.heading_error, hr.heading_rate)
-        });
+        let refs = self
+            .chain
+            .references(&p.guidance, &p.envelope, input, |hr| {
+                p.heading
+                    .yaw_rate_demand(a1, a2, hr.heading_error, hr.heading_rate)
+            });
         let yaw = p.yaw_rate.evaluate(
             a1,
             a2,

@@ -1,0 +1,223 @@
+//! The vehicle's flight envelope, imposed on the virtual commands of a cascade law: the desired
+//! yaw rate r_d (§8.4) and the desired speed u_d (§7.4) are clamped to what the vehicle can fly
+//! (A26 extended to the virtual commands; issue #7).
+//!
+//! The paper's vehicle has no such limits and the default envelope is unlimited, which leaves
+//! every law exactly as the paper states it. A fixed-wing aircraft turns at most at
+//! g·tan(φ_max)/V and flies between its stall and top speeds; a law that asks for more winds
+//! its heading estimate up (d̂_ψ integrates an error the vehicle cannot remove) and then circles.
+//! The clamp plus conditional integration of d̂_ψ ([`Saturation::blocks`]) prevent that.
+
+use crate::config::{require_positive, ConfigError};
+use serde::{Deserialize, Serialize};
+
+/// Limits on the virtual commands (`[controller.envelope]`); every field absent means no limit.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Envelope {
+    /// Largest lateral acceleration |u·r_d| \[m/s²\]: |r_d| ≤ a_max / u at the measured speed
+    /// u. For a coordinated turn a_max = g·tan(φ_max).
+    pub lateral_accel_max: Option<f64>,
+    /// Largest yaw-rate command |r_d| \[rad/s\].
+    pub yaw_rate_max: Option<f64>,
+    /// Lowest speed command u_d \[m/s\].
+    pub speed_min: Option<f64>,
+    /// Highest speed command u_d \[m/s\].
+    pub speed_max: Option<f64>,
+}
+
+/// Which side of its limit a clamped command was on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Saturation {
+    /// Inside the envelope: the command passed unchanged.
+    #[default]
+    None,
+    /// Above the upper limit: clamped down.
+    Upper,
+    /// Below the lower limit: clamped up.
+    Lower,
+}
+
+impl Saturation {
+    /// Whether an integrator whose growth raises the raw command at `rate` (> 0: raises it)
+    /// would drive it further into this saturation: the conditional-integration test
+    /// (clamping anti-windup).
+    pub fn blocks(self, rate: f64) -> bool {
+        match self {
+            Saturation::None => false,
+            Saturation::Upper => rate > 0.0,
+            Saturation::Lower => rate < 0.0,
+        }
+    }
+}
+
+/// Speed below which the lateral-acceleration limit is evaluated at this floor \[m/s\], so that
+/// a vehicle at rest gets a finite (if large) yaw-rate limit.
+pub const LATERAL_LIMIT_SPEED_FLOOR: f64 = 0.1;
+
+impl Envelope {
+    /// The unlimited envelope (the paper's vehicle).
+    pub const UNLIMITED: Envelope = Envelope {
+        lateral_accel_max: None,
+        yaw_rate_max: None,
+        speed_min: None,
+        speed_max: None,
+    };
+
+    /// Whether no limit is set.
+    pub fn is_unlimited(&self) -> bool {
+        *self == Self::UNLIMITED
+    }
+
+    /// `self` with every absent limit taken from `fallback`.
+    pub fn or(&self, fallback: &Envelope) -> Envelope {
+        Envelope {
+            lateral_accel_max: self.lateral_accel_max.or(fallback.lateral_accel_max),
+            yaw_rate_max: self.yaw_rate_max.or(fallback.yaw_rate_max),
+            speed_min: self.speed_min.or(fallback.speed_min),
+            speed_max: self.speed_max.or(fallback.speed_max),
+        }
+    }
+
+    /// Checks every set limit is finite and positive and that speed_min < speed_max.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (name, value) in [
+            ("lateral_accel_max", self.lateral_accel_max),
+            ("yaw_rate_max", self.yaw_rate_max),
+            ("speed_min", self.speed_min),
+            ("speed_max", self.speed_max),
+        ] {
+            if let Some(v) = value {
+                require_positive(name, v)?;
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.speed_min, self.speed_max) {
+            if hi <= lo {
+                return Err(ConfigError::new(
+                    "speed_max",
+                    format!("must exceed speed_min = {lo} (got {hi})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Largest |r_d| at speed `u` \[rad/s\] (∞ without a limit).
+    pub fn yaw_rate_limit(&self, u: f64) -> f64 {
+        let lateral = self.lateral_accel_max.map_or(f64::INFINITY, |a| {
+            a / u.abs().max(LATERAL_LIMIT_SPEED_FLOOR)
+        });
+        lateral.min(self.yaw_rate_max.unwrap_or(f64::INFINITY))
+    }
+
+    /// r_d clamped to ±[`Self::yaw_rate_limit`] at speed `u`, and which side it was clamped on.
+    /// A NaN demand passes through (the engine's guards name it).
+    pub fn clamp_yaw_rate(&self, r_d: f64, u: f64) -> (f64, Saturation) {
+        let limit = self.yaw_rate_limit(u);
+        clamp_with(r_d, -limit, limit)
+    }
+
+    /// u_d clamped to \[speed_min, speed_max\], and which side it was clamped on.
+    pub fn clamp_speed(&self, u_d: f64) -> (f64, Saturation) {
+        clamp_with(
+            u_d,
+            self.speed_min.unwrap_or(f64::NEG_INFINITY),
+            self.speed_max.unwrap_or(f64::INFINITY),
+        )
+    }
+}
+
+fn clamp_with(value: f64, lo: f64, hi: f64) -> (f64, Saturation) {
+    if value > hi {
+        (hi, Saturation::Upper)
+    } else if value < lo {
+        (lo, Saturation::Lower)
+    } else {
+        (value, Saturation::None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_unlimited_envelope_passes_every_command_unchanged() {
+        let e = Envelope::default();
+        assert!(e.is_unlimited());
+        for v in [-1e300, -3.0, 0.0, 2.5, 1e300] {
+            assert_eq!(e.clamp_yaw_rate(v, 20.0), (v, Saturation::None));
+            assert_eq!(e.clamp_speed(v), (v, Saturation::None));
+        }
+    }
+
+    /// A coordinated turn at 30° bank and 25 m/s: |r| ≤ g tan 30° / 25 = 0.2265 rad/s.
+    #[test]
+    fn the_lateral_limit_is_the_coordinated_turn_rate() {
+        let a = 9.81 * 30f64.to_radians().tan();
+        let e = Envelope {
+            lateral_accel_max: Some(a),
+            ..Envelope::default()
+        };
+        let limit = 9.81 * 30f64.to_radians().tan() / 25.0;
+        assert!((e.yaw_rate_limit(25.0) - limit).abs() < 1e-15);
+        assert_eq!(e.clamp_yaw_rate(1.0, 25.0), (limit, Saturation::Upper));
+        assert_eq!(e.clamp_yaw_rate(-1.0, 25.0), (-limit, Saturation::Lower));
+        assert_eq!(e.clamp_yaw_rate(0.1, 25.0), (0.1, Saturation::None));
+        // The tighter of the two limits wins; the speed floor keeps it finite at rest.
+        let both = Envelope {
+            yaw_rate_max: Some(0.1),
+            ..e
+        };
+        assert_eq!(both.yaw_rate_limit(25.0), 0.1);
+        assert!((e.yaw_rate_limit(0.0) - a / LATERAL_LIMIT_SPEED_FLOOR).abs() < 1e-12);
+    }
+
+    #[test]
+    fn speed_commands_are_held_between_the_limits() {
+        let e = Envelope {
+            speed_min: Some(18.0),
+            speed_max: Some(35.0),
+            ..Envelope::default()
+        };
+        assert_eq!(e.clamp_speed(60.0), (35.0, Saturation::Upper));
+        assert_eq!(e.clamp_speed(1.0), (18.0, Saturation::Lower));
+        assert_eq!(e.clamp_speed(20.0), (20.0, Saturation::None));
+    }
+
+    #[test]
+    fn conditional_integration_blocks_only_the_winding_direction() {
+        assert!(Saturation::Upper.blocks(1.0) && !Saturation::Upper.blocks(-1.0));
+        assert!(Saturation::Lower.blocks(-1.0) && !Saturation::Lower.blocks(1.0));
+        assert!(!Saturation::None.blocks(1.0) && !Saturation::None.blocks(-1.0));
+    }
+
+    #[test]
+    fn fallback_fills_only_absent_limits_and_validation_names_the_field() {
+        let own = Envelope {
+            speed_max: Some(30.0),
+            ..Envelope::default()
+        };
+        let plant = Envelope {
+            lateral_accel_max: Some(5.0),
+            speed_min: Some(18.0),
+            speed_max: Some(35.0),
+            ..Envelope::default()
+        };
+        let merged = own.or(&plant);
+        assert_eq!(merged.speed_max, Some(30.0));
+        assert_eq!(merged.speed_min, Some(18.0));
+        assert_eq!(merged.lateral_accel_max, Some(5.0));
+        assert!(merged.validate().is_ok());
+        let bad = Envelope {
+            speed_min: Some(40.0),
+            ..merged
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "speed_max");
+        let bad = Envelope {
+            yaw_rate_max: Some(-1.0),
+            ..Envelope::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "yaw_rate_max");
+    }
+}
