@@ -592,7 +592,7 @@ impl Simulation {
         let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
         let aircraft = match &scenario.plant {
             PlantSpec::PointMass {} => None,
-            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aerosonde()?, *p)),
+            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aircraft(p)?, *p)),
         };
         // Every simulated agent flies the scenario's plant; a fixed-wing agent's initial planar
         // state is its trimmed aircraft's view (speed clamped, see `FixedWing::new`).

@@ -83,6 +83,13 @@ pub struct FixedWingParams {
     /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
     /// (default), `commanded` or `measured` (see [`RateFeedback`]).
     pub rate_feedback: RateFeedback,
+    /// The aircraft every agent flies: `airframe = "aerosonde"` (the built-in, default), the
+    /// path of an airframe file (relative to the scenario file's directory), or the parameters
+    /// inline as `\[plant.airframe\]`. Held loaded; always written back inline, so a saved
+    /// scenario repeats its run even if the file changes (see [`crate::airframe`]). The
+    /// engine builds the aircraft from it ([`aircraft`]).
+    #[serde(with = "crate::airframe")]
+    pub airframe: Airframe,
 }
 
 impl Default for FixedWingParams {
@@ -94,6 +101,7 @@ impl Default for FixedWingParams {
             initial_speed_min: 20.0,
             bank_limit: 30f64.to_radians(),
             rate_feedback: RateFeedback::ReferenceModel,
+            airframe: Airframe::aerosonde(),
         }
     }
 }
@@ -134,11 +142,14 @@ impl FixedWingParams {
                 format!("must be below π/2 rad (got {})", self.bank_limit),
             ));
         }
+        self.airframe.validate().map_err(|e| e.within("airframe"))?;
         Ok(())
     }
 }
 
 /// Which plant every simulated agent flies (`\[plant\] type = ...`).
+// `FixedWing` holds its airframe by value (≈ 500 bytes) to stay `Copy`; a scenario has one.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlantSpec {
@@ -392,9 +403,15 @@ impl FixedWing {
     }
 }
 
-/// The Aerosonde of `echelon-sixdof` (the only airframe a scenario can choose for now).
+/// The built-in Aerosonde of `echelon-sixdof` (`airframe = "aerosonde"`, the default).
 pub fn aerosonde() -> Result<Aircraft, ConfigError> {
     Aircraft::new(Airframe::aerosonde())
+}
+
+/// The aircraft of `params.airframe`, built once per run and flown by every agent; an invalid
+/// parameter is named as `airframe.group.field`.
+pub fn aircraft(params: &FixedWingParams) -> Result<Aircraft, ConfigError> {
+    Aircraft::new(params.airframe).map_err(|e| e.within("airframe"))
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! The simulated world of Echelon.
 pub use echelon_control::config::ConfigError;
+pub mod airframe;
 pub mod comparison;
 pub mod diagnostics;
 pub mod disturbance;

@@ -16,6 +16,7 @@ use echelon_control::proposed::ProposedParams;
 use echelon_control::trigger::{TriggerParams, UpdatePolicy};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::path::Path;
 use thiserror::Error;
 
 /// The paper's scenario (§15), embedded so `echelon run` needs no file.
@@ -486,7 +487,9 @@ pub struct Scenario {
     /// How the desired point of a follower tracking another follower moves (multi-hop graphs).
     pub tracking: TrackingParams,
     /// What every simulated agent flies: `\[plant\] type = "point_mass"` (default, not written
-    /// out) or `"fixed_wing"` (the 6-DOF Aerosonde, `crate::fixed_wing`).
+    /// out) or `"fixed_wing"` (the 6-DOF aircraft of `crate::fixed_wing`; its `airframe` is
+    /// `"aerosonde"` (default), the path of an airframe file or an inline table, written back
+    /// inline, see `crate::airframe`).
     #[serde(skip_serializing_if = "PlantSpec::is_point_mass")]
     pub plant: PlantSpec,
 }
@@ -525,10 +528,26 @@ impl Scenario {
     }
 
     /// Parses a scenario without the range checks (for applying presets before `validate`).
+    /// A relative `\[plant\] airframe` path is resolved against the current directory; for
+    /// the text of a scenario file use [`Scenario::parse_toml_in`].
     pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
         toml::from_str(text).map_err(|e| {
             ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
         })
+    }
+
+    /// [`Scenario::parse_toml`] for the text of a scenario file in directory `dir`: a relative
+    /// `\[plant\] airframe` path is resolved against `dir` (see [`crate::airframe`]).
+    pub fn parse_toml_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
+        crate::airframe::with_base_dir(Some(dir), || Self::parse_toml(text))
+    }
+
+    /// [`Scenario::from_toml`] for the text of a scenario file in directory `dir` (see
+    /// [`Scenario::parse_toml_in`]).
+    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
+        let scenario = Self::parse_toml_in(text, dir)?;
+        scenario.validate()?;
+        Ok(scenario)
     }
 
     /// The scenario with every default written out: followers explicit, gains resolved.

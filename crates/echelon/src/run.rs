@@ -63,8 +63,12 @@ pub fn load_scenario(path: Option<&Path>, presets: &[String]) -> Result<Scenario
             "embedded paper scenario".to_string(),
         ),
     };
-    let mut scenario = Scenario::parse_toml(&text)
-        .map_err(|e| format!("scenario {origin}: {}", e.explain(&text)))?;
+    // A relative `[plant] airframe` path is relative to the scenario file's directory.
+    let parsed = match path {
+        Some(p) => Scenario::parse_toml_in(&text, p.parent().unwrap_or(Path::new("."))),
+        None => Scenario::parse_toml(&text),
+    };
+    let mut scenario = parsed.map_err(|e| format!("scenario {origin}: {}", e.explain(&text)))?;
     for name in presets {
         apply_preset(&mut scenario, name).map_err(|e| format!("--preset {name}: {}", e.reason))?;
     }

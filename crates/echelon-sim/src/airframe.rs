@@ -1,0 +1,312 @@
+//! The airframe a scenario's fixed-wing plant flies: `\[plant\] airframe = ...` (issue #7).
+//!
+//! The key accepts one of
+//!
+//! * the name of a built-in airframe, [`BUILT_IN`] (`"aerosonde"`, also the default when the
+//!   key is absent);
+//! * the path of an airframe file, in the format of `crates/echelon-sixdof/airframes/aerosonde.toml`
+//!   (every parameter required, unknown keys refused, values checked by
+//!   [`Airframe::validate`]). A relative path is resolved against the directory of the scenario
+//!   file ([`crate::scenario::Scenario::parse_toml_in`]); a scenario given as text without a
+//!   file ([`crate::scenario::Scenario::parse_toml`]) resolves it against the current
+//!   directory. A built-in name wins over a file of the same name: write `./aerosonde` for
+//!   the file;
+//! * a table `\[plant.airframe\]` holding the parameters inline: the airframe file's tables one
+//!   level down (`\[plant.airframe.mass\]`, `\[plant.airframe.geometry\]`, …), every one required.
+//!
+//! **Design.** Whatever the key names, the scenario holds the loaded parameter set (an
+//! [`Airframe`], which is `Copy`, so [`crate::fixed_wing::FixedWingParams`] and
+//! [`crate::fixed_wing::PlantSpec`] stay `Copy`), and a scenario is always *written back with the
+//! parameters inline* (`\[plant.airframe.mass\]` and the rest, about 60 values). A saved run's
+//! `scenario.toml` is then self-contained: it repeats the run exactly even if the airframe file
+//! is later edited, moved or deleted, or a later version changes the built-in Aerosonde set.
+//! Writing back the name or an absolute path would be shorter but would not reproduce the run
+//! once the file (or the built-in) changed; which file the parameters came from is not kept.
+//!
+//! A file is read while the scenario is deserialised (serde gives a field no context, so the
+//! scenario's directory reaches the field through a thread-local set for the duration of the
+//! parse, `with_base_dir`). A file that cannot be read, does not parse or holds an invalid
+//! value is a parse error of the scenario located at `plant.airframe`; its message names the
+//! file, the parameter (`mass.mass`) with its line and column in the airframe file, and what is
+//! allowed. Inline parameters are checked with the rest of the scenario
+//! ([`crate::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
+//! the scenario file).
+
+use crate::diagnostics::{config_error, parse_error, suggest, Diagnostic};
+use crate::ConfigError;
+use echelon_sixdof::Airframe;
+use serde::de::{self, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::cell::RefCell;
+use std::fmt;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Names of the built-in airframes, usable as `airframe = "NAME"`.
+pub const BUILT_IN: [&str; 1] = ["aerosonde"];
+
+/// Largest airframe file read \[bytes\]: a parameter file is a few kilobytes; this keeps a
+/// path such as `/dev/zero` from reading forever.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// The built-in airframe called `name`, if there is one.
+pub fn built_in(name: &str) -> Option<Airframe> {
+    match name {
+        "aerosonde" => Some(Airframe::aerosonde()),
+        _ => None,
+    }
+}
+
+thread_local! {
+    /// Directory against which a relative airframe path is resolved while a scenario is parsed.
+    static BASE_DIR: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` (which parses a scenario) with relative airframe paths resolved against `dir`
+/// (`None`: the current directory). Nests, and restores the previous directory even if `f`
+/// panics.
+pub(crate) fn with_base_dir<R>(dir: Option<&Path>, f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<PathBuf>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let previous = self.0.take();
+            BASE_DIR.with(|b| *b.borrow_mut() = previous);
+        }
+    }
+    let previous = BASE_DIR.with(|b| b.replace(dir.map(Path::to_path_buf)));
+    let _restore = Restore(previous);
+    f()
+}
+
+/// The file `spec` names: `spec` itself when absolute, else `spec` inside `base_dir` (or as
+/// given, relative to the current directory, without one).
+pub fn resolve(spec: &str, base_dir: Option<&Path>) -> PathBuf {
+    match base_dir {
+        Some(dir) => dir.join(spec),
+        None => PathBuf::from(spec),
+    }
+}
+
+/// The airframe `spec` names: a built-in name ([`BUILT_IN`]) or the path of an airframe file,
+/// resolved with [`resolve`], read, parsed and validated. The error's field is `airframe`; its
+/// reason names the file and, for a bad parameter, the parameter with its line and column.
+pub fn load(spec: &str, base_dir: Option<&Path>) -> Result<Airframe, ConfigError> {
+    if let Some(a) = built_in(spec) {
+        return Ok(a);
+    }
+    let path = resolve(spec, base_dir);
+    // Messages show the full path (a relative one may be relative to a directory not shown).
+    let path = std::path::absolute(&path).unwrap_or(path);
+    let fail = |reason: String| ConfigError::new("airframe", reason);
+    let what = "`airframe` is the name of a built-in airframe (`aerosonde`) or the path of an airframe file";
+    let relative = if Path::new(spec).is_relative() && base_dir.is_some() {
+        format!(" (`{spec}` resolved against the scenario file's directory)")
+    } else {
+        String::new()
+    };
+    let hint = match suggest(spec, &BUILT_IN) {
+        Some(name) => format!("; did you mean the built-in `{name}`?"),
+        None => String::new(),
+    };
+    let meta = std::fs::metadata(&path).map_err(|e| {
+        fail(format!(
+            "cannot read airframe file `{}`{relative}: {e}; {what}{hint}",
+            path.display()
+        ))
+    })?;
+    if !meta.is_file() {
+        return Err(fail(format!(
+            "airframe file `{}` is not a regular file; {what}",
+            path.display()
+        )));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(fail(format!(
+            "airframe file `{}` has {} bytes, more than the {MAX_FILE_BYTES} an airframe file may have",
+            path.display(),
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    std::fs::File::open(&path)
+        .and_then(|f| f.take(MAX_FILE_BYTES).read_to_string(&mut text))
+        .map_err(|e| {
+            fail(format!(
+                "cannot read airframe file `{}`: {e}",
+                path.display()
+            ))
+        })?;
+    parse_file(&text, &path.display().to_string())
+}
+
+/// Parses and validates the text of an airframe file called `name` (in messages). The error's
+/// field is `airframe`; its reason names the file and the parameter with its line and column
+/// in `text`.
+pub fn parse_file(text: &str, name: &str) -> Result<Airframe, ConfigError> {
+    let explain = |d: Diagnostic| {
+        let mut reason = match (&d.field, d.location, d.in_file) {
+            (Some(field), Some(loc), true) => {
+                format!("airframe file `{name}`: `{field}` at {loc}: {}", d.message)
+            }
+            (Some(field), Some(loc), false) => format!(
+                "airframe file `{name}`: `{field}` (not in the file; `{}` is at {loc}): {}",
+                d.nearest.as_deref().unwrap_or("its table"),
+                d.message
+            ),
+            (Some(field), None, _) => {
+                format!("airframe file `{name}`: `{field}`: {}", d.message)
+            }
+            (None, Some(loc), _) => {
+                format!("airframe file `{name}` is not TOML at {loc}: {}", d.message)
+            }
+            (None, None, _) => format!("airframe file `{name}`: {}", d.message),
+        };
+        if let Some(s) = &d.suggestion {
+            reason.push_str(&format!("; did you mean `{s}`?"));
+        }
+        ConfigError::new("airframe", reason)
+    };
+    let airframe: Airframe = toml::from_str(text).map_err(|e| explain(parse_error(text, &e)))?;
+    airframe
+        .validate()
+        .map_err(|e| explain(config_error(Some(text), &e)))?;
+    Ok(airframe)
+}
+
+/// Writes the airframe inline, every parameter (`serde(with)` of
+/// [`crate::fixed_wing::FixedWingParams::airframe`]; see the module's design note).
+pub fn serialize<S: Serializer>(airframe: &Airframe, serializer: S) -> Result<S::Ok, S::Error> {
+    airframe.serialize(serializer)
+}
+
+/// Reads a built-in name, a path (resolved against the directory of the scenario being parsed,
+/// see [`crate::scenario::Scenario::parse_toml_in`]) or an inline table (`serde(with)` of
+/// [`crate::fixed_wing::FixedWingParams::airframe`]). A named airframe is validated here; an
+/// inline one by `FixedWingParams::validate`.
+pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Airframe, D::Error> {
+    deserializer.deserialize_any(AirframeVisitor)
+}
+
+struct AirframeVisitor;
+
+impl<'de> Visitor<'de> for AirframeVisitor {
+    type Value = Airframe;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(
+            "the name of a built-in airframe (`aerosonde`), the path of an airframe file, or a table of airframe parameters",
+        )
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Airframe, E> {
+        BASE_DIR
+            .with(|b| load(v, b.borrow().as_deref()))
+            .map_err(|e| E::custom(e.reason))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Airframe, A::Error> {
+        Airframe::deserialize(de::value::MapAccessDeserializer::new(map))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use echelon_sixdof::airframe::AEROSONDE_TOML;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "echelon-sim-airframe-{}-{name}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn built_in_names_need_no_file() {
+        assert_eq!(load("aerosonde", None).unwrap(), Airframe::aerosonde());
+        assert_eq!(
+            load("aerosonde", Some(Path::new("/nonexistent"))).unwrap(),
+            Airframe::aerosonde()
+        );
+    }
+
+    #[test]
+    fn relative_paths_resolve_against_the_base_directory() {
+        let dir = scratch("relative");
+        let heavy = AEROSONDE_TOML.replace("mass = 11.0", "mass = 13.5");
+        std::fs::create_dir_all(dir.join("frames")).unwrap();
+        std::fs::write(dir.join("frames/heavy.toml"), heavy).unwrap();
+        let a = load("frames/heavy.toml", Some(&dir)).unwrap();
+        assert_eq!(a.mass.mass, 13.5);
+        // Absolute paths ignore the base directory.
+        let abs = dir.join("frames/heavy.toml");
+        let a = load(abs.to_str().unwrap(), Some(Path::new("/elsewhere"))).unwrap();
+        assert_eq!(a.mass.mass, 13.5);
+        // Not found relative to another directory.
+        let e = load("frames/heavy.toml", Some(Path::new("/nonexistent"))).unwrap_err();
+        assert_eq!(e.field, "airframe");
+        assert!(e.reason.contains("/nonexistent/frames/heavy.toml"), "{e}");
+        assert!(e.reason.contains("scenario file's directory"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn file_errors_name_the_file_and_the_parameter() {
+        let dir = scratch("errors");
+        let e = load("aerosnde", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("cannot read airframe file"), "{e}");
+        assert!(
+            e.reason.contains("did you mean the built-in `aerosonde`?"),
+            "{e}"
+        );
+        let e = load(".", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("is not a regular file"), "{e}");
+
+        std::fs::write(
+            dir.join("unknown.toml"),
+            AEROSONDE_TOML.replace("jxz = 0.1204", "jxz = 0.1204\njxzz = 0.0"),
+        )
+        .unwrap();
+        let e = load("unknown.toml", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("`mass.jxzz` at line 16, column 1"), "{e}");
+        assert!(e.reason.contains("unknown field `jxzz`"), "{e}");
+        assert!(e.reason.contains("did you mean `jxz`?"), "{e}");
+
+        std::fs::write(
+            dir.join("negative.toml"),
+            AEROSONDE_TOML.replace("mass = 11.0", "mass = -11.0"),
+        )
+        .unwrap();
+        let e = load("negative.toml", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("`mass.mass` at line 11, column 8"), "{e}");
+        assert!(e.reason.contains("> 0 (got -11)"), "{e}");
+
+        std::fs::write(
+            dir.join("missing.toml"),
+            AEROSONDE_TOML.replace("oswald = 0.9", ""),
+        )
+        .unwrap();
+        let e = load("missing.toml", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("`geometry.oswald`"), "{e}");
+        assert!(e.reason.contains("missing field `oswald`"), "{e}");
+
+        std::fs::write(dir.join("syntax.toml"), "[mass\nmass = 1.0\n").unwrap();
+        let e = load("syntax.toml", Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("is not TOML at line 1"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_base_directory_is_restored() {
+        let inner = with_base_dir(Some(Path::new("/a")), || {
+            with_base_dir(Some(Path::new("/b")), || {
+                BASE_DIR.with(|b| b.borrow().clone())
+            })
+        });
+        assert_eq!(inner, Some(PathBuf::from("/b")));
+        assert_eq!(BASE_DIR.with(|b| b.borrow().clone()), None);
+    }
+}
