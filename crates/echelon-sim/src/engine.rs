@@ -567,7 +567,7 @@ impl Simulation {
         // parameters and the RBF basis.
         let aircraft = match &scenario.plant {
             PlantSpec::PointMass {} => None,
-            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aerosonde()?, *p)),
+            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aircraft(p)?, *p)),
         };
         // A fixed-wing plant holds the law's virtual commands inside its envelope (every limit
         // the scenario leaves unset), unless `command_envelope = false`.
