@@ -29,7 +29,8 @@ pub struct HeadingReference {
     pub guidance: GuidanceOutput,
     /// Desired heading ψ_d, unwrapped so that the filter never sees a 2π jump.
     pub psi_d: f64,
-    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1).
+    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1); for a turn-limited envelope it may reach
+    /// ±(π + [`TURN_COMMIT_MARGIN`]) so that a turn once begun is finished.
     pub heading_error: f64,
     /// Heading-filter derivative X₂, the estimate of ψ̇_d.
     pub heading_rate: f64,
@@ -80,8 +81,13 @@ pub struct CommandChain {
     yaw_rate: CommandFilter,
     speed: CommandFilter,
     last_psi_d: f64,
+    last_heading_error: f64,
     started: bool,
 }
+
+/// How far past ±π a turn-limited vehicle keeps turning the way it started before the heading
+/// error is wrapped to the short way round \[rad\] (see [`CommandChain::references`]).
+pub const TURN_COMMIT_MARGIN: f64 = core::f64::consts::FRAC_PI_2;
 
 impl CommandChain {
     /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
@@ -128,10 +134,22 @@ impl CommandChain {
             g.psi_d
         };
         self.last_psi_d = psi_d;
+        // A turn-limited vehicle facing away from ψ_d needs seconds to turn; if ψ_d sweeps
+        // past the opposite direction meanwhile, the wrapped error flips sign and the vehicle
+        // reverses into the long way round. So while the envelope limits the turn rate, e_ψ
+        // stays on its previous branch up to π + TURN_COMMIT_MARGIN (hysteresis).
+        let mut heading_error = wrap_angle(input.pose.psi - psi_d);
+        if self.started && envelope.yaw_rate_limit(input.pose.u).is_finite() {
+            let committed = unwrap_near(heading_error, self.last_heading_error);
+            if committed.abs() <= core::f64::consts::PI + TURN_COMMIT_MARGIN {
+                heading_error = committed;
+            }
+        }
+        self.last_heading_error = heading_error;
         let heading = HeadingReference {
             guidance: g,
             psi_d,
-            heading_error: wrap_angle(input.pose.psi - psi_d),
+            heading_error,
             heading_rate: self.heading.rate,
         };
         let (r_d, yaw_rate_saturation) =

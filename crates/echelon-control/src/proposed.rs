@@ -492,6 +492,11 @@ mod tests {
     /// 18–35 m/s, started facing east, 30 m west of a slot that moves north at 20 m/s: the kinematics
     /// of the fixed-wing adapter's virtual point mass. Euler at h = 0.01 s for 60 s.
     fn turn_limited_run(envelope: Envelope) -> TurnLimitedRun {
+        turn_limited_run_from(envelope, 0.0, 60.0)
+    }
+
+    /// [`turn_limited_run`] from initial heading `psi0` for `seconds`.
+    fn turn_limited_run_from(envelope: Envelope, psi0: f64, seconds: f64) -> TurnLimitedRun {
         let a_max = 9.81 * 30f64.to_radians().tan();
         let mut p = ProposedParams {
             gain_map: GainMap::B,
@@ -501,13 +506,13 @@ mod tests {
         p.guidance.mode = GuidanceMode::Recover;
         let mut c = ProposedController::new(&p);
         let h = 0.01;
-        let (mut x, mut y, mut psi, mut u, mut r) = (-30.0, 0.0, 0.0, 20.0, 0.0);
+        let (mut x, mut y, mut psi, mut u, mut r) = (-30.0, 0.0, psi0, 20.0, 0.0);
         let mut out = TurnLimitedRun {
             max_heading_estimate: 0.0,
             final_heading_error: 0.0,
             final_errors: (0.0, 0.0),
         };
-        for k in 0..6000 {
+        for k in 0..(seconds / h).round() as usize {
             let t = k as f64 * h;
             let input = ControlInput {
                 t,
@@ -566,6 +571,28 @@ mod tests {
             "unlimited d̂_ψ peak {} vs {}",
             wound.max_heading_estimate,
             held.max_heading_estimate
+        );
+    }
+
+    /// Facing south, away from a slot moving north: ψ_d sweeps past the opposite of the
+    /// vehicle's heading while it turns. Committed to its first turn direction the vehicle is
+    /// on its slot within 100 s (9.5 m cross-track at 60 s); the wrapped error reversed the turn
+    /// half-way (the long way round: 776 m behind at 60 s when measured without the commitment).
+    #[test]
+    fn a_turn_limited_vehicle_finishes_the_turn_it_began() {
+        let envelope = Envelope {
+            lateral_accel_max: Some(9.81 * 30f64.to_radians().tan()),
+            speed_min: Some(18.0),
+            speed_max: Some(35.0),
+            ..Envelope::default()
+        };
+        let run = turn_limited_run_from(envelope, -1.5, 100.0);
+        let (ex, ey) = run.final_errors;
+        assert!(ex < 0.5 && ey < 0.5, "e = ({ex}, {ey})");
+        assert!(
+            run.max_heading_estimate < 2.0,
+            "{}",
+            run.max_heading_estimate
         );
     }
 
