@@ -30,6 +30,8 @@ pub struct AgentSeries {
     pub b_y: Vec<f64>,
     /// Speed u \[m/s\].
     pub u: Vec<f64>,
+    /// Yaw rate r \[rad/s\] (for a fixed-wing agent the aircraft's planar yaw rate −ψ̇_e).
+    pub r: Vec<f64>,
     /// Desired speed u_d from the guidance \[m/s\].
     pub u_d: Vec<f64>,
     /// Speed of the desired point U_ij,d (the leader's speed) \[m/s\].
@@ -83,6 +85,7 @@ impl AgentSeries {
         self.b_x.push(g.b_x);
         self.b_y.push(g.b_y);
         self.u.push(a.state.u);
+        self.r.push(a.state.r);
         self.u_d.push(g.u_d);
         self.speed_d.push(a.target.speed);
         self.psi.push(a.state.psi);

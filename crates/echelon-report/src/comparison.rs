@@ -1,12 +1,13 @@
-//! Overlaid figures of `echelon compare`: every controller of one scenario on shared axes —
-//! trajectories as in the paper's Figs. 3/4, path-frame errors against ±b(t), and event counts
-//! against time-triggered updates as in Fig. 15.
+//! Overlaid figures of labelled runs of one scenario on shared axes — the controllers of
+//! `echelon compare` or the plants of `echelon fidelity`: trajectories as in the paper's
+//! Figs. 3/4, path-frame errors against ±b(t), and event counts against time-triggered updates
+//! as in Fig. 15. [`Overlay`] says what differs between the runs, for titles and notes.
 
 use crate::collect::Collected;
 use crate::figures::{fig03_trajectories, thin, MAX_POINTS};
 use crate::plot::{Figure, LegendAt, Panel, Rgb, Style};
 
-/// Colour of the k-th controller in comparison figures.
+/// Colour of the k-th run (controller or plant) in comparison figures.
 pub fn controller_color(k: usize) -> Rgb {
     const PALETTE: [Rgb; 8] = [
         Rgb(31, 119, 180),
@@ -21,14 +22,92 @@ pub fn controller_color(k: usize) -> Rgb {
     PALETTE[k % PALETTE.len()]
 }
 
-fn note(scenario: &str) -> Option<String> {
-    Some(format!(
-        "Echelon comparison, scenario `{scenario}`: every controller on the identical scenario; fixed_time_smc is the reconstructed [48]-type baseline (spec §17.2)."
-    ))
+/// About four significant digits, for people (tables of `compare` and `fidelity`).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() {
+        format!("{x}")
+    } else if a >= 1000.0 {
+        format!("{x:.0}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else if a >= 10.0 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.3}")
+    }
 }
 
-/// Fig. 3/4 analogue: one trajectory panel per controller (the whole run).
-pub fn trajectories(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
+/// What differs between the overlaid runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunKind {
+    /// Several controllers on the identical scenario (`echelon compare`).
+    Controller,
+    /// The identical scenario and controller on several plants (`echelon fidelity`).
+    Plant,
+}
+
+impl RunKind {
+    /// The noun for one run: `controller` or `plant`.
+    pub fn noun(self) -> &'static str {
+        match self {
+            RunKind::Controller => "controller",
+            RunKind::Plant => "plant",
+        }
+    }
+}
+
+/// The context of an overlay: which scenario and what the runs vary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Overlay<'a> {
+    /// Scenario name shown in the notes.
+    pub scenario: &'a str,
+    /// What differs between the runs.
+    pub kind: RunKind,
+}
+
+impl<'a> Overlay<'a> {
+    /// Controllers of `echelon compare` on `scenario`.
+    pub fn controllers(scenario: &'a str) -> Self {
+        Self {
+            scenario,
+            kind: RunKind::Controller,
+        }
+    }
+
+    /// Plants of `echelon fidelity` flying `scenario`.
+    pub fn plants(scenario: &'a str) -> Self {
+        Self {
+            scenario,
+            kind: RunKind::Plant,
+        }
+    }
+
+    /// The file stem of a figure: `controller` for a comparison of controllers (the names
+    /// `echelon compare` has always written), `fidelity_<plant>` for one of plants.
+    fn stem(&self, controller: &str, plant: &str) -> String {
+        match self.kind {
+            RunKind::Controller => controller.to_string(),
+            RunKind::Plant => format!("fidelity_{plant}"),
+        }
+    }
+
+    /// The line under every figure of the overlay.
+    pub fn note(&self) -> Option<String> {
+        let scenario = self.scenario;
+        Some(match self.kind {
+            RunKind::Controller => format!(
+                "Echelon comparison, scenario `{scenario}`: every controller on the identical scenario; fixed_time_smc is the reconstructed [48]-type baseline (spec §17.2)."
+            ),
+            RunKind::Plant => format!(
+                "Echelon fidelity gap, scenario `{scenario}`: the identical scenario and controller on each plant (point mass: §4.1; fixed wing: 6-DOF Aerosonde behind its autopilot)."
+            ),
+        })
+    }
+}
+
+/// Fig. 3/4 analogue: one trajectory panel per run (the whole run).
+pub fn trajectories(runs: &[(&str, &Collected)], overlay: &Overlay<'_>) -> Figure {
     let panels: Vec<Panel> = runs
         .iter()
         .map(|(name, d)| {
@@ -40,12 +119,15 @@ pub fn trajectories(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
     let cols = if panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols).max(1);
     Figure {
-        name: "fig04_trajectories".into(),
-        title: "Figs. 3/4 — formation trajectories per controller".into(),
+        name: overlay.stem("fig04_trajectories", "trajectories"),
+        title: format!(
+            "Figs. 3/4 — formation trajectories per {}",
+            overlay.kind.noun()
+        ),
         size: (700 * cols as u32, 520 * rows as u32 + 80),
         grid: (rows, cols),
         panels,
-        note: note(scenario),
+        note: overlay.note(),
     }
 }
 
@@ -58,11 +140,11 @@ pub enum ErrorAxis {
     Y,
 }
 
-/// e_x or e_y of every controller, one panel per follower, with the bound ±b(t) of the first.
-pub fn errors(runs: &[(&str, &Collected)], axis: ErrorAxis, scenario: &str) -> Figure {
+/// e_x or e_y of every run, one panel per follower, with the bound ±b(t) of the first.
+pub fn errors(runs: &[(&str, &Collected)], axis: ErrorAxis, overlay: &Overlay<'_>) -> Figure {
     let (sym, stem) = match axis {
-        ErrorAxis::X => ("e_x", "compare_x_error"),
-        ErrorAxis::Y => ("e_y", "compare_y_error"),
+        ErrorAxis::X => ("e_x", overlay.stem("compare_x_error", "x_error")),
+        ErrorAxis::Y => ("e_y", overlay.stem("compare_y_error", "y_error")),
     };
     let ids: Vec<usize> = runs
         .first()
@@ -123,18 +205,25 @@ pub fn errors(runs: &[(&str, &Collected)], axis: ErrorAxis, scenario: &str) -> F
     }
     let rows = panels.len().max(1);
     Figure {
-        name: stem.into(),
-        title: format!("{sym} of each follower under every controller, with ±b(t)"),
+        name: stem,
+        title: format!(
+            "{sym} of each follower {} every {}, with ±b(t)",
+            match overlay.kind {
+                RunKind::Controller => "under",
+                RunKind::Plant => "on",
+            },
+            overlay.kind.noun()
+        ),
         size: (1400, 380 * rows as u32 + 80),
         grid: (rows, 1),
         panels,
-        note: note(scenario),
+        note: overlay.note(),
     }
 }
 
-/// Fig. 15 analogue: events of both channels (summed over followers) per controller, beside
-/// the time-triggered update count.
-pub fn event_counts(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
+/// Fig. 15 analogue: events of both channels (summed over followers) per run, beside the
+/// time-triggered update count.
+pub fn event_counts(runs: &[(&str, &Collected)], overlay: &Overlay<'_>) -> Figure {
     let w = 0.25;
     let mut heading = Vec::new();
     let mut velocity = Vec::new();
@@ -142,7 +231,7 @@ pub fn event_counts(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
     let mut top: f64 = 1.0;
     let mut p = Panel::new(
         "actuator updates summed over the followers",
-        "controller",
+        overlay.kind.noun(),
         "number of actuator updates",
         (0.4, runs.len() as f64 + 0.6),
         (0.0, 1.0),
@@ -184,22 +273,22 @@ pub fn event_counts(runs: &[(&str, &Collected)], scenario: &str) -> Figure {
     p.y_range = (0.0, 1.3 * top);
     p.legend = LegendAt::UpperLeft;
     Figure {
-        name: "fig15_compare_events".into(),
-        title: "Fig. 15 — actuator updates per controller".into(),
+        name: overlay.stem("fig15_compare_events", "events"),
+        title: format!("Fig. 15 — actuator updates per {}", overlay.kind.noun()),
         size: (1400, 700),
         grid: (1, 1),
         panels: vec![p],
-        note: note(scenario),
+        note: overlay.note(),
     }
 }
 
-/// Every comparison figure.
-pub fn comparison_figures(runs: &[(&str, &Collected)], scenario: &str) -> Vec<Figure> {
+/// Every comparison figure: trajectories, e_x and e_y against ±b, event counts.
+pub fn comparison_figures(runs: &[(&str, &Collected)], overlay: &Overlay<'_>) -> Vec<Figure> {
     vec![
-        trajectories(runs, scenario),
-        errors(runs, ErrorAxis::X, scenario),
-        errors(runs, ErrorAxis::Y, scenario),
-        event_counts(runs, scenario),
+        trajectories(runs, overlay),
+        errors(runs, ErrorAxis::X, overlay),
+        errors(runs, ErrorAxis::Y, overlay),
+        event_counts(runs, overlay),
     ]
 }
 
@@ -228,8 +317,32 @@ mod tests {
         b.trigger.thrust.policy = echelon_control::trigger::UpdatePolicy::EveryStep;
         let (da, db) = (collect(&a), collect(&b));
         let runs = [("event", &da), ("every", &db)];
-        let figs = comparison_figures(&runs, "test");
+        let figs = comparison_figures(&runs, &Overlay::controllers("test"));
         assert_eq!(figs.len(), 4);
+        assert!(figs[0].title.ends_with("per controller"));
+        assert!(figs[3]
+            .note
+            .as_deref()
+            .unwrap()
+            .contains("[48]-type baseline"));
+        // The same overlay of plants says so, and keeps the data.
+        let plants = comparison_figures(&runs, &Overlay::plants("test"));
+        assert!(plants[0].title.ends_with("per plant"));
+        let stems: Vec<&str> = plants.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(
+            stems,
+            [
+                "fidelity_trajectories",
+                "fidelity_x_error",
+                "fidelity_y_error",
+                "fidelity_events"
+            ]
+        );
+        assert_eq!(figs[1].name, "compare_x_error");
+        assert_eq!(plants[3].panels[0].x_label, "plant");
+        assert!(plants[2].title.contains("on every plant"));
+        assert!(plants[1].note.as_deref().unwrap().contains("fidelity gap"));
+        assert_eq!(plants[2].panels, figs[2].panels);
         // The e_y overlay of UAV1 holds both runs' samples, labelled by run.
         let ey = &figs[2].panels[0];
         let ua = da.followers().next().unwrap();

@@ -1,6 +1,7 @@
 //! Reproduction report of Echelon: an in-memory observer for the time series, the paper's
 //! figures as PNG and SVG (with an embedded font, so no system font is needed), Table 2 beside
-//! the paper's, and the claim-by-claim report in Markdown and self-contained HTML.
+//! the paper's, the claim-by-claim report in Markdown and self-contained HTML, the overlays of
+//! `echelon compare` and the point-mass / fixed-wing fidelity tables and figures.
 //!
 //! Heavy dependencies (plotters) live here, in a leaf crate, never in the control or sim crates.
 #![warn(missing_docs)]
@@ -9,6 +10,7 @@ pub mod base64;
 pub mod claims;
 pub mod collect;
 pub mod comparison;
+pub mod fidelity;
 pub mod figures;
 pub mod plot;
 pub mod report;

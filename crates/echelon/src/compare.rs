@@ -11,8 +11,8 @@ use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
-use echelon_report::comparison::comparison_figures;
-use echelon_report::plot;
+use echelon_report::comparison::{comparison_figures, num, Overlay};
+use echelon_report::plot::{self, Figure};
 use echelon_sim::comparison::{scenario_variant, CONTROLLERS};
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
@@ -134,22 +134,6 @@ fn csv(runs: &[(&str, Summary)]) -> String {
         }
     }
     s
-}
-
-/// About four significant digits, for people.
-fn num(x: f64) -> String {
-    let a = x.abs();
-    if !x.is_finite() {
-        format!("{x}")
-    } else if a >= 1000.0 {
-        format!("{x:.0}")
-    } else if a >= 100.0 {
-        format!("{x:.1}")
-    } else if a >= 10.0 {
-        format!("{x:.2}")
-    } else {
-        format!("{x:.3}")
-    }
 }
 
 fn settle(v: Option<f64>) -> String {
@@ -285,22 +269,11 @@ fn controller_list(requested: &[String]) -> Result<Vec<String>, String> {
     Ok(out)
 }
 
-/// Writes the overlaid comparison figures (PNG and SVG) into `out/figures`.
-fn write_figures(
-    base: &Scenario,
-    variants: &[(String, Scenario)],
-    series: &[Collected],
-    out: &Path,
-) -> anyhow::Result<()> {
-    let dir = out.join("figures");
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let runs: Vec<(&str, &Collected)> = variants
-        .iter()
-        .map(|(n, _)| n.as_str())
-        .zip(series)
-        .collect();
-    for fig in comparison_figures(&runs, &base.name) {
-        let r = plot::render(&fig)?;
+/// Renders `figs` and writes each as PNG and SVG into `dir` (created if missing).
+pub(crate) fn write_figures(figs: &[Figure], dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for fig in figs {
+        let r = plot::render(fig)?;
         write_atomic(&dir.join(format!("{}.png", r.name)), &r.png)
             .with_context(|| format!("cannot write {}.png", r.name))?;
         write_atomic(&dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())
@@ -331,7 +304,15 @@ fn compare(
         summaries.push(summary);
         series.push(collector.into_data());
     }
-    write_figures(base, variants, &series, out)?;
+    let runs: Vec<(&str, &Collected)> = variants
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .zip(&series)
+        .collect();
+    write_figures(
+        &comparison_figures(&runs, &Overlay::controllers(&base.name)),
+        &out.join("figures"),
+    )?;
     let runs: Vec<(&str, Summary)> = variants
         .iter()
         .map(|(n, _)| n.as_str())

@@ -2,6 +2,7 @@
 
 mod calibrate;
 mod compare;
+mod fidelity;
 mod output;
 mod progress;
 mod reproduce;
@@ -43,6 +44,9 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Reproduce the paper: figures, Table 2 and a claim-by-claim report in one directory.
     Reproduce(reproduce::ReproduceArgs),
+    /// Fly one scenario on the point mass and on the 6-DOF fixed wing and tabulate the gap
+    /// (exit 3 if either diverged).
+    Fidelity(fidelity::FidelityArgs),
     /// Fit the trigger parameters once to the paper's Table 2 (preset `calibrated_triggers`).
     Calibrate(calibrate::CalibrateArgs),
     /// List the named presets.
@@ -61,6 +65,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Fidelity(args) => fidelity::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Presets => {
             for (name, what) in echelon_sim::presets::PRESETS {

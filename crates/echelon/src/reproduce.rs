@@ -3,11 +3,15 @@
 //! (Markdown and self-contained HTML) into one directory.
 //!
 //! Every configuration uses the calibrated triggers (preset `calibrated_triggers`), except
-//! `uncalibrated`, which shows what the §11.4 starting values give.
+//! `uncalibrated`, which shows what the §11.4 starting values give. `--plant fixed_wing` flies
+//! every configuration on the 6-DOF aircraft instead of the point mass; the layout is the same
+//! and the report says which plant. A configuration that diverges keeps what was recorded up
+//! to the stop, the report says where and why, and the exit status is 3 (as `compare`).
 
 use crate::output::write_atomic;
 use crate::run::{execute_observed, load_scenario};
-use crate::{EXIT_BAD_SCENARIO, EXIT_IO, EXIT_OK};
+use crate::scale::{plant_name, set_plant};
+use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
 use echelon_control::guidance::GuidanceMode;
@@ -35,9 +39,26 @@ pub struct ReproduceArgs {
     /// Run only the primary configuration (for a quick look; the report says so).
     #[arg(long)]
     pub primary_only: bool,
+    /// What every configuration flies: `point_mass` (§4.1, the paper's model) or `fixed_wing`
+    /// (the 6-DOF Aerosonde behind its autopilot; docs/architecture.md, "6-DOF plant").
+    #[arg(long, value_name = "NAME", default_value = PLANT_POINT_MASS)]
+    pub plant: String,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The default plant of `--plant`.
+const PLANT_POINT_MASS: &str = "point_mass";
+
+/// What the plant `name` is, for the report and the figure notes.
+pub fn plant_description(name: &str) -> &'static str {
+    match name {
+        "fixed_wing" => {
+            "the 6-DOF Aerosonde behind its autopilot (docs/architecture.md, \"6-DOF plant\")"
+        }
+        _ => "the planar point mass of §4.1 (the paper's model)",
+    }
 }
 
 /// Which figures a configuration gets.
@@ -158,9 +179,11 @@ struct ClaimsFile<'a> {
     series_metrics: &'a [FollowerSeriesMetrics],
 }
 
-fn scenario_of(c: &Config) -> Result<Scenario, String> {
+/// The scenario of configuration `c` flown on the plant `plant`, validated.
+fn scenario_of(c: &Config, plant: &str) -> Result<Scenario, String> {
     let presets: Vec<String> = c.presets.iter().map(|p| p.to_string()).collect();
     let mut s = load_scenario(None, &presets)?;
+    set_plant(&mut s, plant)?;
     if c.no_adaptation {
         if let Some(p) = s.controller.proposed_mut() {
             p.use_network = Some(false);
@@ -178,20 +201,21 @@ fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 
 fn run_config(
     c: &Config,
+    scenario: &Scenario,
     root: &Path,
     record_every: u64,
     primary: bool,
 ) -> anyhow::Result<Outcome> {
-    let scenario = scenario_of(c).map_err(anyhow::Error::msg)?;
+    let plant = plant_name(scenario);
     let run_dir = root.join("runs").join(c.name);
     let mut collector = SeriesCollector::new(1);
-    let summary = execute_observed(&scenario, &run_dir, record_every, &mut [&mut collector])?;
+    let summary = execute_observed(scenario, &run_dir, record_every, &mut [&mut collector])?;
     let data = collector.into_data();
     let trap = scenario.controller.guidance().mode == GuidanceMode::Paper;
     let metrics = claims::series_metrics(&data);
     let claims = claims::evaluate(&summary, &metrics, trap);
     let options = figures::FigureOptions {
-        config: format!("{} ({})", c.name, c.presets.join(" + ")),
+        config: format!("{} ({}), plant {plant}", c.name, c.presets.join(" + ")),
         trap,
         fault_onset: Some(scenario.fault.thrust.onset.min(scenario.fault.torque.onset)),
         paper_counts: table2::paper_implied_counts(scenario.time.horizon),
@@ -225,7 +249,7 @@ fn run_config(
         if c.in_report.contains(&r.name.as_str()) {
             refs.push(FigureRef {
                 file: format!("{prefix}{}.png", r.name),
-                caption: format!("{} — configuration `{}`.", f.title, c.name),
+                caption: format!("{} — configuration `{}`, plant `{plant}`.", f.title, c.name),
                 png: r.png,
             });
         }
@@ -242,32 +266,54 @@ fn run_config(
     })
 }
 
-/// Runs the reproduction into `root`; returns the outcomes' (name, claims) for printing.
-fn reproduce(args: &ReproduceArgs) -> anyhow::Result<Vec<(String, Vec<Claim>)>> {
+/// The configurations to run (all, or the primary one) with their scenarios on `args.plant`,
+/// each validated before any runs.
+fn plan(args: &ReproduceArgs) -> Result<Vec<(&'static Config, Scenario)>, String> {
+    let take = if args.primary_only { 1 } else { CONFIGS.len() };
+    CONFIGS
+        .iter()
+        .take(take)
+        .map(|c| {
+            scenario_of(c, &args.plant)
+                .map(|s| (c, s))
+                .map_err(|e| format!("configuration {}: {e}", c.name))
+        })
+        .collect()
+}
+
+/// The command line that reproduces `args`, for the report.
+fn command_line(args: &ReproduceArgs) -> String {
+    let mut command = format!("echelon reproduce --out {}", args.out.display());
+    if args.primary_only {
+        command.push_str(" --primary-only");
+    }
+    if args.plant != PLANT_POINT_MASS {
+        command.push_str(&format!(" --plant {}", args.plant));
+    }
+    command
+}
+
+/// Runs the planned configurations into `args.out` and writes the figures, tables and report;
+/// returns the outcomes (a diverged configuration's summary says where it stopped).
+fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Result<Vec<Outcome>> {
     let root = &args.out;
     std::fs::create_dir_all(root).with_context(|| format!("cannot create {}", root.display()))?;
-    let configs: Vec<&Config> = if args.primary_only {
-        CONFIGS.iter().take(1).collect()
-    } else {
-        CONFIGS.iter().collect()
-    };
     // Configurations are independent: run them on the available cores, keeping their order.
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)
-        .clamp(1, configs.len().max(1));
-    let mut slots: Vec<Option<anyhow::Result<Outcome>>> =
-        (0..configs.len()).map(|_| None).collect();
+        .clamp(1, plan.len().max(1));
+    let mut slots: Vec<Option<anyhow::Result<Outcome>>> = (0..plan.len()).map(|_| None).collect();
     std::thread::scope(|scope| {
-        let per = configs.len().div_ceil(threads);
-        for (chunk, (out, cs)) in slots.chunks_mut(per).zip(configs.chunks(per)).enumerate() {
+        let per = plan.len().div_ceil(threads).max(1);
+        for (chunk, (out, cs)) in slots.chunks_mut(per).zip(plan.chunks(per)).enumerate() {
             scope.spawn(move || {
-                for (j, (slot, c)) in out.iter_mut().zip(cs).enumerate() {
+                for (j, (slot, (c, scenario))) in out.iter_mut().zip(cs).enumerate() {
                     if !args.quiet {
                         eprintln!("running {} …", c.name);
                     }
                     let primary = chunk == 0 && j == 0;
-                    *slot = Some(run_config(c, root, args.record_every, primary));
+                    *slot = Some(run_config(c, scenario, root, args.record_every, primary));
                 }
             });
         }
@@ -284,7 +330,10 @@ fn reproduce(args: &ReproduceArgs) -> anyhow::Result<Vec<(String, Vec<Claim>)>> 
             summary: &o.summary,
         })
         .collect();
-    let t2_md = table2::markdown(&runs[0], &runs);
+    let Some(primary) = runs.first() else {
+        anyhow::bail!("no configuration was run");
+    };
+    let t2_md = table2::markdown(primary, &runs);
     write(&root.join("table2.md"), t2_md.as_bytes())?;
     write(&root.join("table2.csv"), table2::csv(&runs).as_bytes())?;
     let claims_json: Vec<ClaimsFile<'_>> = outcomes
@@ -300,13 +349,11 @@ fn reproduce(args: &ReproduceArgs) -> anyhow::Result<Vec<(String, Vec<Claim>)>> 
         (serde_json::to_string_pretty(&claims_json)? + "\n").as_bytes(),
     )?;
     let (yaw, thrust) = calibrated_triggers();
-    let mut command = format!("echelon reproduce --out {}", root.display());
-    if args.primary_only {
-        command.push_str(" --primary-only");
-    }
     let input = ReportInput {
-        command,
+        command: command_line(args),
         version: env!("CARGO_PKG_VERSION").to_string(),
+        plant: args.plant.clone(),
+        plant_description: plant_description(&args.plant).to_string(),
         configs: outcomes
             .iter()
             .map(|o| ConfigReport {
@@ -337,39 +384,56 @@ fn reproduce(args: &ReproduceArgs) -> anyhow::Result<Vec<(String, Vec<Claim>)>> 
     )?;
     write(
         &root.join("report.html"),
-        report::to_html(
-            &blocks,
-            "Echelon — reproduction of Ma, Gong & Wang (Drones 2024)",
-        )
-        .as_bytes(),
+        report::to_html(&blocks, &report::title(&input)).as_bytes(),
     )?;
-    Ok(outcomes.into_iter().map(|o| (o.name, o.claims)).collect())
+    Ok(outcomes)
 }
 
-/// The `reproduce` subcommand; returns the exit status.
+/// The `reproduce` subcommand; returns the exit status (3 when a configuration diverged, after
+/// writing everything recorded up to the stop).
 pub fn run(args: &ReproduceArgs) -> u8 {
-    if let Some(c) = CONFIGS.iter().find_map(|c| scenario_of(c).err()) {
-        eprintln!("error: {c}");
-        return EXIT_BAD_SCENARIO;
-    }
-    match reproduce(args) {
-        Ok(results) => {
-            if !args.quiet {
-                if let Some((name, claims)) = results.first() {
-                    println!("configuration `{name}`:");
-                    for c in claims {
-                        println!("  {:<15} {}", c.verdict.label(), c.statement);
-                    }
-                }
-                println!("report: {}", args.out.join("report.html").display());
-            }
-            EXIT_OK
+    let plan = match plan(args) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_SCENARIO;
         }
+    };
+    let outcomes = match reproduce(args, &plan) {
+        Ok(o) => o,
         Err(e) => {
             eprintln!("error: {e:#}");
-            EXIT_IO
+            return EXIT_IO;
         }
+    };
+    if !args.quiet {
+        if let Some(o) = outcomes.first() {
+            println!("configuration `{}` (plant {}):", o.name, args.plant);
+            for c in &o.claims {
+                println!("  {:<15} {}", c.verdict.label(), c.statement);
+            }
+        }
+        println!("report: {}", args.out.join("report.html").display());
     }
+    let diverged: Vec<String> = outcomes
+        .iter()
+        .filter_map(|o| {
+            o.summary.divergence.as_ref().map(|d| {
+                format!(
+                    "{} (t = {} s, agent {}, {}: {})",
+                    o.name, d.t, d.agent, d.signal, d.reason
+                )
+            })
+        })
+        .collect();
+    if !diverged.is_empty() {
+        eprintln!(
+            "run diverged for: {} (the report, tables and outputs up to the divergence are written)",
+            diverged.join("; ")
+        );
+        return EXIT_DIVERGED;
+    }
+    EXIT_OK
 }
 
 #[cfg(test)]
@@ -381,7 +445,10 @@ mod tests {
         let mut names = std::collections::HashSet::new();
         for c in CONFIGS {
             assert!(names.insert(c.name), "duplicate {}", c.name);
-            let s = scenario_of(c).unwrap();
+            let s = scenario_of(c, PLANT_POINT_MASS).unwrap();
+            assert!(s.plant.is_point_mass());
+            let fw = scenario_of(c, "fixed_wing").unwrap();
+            assert_eq!(plant_name(&fw), "fixed_wing");
             let (yaw, _) = calibrated_triggers();
             if c.presets.contains(&"calibrated_triggers") {
                 assert_eq!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
@@ -390,5 +457,47 @@ mod tests {
             }
         }
         assert_eq!(CONFIGS[0].name, "paper");
+    }
+
+    #[test]
+    fn a_diverged_configuration_still_gets_its_report_saying_where_it_stopped() {
+        let dir =
+            std::env::temp_dir().join(format!("echelon-reproduce-diverged-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let args = ReproduceArgs {
+            out: dir.clone(),
+            record_every: 10,
+            primary_only: true,
+            plant: "fixed_wing".into(),
+            quiet: true,
+        };
+        let mut plan = plan(&args).unwrap();
+        assert_eq!(plan.len(), 1);
+        // The aircraft drifts beyond 80 m of its slot within the first seconds.
+        let s = &mut plan[0].1;
+        s.time.horizon = 4.0;
+        s.divergence.max_position_error = 80.0;
+        s.validate().unwrap();
+        let outcomes = reproduce(&args, &plan).unwrap();
+        let d = outcomes[0].summary.divergence.clone().expect("it diverges");
+        assert!(d.t < 4.0);
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(md.contains("## Runs that diverged"), "{md}");
+        assert!(md.contains(&format!("`paper` stopped at t = {} s", d.t)));
+        assert!(md.contains("Plant: `fixed_wing`"));
+        for f in [
+            "report.html",
+            "table2.md",
+            "claims.json",
+            "fig05_x_error.png",
+        ] {
+            assert!(dir.join(f).is_file(), "{f} missing");
+        }
+        let summary: Summary = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("runs/paper/summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary.status, "diverged");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

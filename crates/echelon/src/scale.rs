@@ -7,7 +7,7 @@ use echelon_sim::metrics::Summary;
 use echelon_sim::scenario::Scenario;
 use std::fmt::Write as _;
 
-/// Options of `run` and `compare` that scale the scenario and choose the threads.
+/// Options of `run`, `compare` and `fidelity` that scale the scenario and choose the threads.
 #[derive(Args, Debug, Clone, Default)]
 pub struct ScaleArgs {
     /// Fly N followers: the formation becomes a generated one (pattern `v` and the star graph
@@ -83,10 +83,7 @@ impl ScaleArgs {
             scenario.tracking.desired_motion = m;
         }
         if let Some(name) = self.plant.as_deref() {
-            scenario.plant = scenario
-                .plant
-                .named(name)
-                .map_err(|e| format!("--plant: {}", e.reason))?;
+            set_plant(scenario, name)?;
         }
         if overrides.is_empty() && motion.is_none() && self.plant.is_none() {
             return Ok(());
@@ -129,6 +126,26 @@ impl ScaleArgs {
                 .map(|pool| pool.install(f))
                 .map_err(|e| format!("--threads {n}: cannot start the thread pool: {e}")),
         }
+    }
+}
+
+/// Makes every agent of `scenario` fly the plant `name` (`point_mass` or `fixed_wing`, keeping
+/// the scenario's fixed-wing options); an unknown name is a `--plant` error. The caller
+/// validates the result (the fixed-wing plant needs a short step).
+pub fn set_plant(scenario: &mut Scenario, name: &str) -> Result<(), String> {
+    scenario.plant = scenario
+        .plant
+        .named(name)
+        .map_err(|e| format!("--plant: {}", e.reason))?;
+    Ok(())
+}
+
+/// The `--plant` name of what `scenario`'s agents fly: `point_mass` or `fixed_wing`.
+pub fn plant_name(scenario: &Scenario) -> &'static str {
+    if scenario.plant.is_point_mass() {
+        "point_mass"
+    } else {
+        "fixed_wing"
     }
 }
 

@@ -214,7 +214,17 @@ fn the_report_carries_the_numbers_of_summary_json() {
 fn the_html_report_is_self_contained() {
     let html = read("report.html");
     assert!(html.starts_with("<!DOCTYPE html>"));
-    let lower = html.to_lowercase();
+    // The inlined PNGs' base64 may spell anything (`//CDn` has happened): check the markup
+    // around them.
+    let mut markup = String::new();
+    for (i, part) in html.split("data:image/png;base64,").enumerate() {
+        markup.push_str(if i == 0 {
+            part
+        } else {
+            part.split_once('"').map_or("", |(_, rest)| rest)
+        });
+    }
+    let lower = markup.to_lowercase();
     for forbidden in [
         "http:", "https:", "<link", "@import", "url(", "//cdn", "<iframe",
     ] {
@@ -242,6 +252,108 @@ fn the_html_report_is_self_contained() {
     }
     // Scripts are inline only.
     assert!(!html.contains("<script src"));
+}
+
+#[test]
+fn the_report_names_the_point_mass_plant() {
+    let md = read("report.md");
+    assert!(
+        md.starts_with("# Does it reproduce the paper? —"),
+        "{}",
+        &md[..80]
+    );
+    assert!(md.contains("Plant: `point_mass` — the planar point mass of §4.1"));
+    let svg = read("fig05_x_error.svg");
+    assert!(
+        svg.contains("plant point_mass"),
+        "the figure note names the plant"
+    );
+}
+
+#[test]
+fn reproduce_on_the_fixed_wing_writes_a_report_that_names_the_plant() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reproduce-fixed-wing");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args([
+            "reproduce",
+            "--primary-only",
+            "--quiet",
+            "--plant",
+            "fixed_wing",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("the echelon binary runs");
+    let file = |name: &str| {
+        std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let summary: Summary = serde_json::from_str(&file("runs/paper/summary.json")).unwrap();
+    // Completed (0) or, should the aircraft ever diverge, 3 with the report still written.
+    let expected = if summary.divergence.is_some() { 3 } else { 0 };
+    assert_eq!(
+        out.status.code(),
+        Some(expected),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = file("report.md");
+    assert!(
+        md.starts_with("# Does it reproduce the paper on the plant `fixed_wing`?"),
+        "{}",
+        &md[..100]
+    );
+    assert!(md.contains("Plant: `fixed_wing` — the 6-DOF Aerosonde behind its autopilot"));
+    assert!(
+        md.contains("--plant fixed_wing"),
+        "the command line is in the report"
+    );
+    assert_eq!(md.contains("## Runs that diverged"), expected == 3);
+    let html = file("report.html");
+    assert!(html.contains("<title>Echelon — reproduction of Ma, Gong &amp; Wang (Drones 2024) on the plant `fixed_wing`</title>"));
+    assert!(file("runs/paper/scenario.toml").contains("type = \"fixed_wing\""));
+    // Same layout as on the point mass, and the figure notes name the plant.
+    for name in FIGURES {
+        assert!(
+            dir.join(format!("{name}.png")).is_file(),
+            "{name}.png missing"
+        );
+        assert!(
+            file(&format!("{name}.svg")).contains("plant fixed_wing"),
+            "{name}.svg does not name the plant"
+        );
+    }
+    for f in [
+        "table2.md",
+        "table2.csv",
+        "claims.json",
+        "runs/paper/timeseries.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    // The aircraft's run is not the point mass's.
+    assert_ne!(summary, self::summary());
+}
+
+#[test]
+fn reproduce_refuses_an_unknown_plant() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reproduce-bad-plant");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args([
+            "reproduce",
+            "--primary-only",
+            "--plant",
+            "helicopter",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("the echelon binary runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown plant `helicopter`"));
+    assert!(!dir.exists());
 }
 
 /// The Chromium executable, if installed.

@@ -1,0 +1,528 @@
+//! `echelon fidelity`: the fidelity gap. Flies one scenario (the embedded paper scenario by
+//! default) on both plants, the point mass of §4.1 and the 6-DOF fixed-wing aircraft behind
+//! its autopilot, with the identical controller, triggers, faults and disturbances, and puts
+//! the same metrics side by side (fidelity.md, fidelity.csv, fidelity.json), with overlaid
+//! figures in `figures/` and each plant's own run in `<out>/point_mass/` and
+//! `<out>/fixed_wing/` (scenario.toml, timeseries.csv, summary.json, as `echelon run` writes).
+//!
+//! Exit status as `compare`: 0, 1 (I/O), 2 (bad scenario or command line), 3 (a plant's run
+//! diverged; everything up to the divergence is written).
+
+use crate::compare::write_figures;
+use crate::output::write_atomic;
+use crate::reproduce::plant_description;
+use crate::run::{execute_observed, load_scenario};
+use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
+use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
+use anyhow::Context;
+use clap::Args;
+use echelon_report::collect::{Collected, SeriesCollector};
+use echelon_report::comparison::{comparison_figures, event_counts, num, trajectories, Overlay};
+use echelon_report::fidelity::{
+    self, fleet_aggregation, fleet_rows, follower_ids, follower_rows, markdown_table,
+    speed_and_yaw_rate, Envelope, EnvelopeLimits, EnvelopeObserver, MetricRow, PlantRun, PLANTS,
+};
+use echelon_sim::engine::Observer;
+use echelon_sim::fixed_wing::PlantSpec;
+use echelon_sim::metrics::{DivergenceSummary, Summary};
+use echelon_sim::scenario::Scenario;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `echelon fidelity`.
+#[derive(Args, Debug)]
+pub struct FidelityArgs {
+    /// Scenario file (TOML). Without it, the embedded paper scenario runs. Its `[plant]`
+    /// options (if fixed_wing) are kept for the fixed-wing run.
+    pub scenario: Option<PathBuf>,
+    /// Apply a named preset on top of the scenario (repeatable; see `echelon presets`).
+    #[arg(long = "preset", value_name = "NAME")]
+    pub presets: Vec<String>,
+    /// Output directory: the fidelity files, figures/, and one run directory per plant.
+    #[arg(long, default_value = "out/fidelity")]
+    pub out: PathBuf,
+    /// Write every K-th step to each run's timeseries.csv (the last step is always written).
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub record_every: u64,
+    /// Scale the scenario (--agents, --horizon, --formation, --graph, --seed,
+    /// --desired-motion) and choose the worker threads (--threads). --plant is refused: both
+    /// plants are flown.
+    #[command(flatten)]
+    pub scale: ScaleArgs,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Gravity used for the aircraft's turn-rate limit in the envelope figure \[m/s²\] (the
+/// Aerosonde file's).
+const GRAVITY: f64 = 9.81;
+
+/// One plant's run in fidelity.json.
+#[derive(Debug, Serialize)]
+struct PlantEntry<'a> {
+    /// `point_mass` or `fixed_wing` (as `--plant`).
+    name: &'a str,
+    /// Label in the tables and figures.
+    label: &'a str,
+    /// What the plant is.
+    description: &'a str,
+    /// The run's directory, relative to the fidelity directory.
+    run_dir: &'a str,
+    /// `completed` or `diverged`.
+    status: &'a str,
+    /// Where and why the run stopped early (null when completed).
+    divergence: Option<&'a DivergenceSummary>,
+    /// Each follower's speed range and largest |yaw rate| (every step).
+    envelopes: &'a [Envelope],
+    /// The run's full summary (as its summary.json).
+    summary: &'a Summary,
+}
+
+/// A fleet row with how it aggregates the followers.
+#[derive(Debug, Serialize)]
+struct FleetMetric {
+    #[serde(flatten)]
+    row: MetricRow,
+    /// `sum`, `max`, `min`, `mean` or `latest` over the followers.
+    aggregation: &'static str,
+}
+
+/// One follower's metrics in fidelity.json.
+#[derive(Debug, Serialize)]
+struct FollowerEntry {
+    id: usize,
+    metrics: Vec<MetricRow>,
+}
+
+/// fidelity.json.
+#[derive(Debug, Serialize)]
+struct FidelityReport<'a> {
+    echelon_version: &'a str,
+    /// Scenario name (after presets).
+    scenario: &'a str,
+    /// Horizon \[s\], step \[s\] and steps N of the scenario.
+    horizon: f64,
+    h: f64,
+    steps: u64,
+    /// How the runs relate.
+    note: &'a str,
+    /// The aircraft's limits drawn in the envelope figure.
+    aircraft_speed_range: Option<(f64, f64)>,
+    aircraft_turn_rate_limit: Option<f64>,
+    plants: Vec<PlantEntry<'a>>,
+    fleet: Vec<FleetMetric>,
+    followers: Vec<FollowerEntry>,
+}
+
+const NOTE: &str = "both plants fly the identical scenario (formation, reference, controller, \
+triggers, faults, disturbances; no randomness); point_mass is the planar model of §4.1, \
+fixed_wing the 6-DOF Aerosonde behind its autopilot, driven by the same applied T and τ through \
+its reference model (docs/architecture.md, \"6-DOF plant\"); difference = fixed_wing − \
+point_mass, ratio = fixed_wing / point_mass (null when undefined)";
+
+/// What one plant's run produced.
+struct PlantOutcome {
+    summary: Summary,
+    envelopes: Vec<Envelope>,
+    series: Collected,
+}
+
+/// The aircraft's speed range and turn-rate limit at its lowest speed.
+fn aircraft_limits(fw: &Scenario) -> EnvelopeLimits {
+    match fw.plant {
+        PlantSpec::FixedWing(p) => EnvelopeLimits {
+            speed: Some((p.speed_min, p.speed_max)),
+            yaw_rate: Some(GRAVITY * p.bank_limit.tan() / p.speed_min),
+        },
+        PlantSpec::PointMass {} => EnvelopeLimits::default(),
+    }
+}
+
+/// The base scenario on each plant of [`PLANTS`], validated.
+fn variants(base: &Scenario) -> Result<Vec<Scenario>, String> {
+    PLANTS
+        .iter()
+        .map(|(name, _)| {
+            let mut s = base.clone();
+            set_plant(&mut s, name)?;
+            s.validate()
+                .map_err(|e| format!("scenario on the plant {name}: {e}"))?;
+            Ok(s)
+        })
+        .collect()
+}
+
+/// Runs `scenario` into `dir` with the figures' collector and the envelope observer.
+fn fly(scenario: &Scenario, dir: &Path, record_every: u64) -> anyhow::Result<PlantOutcome> {
+    // Figures need far fewer samples than the CSV: keep about 2000 per agent (as compare).
+    let every = (scenario.time.steps() / 2000).max(1);
+    let mut collector = SeriesCollector::new(every);
+    let mut envelope = EnvelopeObserver::new();
+    let summary = {
+        let mut extra: [&mut dyn Observer; 2] = [&mut collector, &mut envelope];
+        execute_observed(scenario, dir, record_every, &mut extra)?
+    };
+    Ok(PlantOutcome {
+        summary,
+        envelopes: envelope.into_envelopes(),
+        series: collector.into_data(),
+    })
+}
+
+/// The status line of one plant's run.
+fn status_line(label: &str, s: &Summary) -> String {
+    match &s.divergence {
+        None => format!(
+            "{label}: {} after {} of {} steps",
+            s.status, s.steps_completed, s.steps
+        ),
+        Some(d) => format!(
+            "{label}: diverged at t = {} s after {} of {} steps (agent {}, signal `{}`: {}); \
+             every number below is what was recorded up to the stop",
+            d.t, s.steps_completed, s.steps, d.agent, d.signal, d.reason
+        ),
+    }
+}
+
+/// fidelity.md.
+fn markdown(
+    base: &Scenario,
+    presets: &[String],
+    runs: &[PlantRun<'_>; 2],
+    limits: &EnvelopeLimits,
+    figures: &[String],
+) -> String {
+    let mut s = String::new();
+    let t = &base.time;
+    let _ = writeln!(
+        s,
+        "# Fidelity gap: scenario `{}` on the point mass and the fixed wing\n",
+        base.name
+    );
+    let _ = writeln!(
+        s,
+        "Horizon {} s, h = {} s, N = {} steps; presets: {}. Both plants fly the identical \
+         scenario (formation, reference, controller `{}`, triggers, faults, disturbances; no \
+         randomness). `fixed wing − point mass` and `fixed wing / point mass` compare them; – \
+         where undefined.\n",
+        t.horizon,
+        t.h,
+        t.steps(),
+        if presets.is_empty() {
+            "none".to_string()
+        } else {
+            presets
+                .iter()
+                .map(|p| format!("`{p}`"))
+                .collect::<Vec<_>>()
+                .join(" + ")
+        },
+        runs[0].summary.controller,
+    );
+    for ((name, label), run) in PLANTS.iter().zip(runs) {
+        let _ = writeln!(
+            s,
+            "- **{}** — {}; outputs in `{name}/`.",
+            status_line(label, run.summary),
+            plant_description(name)
+        );
+    }
+    if let (Some((lo, hi)), Some(r)) = (limits.speed, limits.yaw_rate) {
+        let _ = writeln!(
+            s,
+            "\nThe aircraft's envelope: airspeed set-points in [{lo}, {hi}] m/s, yaw rate at most \
+             g·tan(bank limit)/V = {} rad/s at {lo} m/s; the point mass has neither limit.",
+            num(r)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## Fleet totals\n\nSums over the followers for events, effort, IAE and time outside; \
+         maxima for |e|/b, tail errors, peaks, highest speed and |r|; the minimum for the \
+         lowest speed; the latest follower for settle times (never if any follower never \
+         settles); means for the trigger ratios.\n"
+    );
+    s.push_str(&markdown_table(&fleet_rows(&runs[0], &runs[1])));
+    let ids = follower_ids(runs[0].summary, runs[1].summary);
+    if ids.len() > FLEET_REPORT_ABOVE {
+        let _ = writeln!(
+            s,
+            "\n{} followers: per-follower tables are in fidelity.csv and fidelity.json only.",
+            ids.len()
+        );
+    } else {
+        for id in ids {
+            let _ = writeln!(s, "\n## UAV{id}\n");
+            s.push_str(&markdown_table(&follower_rows(&runs[0], &runs[1], id)));
+        }
+    }
+    let _ = writeln!(s, "\n## Figures\n");
+    for f in figures {
+        let _ = writeln!(s, "- `figures/{f}.png` (and `.svg`)");
+    }
+    if follower_ids(runs[0].summary, runs[1].summary).len() > FLEET_REPORT_ABOVE {
+        let _ = writeln!(
+            s,
+            "\nThe per-follower figures (e_x, e_y, speed and yaw rate) are drawn only for \
+             formations of at most {FLEET_REPORT_ABOVE} followers."
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nτ events: yaw-moment (\"heading\") channel; T events: thrust (\"velocity\") \
+         channel; ratio = events / N. Settle: last exit from the tolerance band; tail: the last \
+         `metrics.tail_window` seconds (docs/metrics.md). On the fixed wing T and τ are the \
+         inputs of the aircraft's reference model, u is its airspeed and r its planar yaw rate \
+         −ψ̇_e. Each plant's full outputs are in its own directory."
+    );
+    s
+}
+
+/// Removes the `fidelity_*` figures an earlier run left in `dir`, so that the directory holds
+/// only this run's (a swarm run writes fewer figures).
+fn remove_stale_figures(dir: &Path) -> anyhow::Result<()> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", dir.display())),
+    };
+    for entry in entries {
+        let path = entry
+            .with_context(|| format!("cannot read {}", dir.display()))?
+            .path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let figure = [".png", ".svg", ".png.partial", ".svg.partial"]
+            .iter()
+            .any(|ext| name.ends_with(ext));
+        if name.starts_with("fidelity_") && figure {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("cannot remove stale {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// What [`fidelity()`] returns for printing: each plant's summary and envelopes.
+type PlantResult = (Summary, Vec<Envelope>);
+
+/// Runs both plants and writes every file; returns each plant's summary and envelopes.
+fn fidelity(
+    base: &Scenario,
+    presets: &[String],
+    variants: &[Scenario],
+    out: &Path,
+    record_every: u64,
+) -> anyhow::Result<Vec<PlantResult>> {
+    let mut outcomes = Vec::with_capacity(variants.len());
+    for ((name, _), scenario) in PLANTS.iter().zip(variants) {
+        outcomes.push(
+            fly(scenario, &out.join(name), record_every)
+                .with_context(|| format!("plant {name}"))?,
+        );
+    }
+    let [pm, fw] = outcomes.as_slice() else {
+        anyhow::bail!("expected one run per plant");
+    };
+    let limits = variants.get(1).map(aircraft_limits).unwrap_or_default();
+    // Figures: the comparison overlays and the envelope; per-follower panels only for small
+    // formations (one panel per follower would make a swarm's figure thousands of pixels tall).
+    let labelled: Vec<(&str, &Collected)> = PLANTS
+        .iter()
+        .map(|(_, label)| *label)
+        .zip([&pm.series, &fw.series])
+        .collect();
+    let overlay = Overlay::plants(&base.name);
+    let figs = if pm.summary.agents.len() > FLEET_REPORT_ABOVE {
+        vec![
+            trajectories(&labelled, &overlay),
+            event_counts(&labelled, &overlay),
+        ]
+    } else {
+        let mut f = comparison_figures(&labelled, &overlay);
+        f.push(speed_and_yaw_rate(&labelled, &limits, &overlay));
+        f
+    };
+    remove_stale_figures(&out.join("figures"))?;
+    write_figures(&figs, &out.join("figures"))?;
+    let figure_names: Vec<String> = figs.iter().map(|f| f.name.clone()).collect();
+    let runs = [
+        PlantRun {
+            summary: &pm.summary,
+            envelopes: &pm.envelopes,
+        },
+        PlantRun {
+            summary: &fw.summary,
+            envelopes: &fw.envelopes,
+        },
+    ];
+    write_atomic(
+        &out.join("fidelity.csv"),
+        fidelity::csv(&runs[0], &runs[1]).as_bytes(),
+    )
+    .context("cannot write fidelity.csv")?;
+    let report = FidelityReport {
+        echelon_version: env!("CARGO_PKG_VERSION"),
+        scenario: &base.name,
+        horizon: base.time.horizon,
+        h: base.time.h,
+        steps: base.time.steps(),
+        note: NOTE,
+        aircraft_speed_range: limits.speed,
+        aircraft_turn_rate_limit: limits.yaw_rate,
+        plants: PLANTS
+            .iter()
+            .zip([pm, fw])
+            .map(|((name, label), o)| PlantEntry {
+                name,
+                label,
+                description: plant_description(name),
+                run_dir: name,
+                status: &o.summary.status,
+                divergence: o.summary.divergence.as_ref(),
+                envelopes: &o.envelopes,
+                summary: &o.summary,
+            })
+            .collect(),
+        fleet: fleet_rows(&runs[0], &runs[1])
+            .into_iter()
+            .zip(fleet_aggregation())
+            .map(|(row, aggregation)| FleetMetric { row, aggregation })
+            .collect(),
+        followers: follower_ids(&pm.summary, &fw.summary)
+            .into_iter()
+            .map(|id| FollowerEntry {
+                id,
+                metrics: follower_rows(&runs[0], &runs[1], id),
+            })
+            .collect(),
+    };
+    let json = serde_json::to_string_pretty(&report)? + "\n";
+    write_atomic(&out.join("fidelity.json"), json.as_bytes())
+        .context("cannot write fidelity.json")?;
+    write_atomic(
+        &out.join("fidelity.md"),
+        markdown(base, presets, &runs, &limits, &figure_names).as_bytes(),
+    )
+    .context("cannot write fidelity.md")?;
+    Ok(outcomes
+        .into_iter()
+        .map(|o| (o.summary, o.envelopes))
+        .collect())
+}
+
+/// The fleet table printed after the run.
+fn printed(base: &Scenario, results: &[PlantResult]) -> String {
+    let mut s = String::new();
+    let [(pm, pm_env), (fw, fw_env)] = results else {
+        return s;
+    };
+    let runs = [
+        PlantRun {
+            summary: pm,
+            envelopes: pm_env,
+        },
+        PlantRun {
+            summary: fw,
+            envelopes: fw_env,
+        },
+    ];
+    let _ = writeln!(
+        s,
+        "scenario {} · controller {} · point mass against fixed wing (fleet totals)",
+        base.name, pm.controller
+    );
+    for ((_, label), summary) in PLANTS.iter().zip([pm, fw]) {
+        let _ = writeln!(s, "  {}", status_line(label, summary));
+    }
+    let _ = writeln!(
+        s,
+        "{:<34} {:>12} {:>12} {:>12} {:>10}",
+        "metric", "point mass", "fixed wing", "fw − pm", "fw / pm"
+    );
+    let value = |v: Option<f64>, metric: &str| match v {
+        Some(x) => num(x),
+        None if metric.starts_with("settle") => "never".into(),
+        None => "–".into(),
+    };
+    for r in &fleet_rows(&runs[0], &runs[1]) {
+        let label = if r.unit.is_empty() {
+            r.label.to_string()
+        } else {
+            format!("{} [{}]", r.label, r.unit)
+        };
+        let _ = writeln!(
+            s,
+            "{:<34} {:>12} {:>12} {:>12} {:>10}",
+            label,
+            value(r.point_mass, r.metric),
+            value(r.fixed_wing, r.metric),
+            r.difference.map(num).unwrap_or_else(|| "–".into()),
+            r.ratio
+                .map(|x| format!("{}×", num(x)))
+                .unwrap_or_else(|| "–".into()),
+        );
+    }
+    s
+}
+
+/// The `fidelity` subcommand; returns the exit status.
+pub fn run(args: &FidelityArgs) -> u8 {
+    if args.scale.plant.is_some() {
+        eprintln!("error: --plant: `echelon fidelity` flies both plants; drop --plant");
+        return EXIT_BAD_SCENARIO;
+    }
+    let mut base = match load_scenario(args.scenario.as_deref(), &args.presets) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_SCENARIO;
+        }
+    };
+    if let Err(e) = args.scale.apply(&mut base) {
+        eprintln!("error: {e}");
+        return EXIT_BAD_SCENARIO;
+    }
+    // Derive and validate both plants' scenarios before running either.
+    let variants = match variants(&base) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_SCENARIO;
+        }
+    };
+    let results = match args.scale.run_or_exit(|| {
+        fidelity(
+            &base,
+            &args.presets,
+            &variants,
+            &args.out,
+            args.record_every,
+        )
+    }) {
+        Ok(value) => value,
+        Err(code) => return code,
+    };
+    if !args.quiet {
+        print!("{}", printed(&base, &results));
+        println!(
+            "(per follower in fidelity.md) outputs: {}",
+            args.out.display()
+        );
+    }
+    let diverged: Vec<&str> = PLANTS
+        .iter()
+        .zip(&results)
+        .filter(|(_, (s, _))| s.divergence.is_some())
+        .map(|((name, _), _)| *name)
+        .collect();
+    if !diverged.is_empty() {
+        eprintln!(
+            "run diverged for: {} (tables and outputs up to the divergence are written)",
+            diverged.join(", ")
+        );
+        return EXIT_DIVERGED;
+    }
+    EXIT_OK
+}
