@@ -3,7 +3,7 @@
 //!
 //! Builders here are pure: [`follower_rows`] and [`fleet_rows`] put the same metrics of both
 //! runs side by side with their difference and ratio, [`csv`] and [`markdown_table`] format
-//! them, [`EnvelopeObserver`] measures each follower's flight envelope (speed range, largest
+//! them, [`FlownRangeObserver`] measures each follower's flight envelope (speed range, largest
 //! yaw rate) at every step, and [`speed_and_yaw_rate`] draws u and r of each follower on both
 //! plants against the aircraft's limits. The overlaid trajectories, errors and event counts are
 //! [`crate::comparison`]'s, with [`crate::comparison::Overlay::plants`].
@@ -20,9 +20,9 @@ use std::fmt::Write as _;
 /// The plants compared, in column order: (scenario name, label in tables and figures).
 pub const PLANTS: [(&str, &str); 2] = [("point_mass", "point mass"), ("fixed_wing", "fixed wing")];
 
-/// The flight envelope one follower used over a run (every step, not decimated).
+/// The range of speed and yaw rate one follower flew over a run (every step, not decimated).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Envelope {
+pub struct FlownRange {
     /// Vertex id.
     pub id: usize,
     /// Lowest speed u \[m/s\].
@@ -33,33 +33,33 @@ pub struct Envelope {
     pub r_max: f64,
 }
 
-/// Observer that keeps every follower's [`Envelope`] at full rate, in memory fixed by the
+/// Observer that keeps every follower's [`FlownRange`] at full rate, in memory fixed by the
 /// number of followers. Non-finite samples (a diverging step) are skipped.
 #[derive(Debug, Clone, Default)]
-pub struct EnvelopeObserver {
-    followers: Vec<Envelope>,
+pub struct FlownRangeObserver {
+    followers: Vec<FlownRange>,
 }
 
-impl EnvelopeObserver {
+impl FlownRangeObserver {
     /// An empty observer.
     pub fn new() -> Self {
         Self::default()
     }
 
     /// The envelopes, by follower in frame order.
-    pub fn into_envelopes(self) -> Vec<Envelope> {
+    pub fn into_envelopes(self) -> Vec<FlownRange> {
         self.followers
     }
 }
 
-impl Observer for EnvelopeObserver {
+impl Observer for FlownRangeObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
         if self.followers.is_empty() {
             self.followers = frame
                 .agents
                 .iter()
                 .filter(|a| a.id != 0)
-                .map(|a| Envelope {
+                .map(|a| FlownRange {
                     id: a.id,
                     u_min: f64::INFINITY,
                     u_max: f64::NEG_INFINITY,
@@ -89,8 +89,8 @@ impl Observer for EnvelopeObserver {
 pub struct PlantRun<'a> {
     /// Its summary (as its summary.json).
     pub summary: &'a Summary,
-    /// Its followers' envelopes (from [`EnvelopeObserver`]).
-    pub envelopes: &'a [Envelope],
+    /// Its followers' envelopes (from [`FlownRangeObserver`]).
+    pub envelopes: &'a [FlownRange],
 }
 
 /// One metric of both plants side by side.
@@ -201,7 +201,7 @@ type EnvelopeMetric = (
     &'static str,
     &'static str,
     &'static str,
-    fn(&Envelope) -> f64,
+    fn(&FlownRange) -> f64,
 );
 
 const ENVELOPE_METRICS: &[EnvelopeMetric] = &[
@@ -523,10 +523,10 @@ mod tests {
     use echelon_sim::scenario::Scenario;
 
     /// Collected series, envelopes and summary of `s`.
-    fn fly(s: &Scenario) -> (Collected, Vec<Envelope>, Summary) {
+    fn fly(s: &Scenario) -> (Collected, Vec<FlownRange>, Summary) {
         let mut sim = Simulation::new(s).unwrap();
         let mut c = SeriesCollector::new(5);
-        let mut env = EnvelopeObserver::new();
+        let mut env = FlownRangeObserver::new();
         let mut m = MetricsObserver::new(s);
         let status = sim.run(&mut [&mut c, &mut env, &mut m]);
         let summary = m.summary(s, &status, &sim.trigger_stats());

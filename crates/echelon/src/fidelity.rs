@@ -20,7 +20,8 @@ use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::comparison::{comparison_figures, event_counts, num, trajectories, Overlay};
 use echelon_report::fidelity::{
     self, fleet_aggregation, fleet_rows, follower_ids, follower_rows, markdown_table,
-    speed_and_yaw_rate, Envelope, EnvelopeLimits, EnvelopeObserver, MetricRow, PlantRun, PLANTS,
+    speed_and_yaw_rate, EnvelopeLimits, FlownRange, FlownRangeObserver, MetricRow, PlantRun,
+    PLANTS,
 };
 use echelon_sim::engine::Observer;
 use echelon_sim::fixed_wing::PlantSpec;
@@ -55,10 +56,6 @@ pub struct FidelityArgs {
     pub quiet: bool,
 }
 
-/// Gravity used for the aircraft's turn-rate limit in the envelope figure \[m/s²\] (the
-/// Aerosonde file's).
-const GRAVITY: f64 = 9.81;
-
 /// One plant's run in fidelity.json.
 #[derive(Debug, Serialize)]
 struct PlantEntry<'a> {
@@ -75,7 +72,7 @@ struct PlantEntry<'a> {
     /// Where and why the run stopped early (null when completed).
     divergence: Option<&'a DivergenceSummary>,
     /// Each follower's speed range and largest |yaw rate| (every step).
-    envelopes: &'a [Envelope],
+    envelopes: &'a [FlownRange],
     /// The run's full summary (as its summary.json).
     summary: &'a Summary,
 }
@@ -125,7 +122,7 @@ point_mass, ratio = fixed_wing / point_mass (null when undefined)";
 /// What one plant's run produced.
 struct PlantOutcome {
     summary: Summary,
-    envelopes: Vec<Envelope>,
+    envelopes: Vec<FlownRange>,
     series: Collected,
 }
 
@@ -134,7 +131,10 @@ fn aircraft_limits(fw: &Scenario) -> EnvelopeLimits {
     match fw.plant {
         PlantSpec::FixedWing(p) => EnvelopeLimits {
             speed: Some((p.speed_min, p.speed_max)),
-            yaw_rate: Some(GRAVITY * p.bank_limit.tan() / p.speed_min),
+            yaw_rate: Some(
+                p.envelope(p.airframe.environment.gravity)
+                    .yaw_rate_limit(p.speed_min),
+            ),
         },
         PlantSpec::PointMass {} => EnvelopeLimits::default(),
     }
@@ -159,7 +159,7 @@ fn fly(scenario: &Scenario, dir: &Path, record_every: u64) -> anyhow::Result<Pla
     // Figures need far fewer samples than the CSV: keep about 2000 per agent (as compare).
     let every = (scenario.time.steps() / 2000).max(1);
     let mut collector = SeriesCollector::new(every);
-    let mut envelope = EnvelopeObserver::new();
+    let mut envelope = FlownRangeObserver::new();
     let summary = {
         let mut extra: [&mut dyn Observer; 2] = [&mut collector, &mut envelope];
         execute_observed(scenario, dir, record_every, &mut extra)?
@@ -305,7 +305,7 @@ fn remove_stale_figures(dir: &Path) -> anyhow::Result<()> {
 }
 
 /// What [`fidelity()`] returns for printing: each plant's summary and envelopes.
-type PlantResult = (Summary, Vec<Envelope>);
+type PlantResult = (Summary, Vec<FlownRange>);
 
 /// Runs both plants and writes every file; returns each plant's summary and envelopes.
 fn fidelity(
