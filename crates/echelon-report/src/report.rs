@@ -216,16 +216,20 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
         count(&primary.claims, Verdict::NotAssessed)
     )));
     for c in input.configs.iter().skip(1) {
-        if c.name == "robust" {
-            b.push(Block::Para(format!(
-                "With the robust out-of-bound guidance and gain map B (`{}`): {} reproduced, {} \
-                 partly, {} not reproduced.",
-                c.name,
-                count(&c.claims, Verdict::Reproduced),
-                count(&c.claims, Verdict::Partly),
-                count(&c.claims, Verdict::NotReproduced)
-            )));
-        }
+        let what = match c.name.as_str() {
+            "robust" => "the robust out-of-bound guidance and gain map B",
+            "recover" => {
+                "the recover guidance (robust plus a distance-proportional pull) and gain map B"
+            }
+            _ => continue,
+        };
+        b.push(Block::Para(format!(
+            "With {what} (`{}`): {} reproduced, {} partly, {} not reproduced.",
+            c.name,
+            count(&c.claims, Verdict::Reproduced),
+            count(&c.claims, Verdict::Partly),
+            count(&c.claims, Verdict::NotReproduced)
+        )));
     }
     b.push(Block::Table(
         ["claim", "spec", "paper says", "we measured", "verdict"]

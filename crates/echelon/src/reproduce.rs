@@ -102,6 +102,14 @@ const CONFIGS: &[Config] = &[
         in_report: &["fig05_x_error", "fig06_y_error"],
     },
     Config {
+        name: "recover",
+        description: "recover guidance (robust plus a pull proportional to the distance beyond b/√2) and gain map B, calibrated triggers",
+        presets: &["paper_faithful", "recover", "calibrated_triggers"],
+        no_adaptation: false,
+        figures: Figures::Formation,
+        in_report: &["fig06_y_error"],
+    },
+    Config {
         name: "fault_late",
         description: "paper-faithful with the actuator faults starting at t_f = 30 s",
         presets: &["paper_faithful", "calibrated_triggers", "fault_late"],
