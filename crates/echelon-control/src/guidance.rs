@@ -363,6 +363,15 @@ mod tests {
         }
     }
 
+    /// One RK4 step of ė = f(t, e).
+    fn rk4_step(f: &impl Fn(f64, f64) -> f64, t: f64, e: f64, h: f64) -> f64 {
+        let k1 = f(t, e);
+        let k2 = f(t + h / 2.0, e + h / 2.0 * k1);
+        let k3 = f(t + h / 2.0, e + h / 2.0 * k2);
+        let k4 = f(t + h, e + h * k3);
+        e + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    }
+
     /// Integrates ė = Φ(e, b(t), ḃ(t), k) (ideal inner loops) with RK4.
     fn ideal_error_run(e0: f64, mode: GuidanceMode, horizon: f64) -> Vec<(f64, f64, f64)> {
         let bound = PerformanceBound::default();
@@ -376,11 +385,7 @@ mod tests {
         let (mut t, mut e) = (0.0, e0);
         while t < horizon {
             out.push((t, e, bound.at(t).b));
-            let k1 = f(t, e);
-            let k2 = f(t + h / 2.0, e + h / 2.0 * k1);
-            let k3 = f(t + h / 2.0, e + h / 2.0 * k2);
-            let k4 = f(t + h, e + h * k3);
-            e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            e = rk4_step(&f, t, e, h);
             t += h;
         }
         out
@@ -467,11 +472,7 @@ mod tests {
                 if entered.is_none() && e.abs() < b {
                     entered = Some(t);
                 }
-                let k1 = f(t, e);
-                let k2 = f(t + h / 2.0, e + h / 2.0 * k1);
-                let k3 = f(t + h / 2.0, e + h / 2.0 * k2);
-                let k4 = f(t + h, e + h * k3);
-                e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                e = rk4_step(&f, t, e, h);
                 t += h;
             }
             (entered, e / bound.at(t).b)

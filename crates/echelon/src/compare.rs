@@ -6,7 +6,7 @@
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
 use crate::output::write_atomic;
-use crate::run::{execute_observed, load_scenario};
+use crate::run::{execute_observed, load_scaled};
 use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
@@ -353,17 +353,13 @@ fn compare(
 
 /// The `compare` subcommand; returns the exit status.
 pub fn run(args: &CompareArgs) -> u8 {
-    let mut base = match load_scenario(args.scenario.as_deref(), &args.presets) {
+    let base = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_BAD_SCENARIO;
         }
     };
-    if let Err(e) = args.scale.apply(&mut base) {
-        eprintln!("error: {e}");
-        return EXIT_BAD_SCENARIO;
-    }
     let names = match controller_list(&args.controllers) {
         Ok(n) => n,
         Err(e) => {

@@ -11,7 +11,7 @@
 use crate::compare::write_figures;
 use crate::output::write_atomic;
 use crate::reproduce::plant_description;
-use crate::run::{execute_observed, load_scenario};
+use crate::run::{execute_observed, load_scaled};
 use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
 use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
@@ -473,17 +473,13 @@ pub fn run(args: &FidelityArgs) -> u8 {
         eprintln!("error: --plant: `echelon fidelity` flies both plants; drop --plant");
         return EXIT_BAD_SCENARIO;
     }
-    let mut base = match load_scenario(args.scenario.as_deref(), &args.presets) {
+    let base = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_BAD_SCENARIO;
         }
     };
-    if let Err(e) = args.scale.apply(&mut base) {
-        eprintln!("error: {e}");
-        return EXIT_BAD_SCENARIO;
-    }
     // Derive and validate both plants' scenarios before running either.
     let variants = match variants(&base) {
         Ok(v) => v,

@@ -180,23 +180,28 @@ fn remove_stale_outputs(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// [`load_scenario`] with the scale options applied on top (`run`, `compare`, `fidelity`).
+pub fn load_scaled(
+    path: Option<&Path>,
+    presets: &[String],
+    scale: &crate::scale::ScaleArgs,
+) -> Result<Scenario, String> {
+    let mut scenario = load_scenario(path, presets)?;
+    scale.apply(&mut scenario)?;
+    Ok(scenario)
+}
+
 /// The `run` subcommand; returns the exit status.
 pub fn run(args: &RunArgs) -> u8 {
-    let mut scenario = match load_scenario(args.scenario.as_deref(), &args.presets) {
+    let scenario = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale)
+        .and_then(|s| check_record_agents(&s, &args.record_agents).map(|()| s))
+    {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_BAD_SCENARIO;
         }
     };
-    if let Err(e) = args
-        .scale
-        .apply(&mut scenario)
-        .and_then(|()| check_record_agents(&scenario, &args.record_agents))
-    {
-        eprintln!("error: {e}");
-        return EXIT_BAD_SCENARIO;
-    }
     if let Some(w) = deep_graph_warning(&scenario).filter(|_| !args.quiet) {
         eprintln!("{w}");
     }
