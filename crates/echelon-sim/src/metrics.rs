@@ -102,6 +102,8 @@ pub struct FinalErrors {
 pub struct MetricsObserver {
     params: MetricsParams,
     tail_start: f64,
+    /// The tail window clipped to the horizon \[s\].
+    tail_window: f64,
     iae_from: f64,
     followers: Vec<FollowerAccumulator>,
     /// Frame position of each follower's agent.
@@ -116,6 +118,7 @@ impl MetricsObserver {
         Self {
             params: scenario.metrics,
             tail_start: scenario.time.horizon - scenario.metrics.tail_window,
+            tail_window: scenario.metrics.tail_window.min(scenario.time.horizon),
             iae_from: scenario.metrics.iae_from,
             followers: Vec::new(),
             frame_index: Vec::new(),
@@ -320,7 +323,7 @@ pub struct EffortSummary {
 /// Largest errors over the final window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TailSummary {
-    /// Window length \[s\].
+    /// Window length \[s\]: `metrics.tail_window`, clipped to the horizon.
     pub window: f64,
     /// max |e_x| over the window \[m\].
     pub max_abs_e_x: f64,
@@ -477,7 +480,7 @@ impl MetricsObserver {
                         peak_torque: m.peak_torque,
                     },
                     tail: TailSummary {
-                        window: self.params.tail_window,
+                        window: self.tail_window,
                         max_abs_e_x: m.tail_max_ex,
                         max_abs_e_y: m.tail_max_ey,
                     },

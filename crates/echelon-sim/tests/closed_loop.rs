@@ -364,3 +364,29 @@ fn follower_specific_fault_overrides_the_scenario_fault() {
     let (_, _, agents) = tape.frames.last().unwrap();
     assert_ne!(agents[0].applied.thrust, agents[0].thrust.held);
 }
+
+/// A horizon shorter than `metrics.tail_window` reports the window it really covered (the whole
+/// run), and the tail maxima are then the maxima over every frame, computed here from the tape.
+#[test]
+fn a_tail_window_longer_than_the_run_is_clipped_to_it() {
+    let mut s = Scenario::paper();
+    s.time.horizon = 5.0;
+    assert!(s.metrics.tail_window > s.time.horizon);
+    let (status, summary, tape, _) = run(&s);
+    assert_eq!(status, RunStatus::Completed);
+    for a in &summary.agents {
+        assert_eq!(a.tail.window, 5.0);
+        let (mut ex, mut ey) = (0.0f64, 0.0f64);
+        for (_, _, agents) in &tape.frames {
+            let f = agents.iter().find(|f| f.id == a.id).unwrap();
+            ex = ex.max(f.control.guidance.e_x.abs());
+            ey = ey.max(f.control.guidance.e_y.abs());
+        }
+        assert_eq!(
+            (a.tail.max_abs_e_x, a.tail.max_abs_e_y),
+            (ex, ey),
+            "UAV {}",
+            a.id
+        );
+    }
+}
