@@ -51,8 +51,7 @@ use serde::{Deserialize, Serialize};
 pub enum RateFeedback {
     /// u = V_c and r = r_c of the virtual point mass: the speed and yaw-rate loops close on
     /// the integrators they command, the guidance and heading loop on the aircraft's position
-    /// and course. The heading loop (adaptive gain k_ψ1 = 10) then oscillates against the
-    /// autopilot's lag and diverges.
+    /// and course. Flies as well as the default once the envelope is held (docs/results.md).
     Commanded,
     /// u, ψ and r of the virtual point mass, the position of the aircraft (default): the
     /// controller's inner loops run on the reference model the autopilot follows, and the
@@ -60,7 +59,8 @@ pub enum RateFeedback {
     #[default]
     ReferenceModel,
     /// u = V_a and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
-    /// paper's gains the yaw-rate loop is then unstable (the course loop's lag inside it).
+    /// paper's heading adaptation gain k_ψ1 = 10 the heading loop oscillates against the
+    /// autopilot's course lag; k_ψ1 = 1 flies a formation started near its slots.
     Measured,
 }
 

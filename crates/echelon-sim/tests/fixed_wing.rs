@@ -163,3 +163,38 @@ fn the_table1_start_flies_on_the_aircraft_only_with_its_envelope_held() {
         .fold(0.0, f64::max);
     assert!(worst > 10.0, "without the envelope the tail is {worst} m");
 }
+
+/// Every loop closed on the aircraft (`rate_feedback = "measured"`, V formation, robust
+/// preset): with the paper's heading adaptation gain k_ψ1 = 10 the heading loop oscillates
+/// against the autopilot's course lag and the followers leave their bounds; with k_ψ1 = 1
+/// (estimator natural frequency √k_ψ1 = 1 rad/s instead of 3.2) they hold them and settle.
+#[test]
+fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
+    use echelon_sim::fixed_wing::RateFeedback;
+    let run_with = |k1: f64| {
+        let mut s = fixed_wing_scenario(3, 100.0);
+        s.plant = PlantSpec::FixedWing(FixedWingParams {
+            rate_feedback: RateFeedback::Measured,
+            ..FixedWingParams::default()
+        });
+        s.controller.proposed_mut().unwrap().heading.k1 = k1;
+        let (status, summary, _) = run(&s, Parallelism::Serial);
+        assert_eq!(status, RunStatus::Completed);
+        summary
+    };
+    let slow = run_with(1.0);
+    assert!(slow.bounds_held, "k_ψ1 = 1: a follower left its bound");
+    for a in &slow.agents {
+        assert!(
+            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+            "UAV {}: tail {:?}",
+            a.id,
+            a.tail
+        );
+    }
+    let paper = run_with(10.0);
+    assert!(
+        !paper.bounds_held,
+        "k_ψ1 = 10 held every bound on the aircraft's own rates"
+    );
+}
