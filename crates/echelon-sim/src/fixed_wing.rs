@@ -6,11 +6,12 @@
 //! counter-clockwise from +x (ẋ = u cos ψ, ẏ = u sin ψ). The planar view of an aircraft is
 //!
 //! ```text
-//! x = p_north,  y = −p_east,  ψ = −χ (unwrapped),  u = V_a,  r = −ψ̇_e
+//! x = p_north,  y = −p_east,  ψ = −χ (unwrapped),  u = V_g,  r = −ψ̇_e
 //! ```
 //!
-//! with ψ̇_e = (q sin φ + r cos φ)/cos θ the Euler yaw rate (in calm air and coordinated flight
-//! the course rate). So the planar frame is x north, y west, and a right (clockwise) turn of the
+//! with χ the course over ground, V_g the horizontal ground speed (so ẋ = u cos ψ, ẏ = u sin ψ
+//! hold for the aircraft too, in any wind) and ψ̇_e = (q sin φ + r cos φ)/cos θ the Euler yaw
+//! rate (in calm air and coordinated flight the course rate). So the planar frame is x north, y west, and a right (clockwise) turn of the
 //! aircraft is a negative planar yaw rate.
 //!
 //! Commands. The held, faulted applied inputs T, τ and the matched disturbances d_u, d_r, d_ψ
@@ -58,7 +59,7 @@ pub enum RateFeedback {
     /// formation (guidance) loop closes on where the aircraft really is.
     #[default]
     ReferenceModel,
-    /// u = V_a and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
+    /// u = V_g and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
     /// paper's heading adaptation gain k_ψ1 = 10 the heading loop oscillates against the
     /// autopilot's course lag; k_ψ1 = 1 flies a formation started near its slots.
     Measured,
@@ -84,6 +85,10 @@ pub struct FixedWingParams {
     /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
     /// (default), `commanded` or `measured` (see [`RateFeedback`]).
     pub rate_feedback: RateFeedback,
+    /// Steady wind w_s in NED \[m/s\] (the velocity of the air; default calm). The autopilot
+    /// holds airspeed and course over ground, so a wind is a disturbance of the formation loop
+    /// the guidance has to reject; its horizontal part must stay below `speed_min`.
+    pub wind: [f64; 3],
     /// Hold the controller's virtual commands inside this aircraft's envelope (default true):
     /// every limit the scenario's `[controller.envelope]` leaves unset is taken from
     /// [`FixedWingParams::envelope`]. `false` flies the law unlimited (its heading estimate
@@ -107,6 +112,7 @@ impl Default for FixedWingParams {
             initial_speed_min: 20.0,
             bank_limit: 30f64.to_radians(),
             rate_feedback: RateFeedback::ReferenceModel,
+            wind: [0.0; 3],
             command_envelope: true,
             airframe: Airframe::aerosonde(),
         }
@@ -152,6 +158,22 @@ impl FixedWingParams {
                 format!(
                     "must not exceed speed_max = {} (got {})",
                     self.speed_max, self.initial_speed_min
+                ),
+            ));
+        }
+        if let Some(i) = self.wind.iter().position(|w| !w.is_finite()) {
+            return Err(ConfigError::new(
+                "wind",
+                format!("component {i} must be finite (got {})", self.wind[i]),
+            ));
+        }
+        let horizontal = self.wind[0].hypot(self.wind[1]);
+        if horizontal >= self.speed_min {
+            return Err(ConfigError::new(
+                "wind",
+                format!(
+                    "its horizontal speed {horizontal} m/s must be below speed_min = {} m/s, or the aircraft cannot make headway against it",
+                    self.speed_min
                 ),
             ));
         }
@@ -250,13 +272,13 @@ pub fn euler_yaw_rate(y: &Observation) -> f64 {
 }
 
 /// The planar view of an aircraft: x = p_n, y = −p_e, ψ = −χ on the branch nearest
-/// `psi_previous`, u = V_a, r = −ψ̇_e.
+/// `psi_previous`, u = V_g, r = −ψ̇_e.
 pub fn planar_view(y: &Observation, psi_previous: f64) -> PointMassState {
     PointMassState {
         x: y.north,
         y: -y.east,
         psi: psi_previous + wrap_angle(-y.chi - psi_previous),
-        u: y.va,
+        u: y.vg,
         r: -euler_yaw_rate(y),
     }
 }
@@ -274,6 +296,8 @@ pub struct FixedWing {
     command: PointMassState,
     /// Planar view of `state`.
     planar: PointMassState,
+    /// The steady wind of `params`.
+    wind: Wind,
     last: AutopilotOutput,
 }
 
@@ -308,9 +332,22 @@ impl FixedWing {
         euler.pe = -initial.y;
         euler.pd = -params.altitude;
         euler.psi = -initial.psi;
-        let state = State::from_euler(&euler);
+        let mut state = State::from_euler(&euler);
+        // Trimmed relative to the air: the body velocity over ground adds the wind, Rᵀ w_s.
+        let wind = Wind {
+            steady_ned: params.wind,
+            gust_body: [0.0; 3],
+        };
+        if !wind.is_calm() {
+            let r = state.rotation();
+            let w = params.wind;
+            let body = |i: usize| r[0][i] * w[0] + r[1][i] * w[1] + r[2][i] * w[2];
+            state.u += body(0);
+            state.v += body(1);
+            state.w += body(2);
+        }
         let autopilot = Autopilot::new(&AutopilotParams::default(), h)?;
-        let mut planar = planar_view(&state.observe(&Wind::CALM), initial.psi);
+        let mut planar = planar_view(&state.observe(&wind), initial.psi);
         // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
         planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
         Ok(Self {
@@ -327,6 +364,7 @@ impl FixedWing {
                 r: 0.0,
             },
             planar,
+            wind,
             last: AutopilotOutput {
                 controls: t.controls,
                 ..AutopilotOutput::default()
@@ -382,6 +420,20 @@ impl FixedWing {
         &self.last
     }
 
+    /// The airspeed that flies ground speed `ground_speed` along course `course` in the
+    /// steady wind (the wind triangle; the horizontal wind only), clamped to
+    /// \[speed_min, speed_max\]. In calm air it is `ground_speed` itself.
+    pub fn airspeed_for(&self, ground_speed: f64, course: f64) -> f64 {
+        if self.wind.is_calm() {
+            return ground_speed;
+        }
+        let (sin_c, cos_c) = course.sin_cos();
+        let [w_n, w_e, _] = self.wind.steady_ned;
+        (ground_speed * cos_c - w_n)
+            .hypot(ground_speed * sin_c - w_e)
+            .clamp(self.params.speed_min, self.params.speed_max)
+    }
+
     /// One step of length `h`: the virtual point mass integrates `applied` and the
     /// disturbance samples `d` (t, t + h/2, t + h) as the point-mass plant would, the autopilot
     /// turns it into surface and throttle commands from the measurements at t_k, and the
@@ -408,16 +460,18 @@ impl FixedWing {
         c.psi = c0.psi + h * (rate + simpson(|d| d.psi));
         self.command = c;
         let r_c = c.r.clamp(-r_max, r_max);
-        let y = self.state.observe(&Wind::CALM);
+        let y = self.state.observe(&self.wind);
         let setpoints = Setpoints {
-            airspeed: c.u,
+            airspeed: self.airspeed_for(c.u, -c.psi),
             course: -c.psi,
             altitude: p.altitude,
             roll_feedforward: (y.va * -r_c / g).atan(),
         };
         self.last = self.autopilot.step(&setpoints, &y);
-        self.state = self.aircraft.step(&self.state, &self.last.controls, h);
-        self.planar = planar_view(&self.state.observe(&Wind::CALM), self.planar.psi);
+        self.state = self
+            .aircraft
+            .step_in_wind(&self.state, &self.last.controls, &self.wind, h);
+        self.planar = planar_view(&self.state.observe(&self.wind), self.planar.psi);
         self.planar
     }
 }
@@ -447,7 +501,7 @@ mod tests {
         aerosonde().unwrap()
     }
 
-    /// Straight level flight north at trim: ψ_pm = 0, u = V_a, r = 0, and the planar position
+    /// Straight level flight north at trim: ψ_pm = 0, u = V_g, r = 0, and the planar position
     /// moves along +x (north) only.
     #[test]
     fn straight_level_flight_north_is_planar_heading_zero() {
@@ -574,6 +628,81 @@ mod tests {
         assert_eq!(fw.command().u, 35.0);
         let s = fw.planar();
         assert!(s.u > 30.0, "airspeed follows the command: {}", s.u);
+    }
+
+    /// Flying north in a 5 m/s wind from the west (air moving east): the trimmed start keeps
+    /// its airspeed relative to the air, the autopilot crabs into the wind to hold the course
+    /// over ground, and the wind triangle makes the ground speed the commanded 25 m/s with an
+    /// airspeed of √(25² + 5²).
+    #[test]
+    fn a_crosswind_is_flown_at_the_commanded_ground_speed_and_course() {
+        let params = FixedWingParams {
+            wind: [0.0, 5.0, 0.0],
+            ..FixedWingParams::default()
+        };
+        let start = PointMassState {
+            u: 25.0,
+            ..PointMassState::default()
+        };
+        let mut fw = FixedWing::new(&aircraft(), &params, &start, 0.01).unwrap();
+        let wind = Wind {
+            steady_ned: params.wind,
+            gust_body: [0.0; 3],
+        };
+        let y0 = fw.state().observe(&wind);
+        assert!(
+            (y0.va - 25.0).abs() < 1e-9,
+            "trimmed in the air mass: {}",
+            y0.va
+        );
+        assert!((y0.vg - 650f64.sqrt()).abs() < 1e-3, "{}", y0.vg);
+        let expected_airspeed = 650f64.sqrt();
+        assert!((fw.airspeed_for(25.0, 0.0) - expected_airspeed).abs() < 1e-12);
+        for _ in 0..3000 {
+            fw.step(&PlantInput::default(), &ZERO_D, 0.01);
+        }
+        let y = fw.state().observe(&wind);
+        let s = fw.planar();
+        assert!(y.chi.abs() < 0.01, "course {}", y.chi);
+        assert!((s.u - 25.0).abs() < 0.2, "ground speed {}", s.u);
+        assert!((y.va - expected_airspeed).abs() < 0.2, "airspeed {}", y.va);
+        // Crabbed into the wind: heading west of north by about atan(5/25).
+        assert!(
+            (y.psi + (5.0f64 / 25.0).asin()).abs() < 0.02,
+            "heading {}",
+            y.psi
+        );
+    }
+
+    #[test]
+    fn the_wind_triangle_is_the_identity_in_calm_air_and_clamped_to_the_speed_range() {
+        let start = PointMassState {
+            u: 25.0,
+            ..PointMassState::default()
+        };
+        let calm = FixedWing::new(&aircraft(), &FixedWingParams::default(), &start, 0.01).unwrap();
+        for v in [1.0, 20.0, 80.0] {
+            assert_eq!(calm.airspeed_for(v, 0.7), v);
+        }
+        let head = FixedWingParams {
+            wind: [-10.0, 0.0, 0.0],
+            ..FixedWingParams::default()
+        };
+        let fw = FixedWing::new(&aircraft(), &head, &start, 0.01).unwrap();
+        // Into a 10 m/s headwind 20 m/s over ground takes 30 m/s of airspeed; downwind 10,
+        // clamped up to speed_min = 18.
+        assert!((fw.airspeed_for(20.0, 0.0) - 30.0).abs() < 1e-12);
+        assert_eq!(fw.airspeed_for(20.0, std::f64::consts::PI), 18.0);
+        let strong = FixedWingParams {
+            wind: [0.0, 18.0, 0.0],
+            ..FixedWingParams::default()
+        };
+        assert_eq!(strong.validate().unwrap_err().field, "wind");
+        let nan = FixedWingParams {
+            wind: [0.0, 0.0, f64::NAN],
+            ..FixedWingParams::default()
+        };
+        assert_eq!(nan.validate().unwrap_err().field, "wind");
     }
 
     #[test]

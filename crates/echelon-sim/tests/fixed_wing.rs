@@ -198,3 +198,34 @@ fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
         "k_ψ1 = 10 held every bound on the aircraft's own rates"
     );
 }
+
+/// A 10 m/s wind with the air moving east, a headwind for the formation (its path heads
+/// 75–105° from north towards the west) and 8 m/s from the north, a crosswind: the autopilot
+/// holds the course over ground and the wind triangle turns the reference model's ground speed
+/// into an airspeed set-point, so the V formation holds its bounds and settles.
+#[test]
+fn the_formation_holds_its_bounds_in_a_steady_wind() {
+    for wind in [[0.0, 10.0, 0.0], [-8.0, 0.0, 0.0]] {
+        let mut s = fixed_wing_scenario(3, 100.0);
+        s.plant = PlantSpec::FixedWing(FixedWingParams {
+            wind,
+            ..FixedWingParams::default()
+        });
+        let (status, summary, _) = run(&s, Parallelism::Serial);
+        assert_eq!(status, RunStatus::Completed);
+        assert!(summary.bounds_held, "{wind:?}: a follower left its bound");
+        for a in &summary.agents {
+            assert!(
+                a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+                "{wind:?}, UAV {}: tail {:?}",
+                a.id,
+                a.tail
+            );
+            assert!(
+                a.settle.y.is_some_and(|t| t < 10.0),
+                "{wind:?}, UAV {}",
+                a.id
+            );
+        }
+    }
+}

@@ -213,6 +213,7 @@ impl State {
             q: self.q,
             r: self.r,
             chi: ve.atan2(vn),
+            vg: vn.hypot(ve),
         }
     }
 
@@ -425,6 +426,8 @@ pub struct Observation {
     pub r: f64,
     /// Course over ground χ = atan2(ṗ_e, ṗ_n) \[rad\] in (−π, π].
     pub chi: f64,
+    /// Horizontal ground speed √(ṗ_n² + ṗ_e²) \[m/s\].
+    pub vg: f64,
 }
 
 /// Wraps an angle into \[−π, π) as ((x + π) mod 2π) − π with a Euclidean remainder (README §4.3).

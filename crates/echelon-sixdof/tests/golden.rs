@@ -443,6 +443,8 @@ fn autopilot_replay_reproduces_closed_loop_inputs() {
             q: g[10],
             r: g[11],
             chi: g[12],
+            // Not a golden column; the autopilot does not read it (NaN would show if it did).
+            vg: f64::NAN,
         };
         let u = ap.step(&closed_loop_setpoints(k), &obs).controls;
         for (w, d) in worst.iter_mut().zip([
