@@ -605,19 +605,21 @@ impl Simulation {
         let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
         // Every simulated agent flies the scenario's plant; a fixed-wing agent's initial planar
         // state is its trimmed aircraft's view (speed clamped, see `FixedWing::new`).
-        let plant_for = |initial: &mut PointMassState| -> Result<AgentPlant, ConfigError> {
-            match &aircraft {
-                None => Ok(AgentPlant::PointMass),
-                Some((ac, p)) => {
-                    let fw = FixedWing::new(ac, p, initial, scenario.time.h)
-                        .map_err(|e| e.within("plant"))?;
-                    *initial = fw.planar();
-                    Ok(AgentPlant::FixedWing(Box::new(fw)))
+        let plant_for =
+            |initial: &mut PointMassState, id: usize| -> Result<AgentPlant, ConfigError> {
+                match &aircraft {
+                    None => Ok(AgentPlant::PointMass),
+                    Some((ac, p)) => {
+                        let fw = FixedWing::new(ac, p, initial, scenario.time.h)
+                            .map_err(|e| e.within("plant"))?
+                            .for_agent(id);
+                        *initial = fw.planar();
+                        Ok(AgentPlant::FixedWing(Box::new(fw)))
+                    }
                 }
-            }
-        };
+            };
         if controlled_leader {
-            let plant = plant_for(&mut states[0])?;
+            let plant = plant_for(&mut states[0], 0)?;
             agents[0].plant = plant;
         }
         for (k, f) in followers.into_iter().enumerate() {
@@ -631,7 +633,7 @@ impl Simulation {
                 _ => FaultSlot::Shared,
             };
             let mut initial = f.initial;
-            let plant = plant_for(&mut initial)?;
+            let plant = plant_for(&mut initial, k + 1)?;
             states.push(initial);
             agents.push(Agent {
                 id: k + 1,

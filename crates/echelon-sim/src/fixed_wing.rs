@@ -31,19 +31,21 @@
 //! at the clamped rate and the feed-forward uses the clamped rate.
 //!
 //! The event trigger and the actuator fault therefore act where they act on the point-mass
-//! model (on T and τ, before the plant). By default ([`RateFeedback::ReferenceModel`]) the
-//! controller measures the aircraft's position and the virtual point mass's u, ψ, r: its inner
-//! loops run on the reference model the autopilot follows and the formation loop closes on the
-//! aircraft (docs/deviations.md, "6-DOF plant").
+//! model (on T and τ, before the plant). By default ([`RateFeedback::MeasuredSpeed`]) the
+//! controller measures the aircraft's position and ground speed and the virtual point mass's
+//! ψ and r: its heading and yaw-rate loops run on the reference model the autopilot follows,
+//! its speed loop and the formation loop close on the aircraft (docs/deviations.md, "6-DOF
+//! plant").
 
 use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
+use crate::random::{SplitMix64, STREAM_TURBULENCE};
 use crate::ConfigError;
 use echelon_control::config::require_positive;
 use echelon_control::envelope::Envelope;
 use echelon_sixdof::autopilot::AutopilotOutput;
 use echelon_sixdof::state::{wrap_angle, Observation};
 use echelon_sixdof::{trim, Aircraft, Airframe, Autopilot, AutopilotParams, Setpoints, State};
-use echelon_sixdof::{TrimRequest, Wind};
+use echelon_sixdof::{DrydenGust, DrydenParams, TrimRequest, Wind};
 use serde::{Deserialize, Serialize};
 
 /// Where the formation controller's speed and yaw-rate measurements come from.
@@ -54,11 +56,17 @@ pub enum RateFeedback {
     /// the integrators they command, the guidance and heading loop on the aircraft's position
     /// and course. Flies as well as the default once the envelope is held (docs/results.md).
     Commanded,
-    /// u, ψ and r of the virtual point mass, the position of the aircraft (default): the
+    /// u, ψ and r of the virtual point mass, the position of the aircraft: the
     /// controller's inner loops run on the reference model the autopilot follows, and the
-    /// formation (guidance) loop closes on where the aircraft really is.
-    #[default]
+    /// formation (guidance) loop closes on where the aircraft really is. Blind to what gusts
+    /// do to the ground speed: light turbulence pushes the followers out of their bounds.
     ReferenceModel,
+    /// u = V_g of the aircraft, ψ and r of the virtual point mass (default): the speed loop
+    /// closes on the aircraft's ground speed (and so rejects what gusts do to it), the heading
+    /// and yaw-rate loops on the reference model (the autopilot's course lag would
+    /// destabilise them, see `Measured`).
+    #[default]
+    MeasuredSpeed,
     /// u = V_g and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
     /// paper's heading adaptation gain k_ψ1 = 10 the heading loop oscillates against the
     /// autopilot's course lag; k_ψ1 = 1 flies a formation started near its slots.
@@ -82,13 +90,20 @@ pub struct FixedWingParams {
     /// Bank limit of the yaw-rate set-point, |r_c| ≤ g tan(bank_limit)/V_c \[rad\]
     /// (default 30°, the autopilot's roll limit).
     pub bank_limit: f64,
-    /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
-    /// (default), `commanded` or `measured` (see [`RateFeedback`]).
+    /// Speed, heading and yaw-rate measurements of the controller: `measured_speed`
+    /// (default), `reference_model`, `commanded` or `measured` (see [`RateFeedback`]).
     pub rate_feedback: RateFeedback,
     /// Steady wind w_s in NED \[m/s\] (the velocity of the air; default calm). The autopilot
     /// holds airspeed and course over ground, so a wind is a disturbance of the formation loop
     /// the guidance has to reject; its horizontal part must stay below `speed_min`.
     pub wind: [f64; 3],
+    /// Dryden turbulence (`[plant.turbulence]`; absent: none). Every field left out takes
+    /// the light low-altitude value of [`DrydenParams::LIGHT_LOW_ALTITUDE`]; the gusts add to
+    /// `wind` in body axes.
+    pub turbulence: Option<DrydenParams>,
+    /// Seed of the turbulence noise (default 0): agent k draws from its own stream of
+    /// (seed, k), so results do not depend on the thread count or on the other agents.
+    pub turbulence_seed: u64,
     /// Hold the controller's virtual commands inside this aircraft's envelope (default true):
     /// every limit the scenario's `[controller.envelope]` leaves unset is taken from
     /// [`FixedWingParams::envelope`]. `false` flies the law unlimited (its heading estimate
@@ -111,8 +126,10 @@ impl Default for FixedWingParams {
             speed_max: 35.0,
             initial_speed_min: 20.0,
             bank_limit: 30f64.to_radians(),
-            rate_feedback: RateFeedback::ReferenceModel,
+            rate_feedback: RateFeedback::MeasuredSpeed,
             wind: [0.0; 3],
+            turbulence: None,
+            turbulence_seed: 0,
             command_envelope: true,
             airframe: Airframe::aerosonde(),
         }
@@ -160,6 +177,9 @@ impl FixedWingParams {
                     self.speed_max, self.initial_speed_min
                 ),
             ));
+        }
+        if let Some(t) = &self.turbulence {
+            t.validate().map_err(|e| e.within("turbulence"))?;
         }
         if let Some(i) = self.wind.iter().position(|w| !w.is_finite()) {
             return Err(ConfigError::new(
@@ -296,8 +316,12 @@ pub struct FixedWing {
     command: PointMassState,
     /// Planar view of `state`.
     planar: PointMassState,
-    /// The steady wind of `params`.
+    /// The steady wind of `params`, with the current gust in `gust_body`.
     wind: Wind,
+    /// The Dryden filters' state (used only with turbulence).
+    gust: DrydenGust,
+    /// The turbulence noise stream of this agent.
+    noise: SplitMix64,
     last: AutopilotOutput,
 }
 
@@ -365,11 +389,19 @@ impl FixedWing {
             },
             planar,
             wind,
+            gust: DrydenGust::default(),
+            noise: SplitMix64::stream(params.turbulence_seed, 0, STREAM_TURBULENCE),
             last: AutopilotOutput {
                 controls: t.controls,
                 ..AutopilotOutput::default()
             },
         })
+    }
+
+    /// The same aircraft drawing its turbulence noise from the stream of agent `id`.
+    pub fn for_agent(mut self, id: usize) -> Self {
+        self.noise = SplitMix64::stream(self.params.turbulence_seed, id as u64, STREAM_TURBULENCE);
+        self
     }
 
     /// The planar view of the aircraft (recorded, and what followers tracking it see).
@@ -384,6 +416,11 @@ impl FixedWing {
             RateFeedback::Measured => self.planar,
             RateFeedback::Commanded => PointMassState {
                 u: self.command.u,
+                r: self.command.r,
+                ..self.planar
+            },
+            RateFeedback::MeasuredSpeed => PointMassState {
+                psi: self.command.psi,
                 r: self.command.r,
                 ..self.planar
             },
@@ -471,6 +508,15 @@ impl FixedWing {
         self.state = self
             .aircraft
             .step_in_wind(&self.state, &self.last.controls, &self.wind, h);
+        // The gust held over the next step, from the filters driven at this step's airspeed.
+        if let Some(turbulence) = &p.turbulence {
+            let n = [
+                self.noise.next_gaussian(),
+                self.noise.next_gaussian(),
+                self.noise.next_gaussian(),
+            ];
+            self.wind.gust_body = self.gust.step(turbulence, y.va, n, h);
+        }
         self.planar = planar_view(&self.state.observe(&self.wind), self.planar.psi);
         self.planar
     }

@@ -15,6 +15,8 @@
 
 use crate::graph::CommGraph;
 use crate::plant::PointMassState;
+pub use crate::random::SplitMix64;
+use crate::random::{STREAM_SLOT, STREAM_START};
 use crate::reference::{ReferenceState, Trajectory};
 use crate::scenario::{FollowerSpec, FormationSpec, Scenario};
 use crate::ConfigError;
@@ -484,54 +486,6 @@ impl ScaleOverrides {
         if let Some(seed) = self.seed {
             g.seed = seed;
         }
-    }
-}
-
-/// Stream purpose: start spread of follower k.
-const STREAM_START: u64 = 1;
-/// Stream purpose: slot of follower k in the `random` pattern.
-const STREAM_SLOT: u64 = 2;
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a tiny, fast, well-mixed 64-bit generator, enough
-/// for placing slots and spreading initial states. Not for cryptography.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator started at `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// An independent stream for (`seed`, `id`, `purpose`): the three are mixed through the
-    /// generator's finaliser so that nearby ids give unrelated streams.
-    pub fn stream(seed: u64, id: u64, purpose: u64) -> Self {
-        let mut g = Self::new(seed);
-        let a = g.next_u64() ^ id.wrapping_mul(0xD1B5_4A32_D192_ED03);
-        let mut g = Self::new(a);
-        let b = g.next_u64() ^ purpose.wrapping_mul(0x8CB9_2BA7_2F3D_8DD7);
-        Self::new(Self::new(b).next_u64())
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform draw in [0, 1) with 53 random bits.
-    pub fn next_unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// A uniform draw in [−1, 1).
-    pub fn next_symmetric(&mut self) -> f64 {
-        2.0 * self.next_unit() - 1.0
     }
 }
 

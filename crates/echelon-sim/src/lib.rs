@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod paper;
 pub mod plant;
 pub mod presets;
+pub mod random;
 pub mod record;
 pub mod reference;
 pub mod scenario;

@@ -3,11 +3,12 @@
 //! plant choice round-trips through scenario files.
 
 use echelon_sim::engine::{Parallelism, RunStatus};
-use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec};
+use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec, RateFeedback};
 use echelon_sim::formation::GeneratedFormation;
 use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
 use echelon_sim::scenario::{FormationSpec, Scenario};
+use echelon_sixdof::DrydenParams;
 
 /// The paper scenario with the robust preset, `count` generated followers (pattern `v`, star,
 /// each within ±1 m, ±0.05 rad and ±0.5 m/s of its slot's motion) on the fixed-wing plant.
@@ -170,7 +171,6 @@ fn the_table1_start_flies_on_the_aircraft_only_with_its_envelope_held() {
 /// (estimator natural frequency √k_ψ1 = 1 rad/s instead of 3.2) they hold them and settle.
 #[test]
 fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
-    use echelon_sim::fixed_wing::RateFeedback;
     let run_with = |k1: f64| {
         let mut s = fixed_wing_scenario(3, 100.0);
         s.plant = PlantSpec::FixedWing(FixedWingParams {
@@ -228,4 +228,76 @@ fn the_formation_holds_its_bounds_in_a_steady_wind() {
             );
         }
     }
+}
+
+/// The V formation in light Dryden turbulence (σ_u = σ_v = 1.06, σ_w = 0.7 m/s, low altitude).
+fn turbulent_scenario(count: usize, horizon: f64, seed: u64, feedback: RateFeedback) -> Scenario {
+    let mut s = fixed_wing_scenario(count, horizon);
+    s.plant = PlantSpec::FixedWing(FixedWingParams {
+        turbulence: Some(DrydenParams::LIGHT_LOW_ALTITUDE),
+        turbulence_seed: seed,
+        rate_feedback: feedback,
+        ..FixedWingParams::default()
+    });
+    s
+}
+
+/// Gusts change the ground speed while the autopilot holds airspeed, and the barrier guidance
+/// can correct at most ≈ 0.5 m/s near b_∞ = 2 m. Measuring the aircraft's ground speed (the
+/// default `measured_speed`) lets the speed loop reject the gusts and every follower holds its
+/// bound; with the reference model's speed (`reference_model`) the followers are pushed out.
+#[test]
+fn in_light_turbulence_the_formation_needs_the_measured_ground_speed() {
+    let (status, held, _) = run(
+        &turbulent_scenario(3, 100.0, 0, RateFeedback::MeasuredSpeed),
+        Parallelism::Serial,
+    );
+    assert_eq!(status, RunStatus::Completed);
+    assert!(
+        held.bounds_held,
+        "measured_speed: a follower left its bound"
+    );
+    for a in &held.agents {
+        assert!(
+            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+            "UAV {}: tail {:?}",
+            a.id,
+            a.tail
+        );
+    }
+    let (_, blind, _) = run(
+        &turbulent_scenario(3, 100.0, 0, RateFeedback::ReferenceModel),
+        Parallelism::Serial,
+    );
+    assert!(
+        !blind.bounds_held,
+        "reference_model held every bound in turbulence"
+    );
+}
+
+/// Each aircraft draws its own noise stream from (seed, agent): a turbulent run repeats bit for
+/// bit for any thread count, and another seed gives other gusts.
+#[test]
+fn turbulence_is_deterministic_for_any_thread_count_and_follows_its_seed() {
+    let s = turbulent_scenario(20, 5.0, 7, RateFeedback::MeasuredSpeed);
+    let (status, _, csv) = run(&s, Parallelism::Serial);
+    assert_eq!(status, RunStatus::Completed);
+    for threads in [2, 4] {
+        let (_, _, bytes) = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&s, Parallelism::Parallel));
+        assert!(bytes == csv, "{threads} threads change a turbulent run");
+    }
+    let other = turbulent_scenario(20, 5.0, 8, RateFeedback::MeasuredSpeed);
+    assert!(
+        run(&other, Parallelism::Serial).2 != csv,
+        "the seed changes nothing"
+    );
+    let calm = fixed_wing_scenario(20, 5.0);
+    assert!(
+        run(&calm, Parallelism::Serial).2 != csv,
+        "turbulence changes nothing"
+    );
 }

@@ -11,6 +11,7 @@
 //! * [`mod@trim`]: trim at airspeed, flight-path angle and turn radius.
 //! * [`linear`]: Jacobians, transfer-function coefficients, linear modes.
 //! * [`autopilot`]: roll/course, pitch/altitude, airspeed/throttle loops and yaw damper.
+//! * [`turbulence`]: Dryden gusts from caller-supplied white noise.
 
 #![warn(missing_docs)]
 
@@ -21,9 +22,11 @@ pub mod linear;
 pub mod model;
 pub mod state;
 pub mod trim;
+pub mod turbulence;
 
 pub use airframe::Airframe;
 pub use autopilot::{Autopilot, AutopilotParams, Setpoints};
 pub use model::{Aircraft, ForcesMoments};
 pub use state::{Controls, EulerState, Observation, State, Wind};
 pub use trim::{trim, Trim, TrimRequest};
+pub use turbulence::{DrydenGust, DrydenParams};
