@@ -21,6 +21,7 @@ use crate::envelope::{Envelope, Saturation};
 use crate::filter::{CommandFilter, FilterParams};
 use crate::guidance::{self, GuidanceMode, GuidanceOutput, GuidanceParams};
 use crate::math::{unwrap_near, wrap_angle};
+use core::f64::consts::TAU;
 
 /// Guidance and heading reference at t_k, handed to the law's heading loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -29,8 +30,8 @@ pub struct HeadingReference {
     pub guidance: GuidanceOutput,
     /// Desired heading ψ_d, unwrapped so that the filter never sees a 2π jump.
     pub psi_d: f64,
-    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1); for a turn-limited envelope it may reach
-    /// ±(π + [`TURN_COMMIT_MARGIN`]) so that a turn once begun is finished.
+    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1); while the vehicle turns at its envelope's
+    /// limit it may reach ±(π + [`TURN_COMMIT_MARGIN`]) so that a turn once begun is finished.
     pub heading_error: f64,
     /// Heading-filter derivative X₂, the estimate of ψ̇_d.
     pub heading_rate: f64,
@@ -82,6 +83,8 @@ pub struct CommandChain {
     speed: CommandFilter,
     last_psi_d: f64,
     last_heading_error: f64,
+    /// Whether r_d was clamped at the last step (the turn commitment is active).
+    turning_at_limit: bool,
     started: bool,
 }
 
@@ -136,11 +139,14 @@ impl CommandChain {
         self.last_psi_d = psi_d;
         // A turn-limited vehicle facing away from ψ_d needs seconds to turn; if ψ_d sweeps
         // past the opposite direction meanwhile, the wrapped error flips sign and the vehicle
-        // reverses into the long way round. So while the envelope limits the turn rate, e_ψ
-        // stays on its previous branch up to π + TURN_COMMIT_MARGIN (hysteresis).
+        // reverses into the long way round. So while it turns at its limit (r_d clamped at the
+        // previous step), e_ψ stays on its previous branch up to π + TURN_COMMIT_MARGIN
+        // (hysteresis). The branch is changed by an exact multiple of 2π, so an unchanged
+        // branch leaves e_ψ bit for bit as wrapped.
         let mut heading_error = wrap_angle(input.pose.psi - psi_d);
-        if self.started && envelope.yaw_rate_limit(input.pose.u).is_finite() {
-            let committed = unwrap_near(heading_error, self.last_heading_error);
+        if self.turning_at_limit {
+            let turns = ((self.last_heading_error - heading_error) / TAU).round();
+            let committed = heading_error + TAU * turns;
             if committed.abs() <= core::f64::consts::PI + TURN_COMMIT_MARGIN {
                 heading_error = committed;
             }
@@ -154,6 +160,7 @@ impl CommandChain {
         };
         let (r_d, yaw_rate_saturation) =
             envelope.clamp_yaw_rate(yaw_rate_law(&heading), input.pose.u);
+        self.turning_at_limit = yaw_rate_saturation != Saturation::None;
         if !self.started {
             self.yaw_rate = CommandFilter::at_rest(r_d);
             self.speed = CommandFilter::at_rest(g.u_d);

@@ -41,9 +41,10 @@ pub struct ControlOutput {
     pub guidance: GuidanceOutput,
     /// Desired heading fed to the filter, unwrapped (continuous across ±π).
     pub psi_d: f64,
-    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1).
+    /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1); up to ±3π/2 while a turn-limited vehicle
+    /// finishes a turn ([`crate::cascade::TURN_COMMIT_MARGIN`]).
     pub heading_error: f64,
-    /// Desired yaw rate r_d (§8.4).
+    /// Desired yaw rate r_d (§8.4), clamped to the law's envelope ([`crate::envelope`]).
     pub yaw_rate_demand: f64,
     /// Heading-filter derivative X₂.
     pub heading_rate_estimate: f64,

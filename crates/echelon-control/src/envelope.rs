@@ -69,13 +69,19 @@ impl Envelope {
         *self == Self::UNLIMITED
     }
 
-    /// `self` with every absent limit taken from `fallback`.
-    pub fn or(&self, fallback: &Envelope) -> Envelope {
+    /// The tighter of `self` and `outer` on every limit (absent = unlimited): what a law may
+    /// ask of a vehicle whose own limits are `outer`.
+    pub fn within(&self, outer: &Envelope) -> Envelope {
+        let tighter = |a: Option<f64>, b: Option<f64>, pick: fn(f64, f64) -> f64| match (a, b) {
+            (Some(x), Some(y)) => Some(pick(x, y)),
+            (x, None) => x,
+            (None, y) => y,
+        };
         Envelope {
-            lateral_accel_max: self.lateral_accel_max.or(fallback.lateral_accel_max),
-            yaw_rate_max: self.yaw_rate_max.or(fallback.yaw_rate_max),
-            speed_min: self.speed_min.or(fallback.speed_min),
-            speed_max: self.speed_max.or(fallback.speed_max),
+            lateral_accel_max: tighter(self.lateral_accel_max, outer.lateral_accel_max, f64::min),
+            yaw_rate_max: tighter(self.yaw_rate_max, outer.yaw_rate_max, f64::min),
+            speed_min: tighter(self.speed_min, outer.speed_min, f64::max),
+            speed_max: tighter(self.speed_max, outer.speed_max, f64::min),
         }
     }
 
@@ -193,9 +199,11 @@ mod tests {
     }
 
     #[test]
-    fn fallback_fills_only_absent_limits_and_validation_names_the_field() {
+    fn within_takes_the_tighter_limit_and_validation_names_the_field() {
         let own = Envelope {
+            speed_min: Some(10.0),
             speed_max: Some(30.0),
+            lateral_accel_max: Some(9.0),
             ..Envelope::default()
         };
         let plant = Envelope {
@@ -204,11 +212,23 @@ mod tests {
             speed_max: Some(35.0),
             ..Envelope::default()
         };
-        let merged = own.or(&plant);
+        let merged = own.within(&plant);
         assert_eq!(merged.speed_max, Some(30.0));
         assert_eq!(merged.speed_min, Some(18.0));
         assert_eq!(merged.lateral_accel_max, Some(5.0));
+        assert_eq!(merged.yaw_rate_max, None);
         assert!(merged.validate().is_ok());
+        assert_eq!(Envelope::UNLIMITED.within(&plant), plant);
+        assert_eq!(plant.within(&Envelope::UNLIMITED), plant);
+        // Limits that cross once combined are refused.
+        let low = Envelope {
+            speed_max: Some(15.0),
+            ..Envelope::default()
+        };
+        assert_eq!(
+            low.within(&plant).validate().unwrap_err().field,
+            "speed_max"
+        );
         let bad = Envelope {
             speed_min: Some(40.0),
             ..merged

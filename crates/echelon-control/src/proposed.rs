@@ -620,7 +620,8 @@ mod tests {
                     pose: PlanarPose {
                         x: 1.0 + t,
                         y: -3.0,
-                        psi: 0.2,
+                        // Sweeps e_ψ through ±π (ψ_d stays near 1.4).
+                        psi: 0.2 + 0.03 * k as f64,
                         u: 5.0,
                     },
                     yaw_rate: 0.1,
@@ -637,7 +638,12 @@ mod tests {
             }
             outs
         };
-        assert_eq!(run(Envelope::UNLIMITED), run(slack));
+        let (free, slack) = (run(Envelope::UNLIMITED), run(slack));
+        assert!(
+            free.iter().any(|o| o.heading_error > 3.0)
+                && free.iter().any(|o| o.heading_error < -3.0)
+        );
+        assert_eq!(free, slack);
     }
 
     #[test]

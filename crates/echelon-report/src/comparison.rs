@@ -100,7 +100,7 @@ impl<'a> Overlay<'a> {
                 "Echelon comparison, scenario `{scenario}`: every controller on the identical scenario; fixed_time_smc is the reconstructed [48]-type baseline (spec §17.2)."
             ),
             RunKind::Plant => format!(
-                "Echelon fidelity gap, scenario `{scenario}`: the identical scenario and controller on each plant (point mass: §4.1; fixed wing: 6-DOF Aerosonde behind its autopilot)."
+                "Echelon fidelity gap, scenario `{scenario}`: the identical scenario and controller on each plant (point mass: §4.1; fixed wing: the 6-DOF aircraft behind its autopilot)."
             ),
         })
     }

@@ -420,7 +420,7 @@ fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// The envelope figure: for each follower (one row) its speed u (left, with the leader's
-/// speed and the aircraft's airspeed range) and yaw rate r (right, with ±the aircraft's turn
+/// speed and the aircraft's speed range) and yaw rate r (right, with ±the aircraft's turn
 /// limit), every run overlaid in its colour and labelled by run.
 pub fn speed_and_yaw_rate(
     runs: &[(&str, &Collected)],
@@ -492,7 +492,7 @@ pub fn speed_and_yaw_rate(
                 thin(&rf.t, &rf.speed, MAX_POINTS),
             );
         }
-        u = hlines(u, "aircraft airspeed range", &speed_lines, t_end);
+        u = hlines(u, "aircraft speed range", &speed_lines, t_end);
         r = hlines(r, "aircraft turn-rate limit", &rate_lines, t_end);
         u.legend = LegendAt::UpperRight;
         r.legend = LegendAt::UpperRight;
@@ -577,7 +577,7 @@ mod tests {
                 r.series_labelled("fixed wing").unwrap().points,
                 thin(&b.t, &b.r, MAX_POINTS)
             );
-            assert!(u.series_labelled("aircraft airspeed range").is_some());
+            assert!(u.series_labelled("aircraft speed range").is_some());
             let limit = r.series_labelled("aircraft turn-rate limit").unwrap();
             assert_eq!(limit.points[0].1, 0.3);
             // The plants really differ: the aircraft starts at ≥ 20 m/s, the point mass at 1.

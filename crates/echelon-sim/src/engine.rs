@@ -569,16 +569,9 @@ impl Simulation {
             PlantSpec::PointMass {} => None,
             PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aircraft(p)?, *p)),
         };
-        // A fixed-wing plant holds the law's virtual commands inside its envelope (every limit
-        // the scenario leaves unset), unless `command_envelope = false`.
-        let mut controller = scenario.controller.clone();
-        if let Some((ac, p)) = &aircraft {
-            if p.command_envelope {
-                let own = *controller.envelope();
-                *controller.envelope_mut() = own.or(&p.envelope(ac.airframe().environment.gravity));
-            }
-        }
-        let prototype = AgentController::new(&controller);
+        // A fixed-wing plant holds the law's virtual commands inside its envelope, unless
+        // `command_envelope = false`.
+        let prototype = AgentController::new(&scenario.flown_controller()?);
         let mut agents = Vec::with_capacity(followers.len() + 1);
         let mut states = Vec::with_capacity(followers.len() + 1);
         if controlled_leader {

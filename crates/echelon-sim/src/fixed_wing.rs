@@ -20,7 +20,8 @@
 //! set-points:
 //!
 //! ```text
-//! V_c ← V_c + ∫(T + d_u),   clamped to [speed_min, speed_max]        → Setpoints.airspeed
+//! V_c ← V_c + ∫(T + d_u),   clamped to [speed_min, speed_max]  (a ground speed)
+//! V_a,c = |V_c (cos χ_c, sin χ_c) − w_h|, clamped likewise       → Setpoints.airspeed
 //! r_c ← r_c + ∫(τ + d_r),   r̄_c = r_c clamped to |r̄_c| ≤ g tan(bank_limit)/V_c
 //! ψ_c ← ψ_c + ∫(r̄_c + d_ψ), χ_c = −ψ_c                                → Setpoints.course
 //! φ_ff = atan(V_a (−r̄_c) / g)                                         → Setpoints.roll_feedforward
@@ -31,11 +32,11 @@
 //! at the clamped rate and the feed-forward uses the clamped rate.
 //!
 //! The event trigger and the actuator fault therefore act where they act on the point-mass
-//! model (on T and τ, before the plant). By default ([`RateFeedback::MeasuredSpeed`]) the
-//! controller measures the aircraft's position and ground speed and the virtual point mass's
-//! ψ and r: its heading and yaw-rate loops run on the reference model the autopilot follows,
-//! its speed loop and the formation loop close on the aircraft (docs/deviations.md, "6-DOF
-//! plant").
+//! model (on T and τ, before the plant). By default ([`RateFeedback::ReferenceModel`]) the
+//! controller measures the aircraft's position and the virtual point mass's u, ψ, r: its inner
+//! loops run on the reference model the autopilot follows and the formation loop closes on the
+//! aircraft; in turbulence `measured_speed` closes the speed loop on the aircraft's ground
+//! speed as well (docs/deviations.md, "6-DOF plant").
 
 use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use crate::random::{SplitMix64, STREAM_TURBULENCE};
@@ -56,16 +57,18 @@ pub enum RateFeedback {
     /// the integrators they command, the guidance and heading loop on the aircraft's position
     /// and course. Flies as well as the default once the envelope is held (docs/results.md).
     Commanded,
-    /// u, ψ and r of the virtual point mass, the position of the aircraft: the
+    /// u, ψ and r of the virtual point mass, the position of the aircraft (default): the
     /// controller's inner loops run on the reference model the autopilot follows, and the
-    /// formation (guidance) loop closes on where the aircraft really is. Blind to what gusts
-    /// do to the ground speed: light turbulence pushes the followers out of their bounds.
-    ReferenceModel,
-    /// u = V_g of the aircraft, ψ and r of the virtual point mass (default): the speed loop
-    /// closes on the aircraft's ground speed (and so rejects what gusts do to it), the heading
-    /// and yaw-rate loops on the reference model (the autopilot's course lag would
-    /// destabilise them, see `Measured`).
+    /// formation (guidance) loop closes on where the aircraft really is. Fewest events and
+    /// least effort in calm air and steady wind, but blind to what gusts do to the ground
+    /// speed: light turbulence pushes the followers out of their bounds.
     #[default]
+    ReferenceModel,
+    /// u = V_g of the aircraft, ψ and r of the virtual point mass: the speed loop closes on
+    /// the aircraft's ground speed (and so rejects what gusts do to it), the heading and
+    /// yaw-rate loops on the reference model (the autopilot's course lag would destabilise
+    /// them, see `Measured`). The choice for turbulence; in calm air it costs about three
+    /// times the thrust events of `reference_model` (docs/results.md).
     MeasuredSpeed,
     /// u = V_g and r = −ψ̇_e of the aircraft: every loop closes on the aircraft. With the
     /// paper's heading adaptation gain k_ψ1 = 10 the heading loop oscillates against the
@@ -79,9 +82,11 @@ pub enum RateFeedback {
 pub struct FixedWingParams {
     /// Constant altitude command h_c \[m\] (default 100); every aircraft starts level there.
     pub altitude: f64,
-    /// Lowest airspeed set-point V_c \[m/s\] (default 18).
+    /// Lowest speed \[m/s\] (default 18): of the reference model's ground speed V_c, of the
+    /// airspeed set-point, and of the law's u_d. With wind the ground speeds the aircraft can
+    /// really fly depend on its course; the limits do not follow them.
     pub speed_min: f64,
-    /// Highest airspeed set-point V_c \[m/s\] (default 35).
+    /// Highest speed \[m/s\] (default 35), applied as `speed_min` is.
     pub speed_max: f64,
     /// Lowest initial airspeed \[m/s\] (default 20): an aircraft starts trimmed at its
     /// follower's initial speed clamped to \[initial_speed_min, speed_max\] (Table 1's 1 m/s is
@@ -90,8 +95,9 @@ pub struct FixedWingParams {
     /// Bank limit of the yaw-rate set-point, |r_c| ≤ g tan(bank_limit)/V_c \[rad\]
     /// (default 30°, the autopilot's roll limit).
     pub bank_limit: f64,
-    /// Speed, heading and yaw-rate measurements of the controller: `measured_speed`
-    /// (default), `reference_model`, `commanded` or `measured` (see [`RateFeedback`]).
+    /// Speed, heading and yaw-rate measurements of the controller: `reference_model`
+    /// (default), `measured_speed` (for turbulence), `commanded` or `measured` (see
+    /// [`RateFeedback`]).
     pub rate_feedback: RateFeedback,
     /// Steady wind w_s in NED \[m/s\] (the velocity of the air; default calm). The autopilot
     /// holds airspeed and course over ground, so a wind is a disturbance of the formation loop
@@ -105,9 +111,10 @@ pub struct FixedWingParams {
     /// (seed, k), so results do not depend on the thread count or on the other agents.
     pub turbulence_seed: u64,
     /// Hold the controller's virtual commands inside this aircraft's envelope (default true):
-    /// every limit the scenario's `[controller.envelope]` leaves unset is taken from
-    /// [`FixedWingParams::envelope`]. `false` flies the law unlimited (its heading estimate
-    /// then winds up on the paper's start; docs/results.md).
+    /// `[controller.envelope]` is tightened to [`FixedWingParams::envelope`]
+    /// ([`crate::scenario::Scenario::flown_controller`]). `false` flies the law with
+    /// `[controller.envelope]` alone, unlimited when that is empty (its heading estimate then
+    /// winds up on the paper's start; docs/results.md).
     pub command_envelope: bool,
     /// The aircraft every agent flies: `airframe = "aerosonde"` (the built-in, default), the
     /// path of an airframe file (relative to the scenario file's directory), or the parameters
@@ -126,7 +133,7 @@ impl Default for FixedWingParams {
             speed_max: 35.0,
             initial_speed_min: 20.0,
             bank_limit: 30f64.to_radians(),
-            rate_feedback: RateFeedback::MeasuredSpeed,
+            rate_feedback: RateFeedback::ReferenceModel,
             wind: [0.0; 3],
             turbulence: None,
             turbulence_seed: 0,
@@ -178,6 +185,10 @@ impl FixedWingParams {
                 ),
             ));
         }
+        require_positive(
+            "airframe.environment.gravity",
+            self.airframe.environment.gravity,
+        )?;
         if let Some(t) = &self.turbulence {
             t.validate().map_err(|e| e.within("turbulence"))?;
         }
@@ -245,6 +256,24 @@ impl PlantSpec {
                 "plant.type",
                 format!("unknown plant `{name}`; expected `point_mass` or `fixed_wing`"),
             )),
+        }
+    }
+
+    /// What the plant is, for reports: the point mass, or the 6-DOF aircraft (named when it
+    /// is the built-in Aerosonde) behind its autopilot.
+    pub fn description(&self) -> String {
+        match self {
+            PlantSpec::PointMass {} => "the planar point mass of §4.1 (the paper's model)".into(),
+            PlantSpec::FixedWing(p) => {
+                let aircraft = if p.airframe == Airframe::aerosonde() {
+                    "Aerosonde"
+                } else {
+                    "aircraft of the scenario's airframe parameters"
+                };
+                format!(
+                    "the 6-DOF {aircraft} behind its autopilot (docs/architecture.md, \"6-DOF plant\")"
+                )
+            }
         }
     }
 
@@ -336,7 +365,23 @@ impl FixedWing {
         h: f64,
     ) -> Result<Self, ConfigError> {
         params.validate()?;
-        let airspeed = initial.u.clamp(params.initial_speed_min, params.speed_max);
+        // The follower's speed and heading are over ground; the aircraft is trimmed relative
+        // to the air, so the wind triangle gives its airspeed and heading (its crab angle).
+        let ground_speed = initial.u.clamp(params.initial_speed_min, params.speed_max);
+        let course = -initial.psi;
+        let [w_n, w_e, _] = params.wind;
+        let (air_n, air_e) = (
+            ground_speed * course.cos() - w_n,
+            ground_speed * course.sin() - w_e,
+        );
+        let airspeed = air_n
+            .hypot(air_e)
+            .clamp(params.initial_speed_min, params.speed_max);
+        let heading = if params.wind[0] == 0.0 && params.wind[1] == 0.0 {
+            course
+        } else {
+            air_e.atan2(air_n)
+        };
         let t = trim(
             aircraft,
             &TrimRequest {
@@ -355,7 +400,7 @@ impl FixedWing {
         euler.pn = initial.x;
         euler.pe = -initial.y;
         euler.pd = -params.altitude;
-        euler.psi = -initial.psi;
+        euler.psi = heading;
         let mut state = State::from_euler(&euler);
         // Trimmed relative to the air: the body velocity over ground adds the wind, Rᵀ w_s.
         let wind = Wind {
@@ -370,7 +415,14 @@ impl FixedWing {
             state.v += body(1);
             state.w += body(2);
         }
-        let autopilot = Autopilot::new(&AutopilotParams::default(), h)?;
+        // The autopilot's roll limit is the plant's bank limit, the one the envelope assumes.
+        let autopilot = Autopilot::new(
+            &AutopilotParams {
+                roll_limit: params.bank_limit,
+                ..AutopilotParams::default()
+            },
+            h,
+        )?;
         let mut planar = planar_view(&state.observe(&wind), initial.psi);
         // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
         planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
@@ -384,7 +436,7 @@ impl FixedWing {
                 x: 0.0,
                 y: 0.0,
                 psi: initial.psi,
-                u: airspeed,
+                u: ground_speed,
                 r: 0.0,
             },
             planar,
@@ -676,10 +728,9 @@ mod tests {
         assert!(s.u > 30.0, "airspeed follows the command: {}", s.u);
     }
 
-    /// Flying north in a 5 m/s wind from the west (air moving east): the trimmed start keeps
-    /// its airspeed relative to the air, the autopilot crabs into the wind to hold the course
-    /// over ground, and the wind triangle makes the ground speed the commanded 25 m/s with an
-    /// airspeed of √(25² + 5²).
+    /// Flying north in a 5 m/s wind from the west (air moving east): the aircraft starts
+    /// trimmed in the air mass and crabbed into the wind, at the follower's 25 m/s and course
+    /// over ground, and keeps both, with an airspeed of √(25² + 5²).
     #[test]
     fn a_crosswind_is_flown_at_the_commanded_ground_speed_and_course() {
         let params = FixedWingParams {
@@ -695,14 +746,15 @@ mod tests {
             steady_ned: params.wind,
             gust_body: [0.0; 3],
         };
+        let expected_airspeed = 650f64.sqrt();
         let y0 = fw.state().observe(&wind);
         assert!(
-            (y0.va - 25.0).abs() < 1e-9,
-            "trimmed in the air mass: {}",
+            (y0.va - expected_airspeed).abs() < 1e-9,
+            "airspeed {}",
             y0.va
         );
-        assert!((y0.vg - 650f64.sqrt()).abs() < 1e-3, "{}", y0.vg);
-        let expected_airspeed = 650f64.sqrt();
+        assert!((y0.vg - 25.0).abs() < 1e-3 && y0.chi.abs() < 1e-3, "{y0:?}");
+        assert_eq!(fw.command().u, 25.0);
         assert!((fw.airspeed_for(25.0, 0.0) - expected_airspeed).abs() < 1e-12);
         for _ in 0..3000 {
             fw.step(&PlantInput::default(), &ZERO_D, 0.01);
@@ -795,6 +847,12 @@ mod tests {
             ..FixedWingParams::default()
         };
         assert_eq!(bad.validate().unwrap_err().field, "bank_limit");
+        let mut weightless = FixedWingParams::default();
+        weightless.airframe.environment.gravity = 0.0;
+        assert_eq!(
+            weightless.validate().unwrap_err().field,
+            "airframe.environment.gravity"
+        );
         let spec = PlantSpec::FixedWing(FixedWingParams::default());
         assert_eq!(spec.validate(0.05).unwrap_err().field, "type");
         assert!(spec.validate(0.01).is_ok());

@@ -354,7 +354,8 @@ impl ControllerSpec {
         }
     }
 
-    /// The envelope limits of the law's virtual commands (`[controller.envelope]`).
+    /// The envelope limits of the law's virtual commands (`[controller.envelope]`; on a
+    /// fixed-wing plant see [`Scenario::flown_controller`]).
     pub fn envelope(&self) -> &Envelope {
         match self {
             ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.envelope,
@@ -532,6 +533,28 @@ impl Default for Scenario {
 }
 
 impl Scenario {
+    /// The controller as the agents fly it: on a fixed-wing plant with `command_envelope`,
+    /// `[controller.envelope]` tightened to the aircraft's own limits
+    /// ([`crate::fixed_wing::FixedWingParams::envelope`]); otherwise `controller` itself.
+    /// Limits that cross once combined are an error naming `controller.envelope`.
+    pub fn flown_controller(&self) -> Result<ControllerSpec, ConfigError> {
+        let mut controller = self.controller.clone();
+        if let crate::fixed_wing::PlantSpec::FixedWing(p) = &self.plant {
+            if p.command_envelope {
+                let aircraft = p.envelope(p.airframe.environment.gravity);
+                let merged = controller.envelope().within(&aircraft);
+                merged.validate().map_err(|e| {
+                    ConfigError::new(
+                        format!("controller.envelope.{}", e.field),
+                        format!("{} once the aircraft's own limits apply ([plant] speed_min = {}, speed_max = {})", e.reason, p.speed_min, p.speed_max),
+                    )
+                })?;
+                *controller.envelope_mut() = merged;
+            }
+        }
+        Ok(controller)
+    }
+
     /// The embedded paper scenario.
     pub fn paper() -> Self {
         Self::from_toml(PAPER_SCENARIO_TOML).expect("the embedded paper scenario is valid")
@@ -730,6 +753,7 @@ impl Scenario {
             .validate(h)
             .map_err(|e| e.within("controller"))?;
         self.plant.validate(h).map_err(|e| e.within("plant"))?;
+        self.flown_controller()?;
         self.trigger
             .yaw
             .validate()

@@ -10,7 +10,6 @@
 
 use crate::compare::write_figures;
 use crate::output::write_atomic;
-use crate::reproduce::plant_description;
 use crate::run::{execute_observed, load_scaled};
 use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
 use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
@@ -115,7 +114,7 @@ struct FidelityReport<'a> {
 
 const NOTE: &str = "both plants fly the identical scenario (formation, reference, controller, \
 triggers, faults, disturbances; no randomness); point_mass is the planar model of §4.1, \
-fixed_wing the 6-DOF Aerosonde behind its autopilot, driven by the same applied T and τ through \
+fixed_wing the 6-DOF aircraft of `[plant] airframe` (the Aerosonde by default) behind its autopilot, driven by the same applied T and τ through \
 its reference model (docs/architecture.md, \"6-DOF plant\"); difference = fixed_wing − \
 point_mass, ratio = fixed_wing / point_mass (null when undefined)";
 
@@ -191,6 +190,7 @@ fn markdown(
     base: &Scenario,
     presets: &[String],
     runs: &[PlantRun<'_>; 2],
+    descriptions: &[String],
     limits: &EnvelopeLimits,
     figures: &[String],
 ) -> String {
@@ -221,18 +221,17 @@ fn markdown(
         },
         runs[0].summary.controller,
     );
-    for ((name, label), run) in PLANTS.iter().zip(runs) {
+    for (((name, label), run), description) in PLANTS.iter().zip(runs).zip(descriptions) {
         let _ = writeln!(
             s,
-            "- **{}** — {}; outputs in `{name}/`.",
+            "- **{}** — {description}; outputs in `{name}/`.",
             status_line(label, run.summary),
-            plant_description(name)
         );
     }
     if let (Some((lo, hi)), Some(r)) = (limits.speed, limits.yaw_rate) {
         let _ = writeln!(
             s,
-            "\nThe aircraft's envelope: airspeed set-points in [{lo}, {hi}] m/s, yaw rate at most \
+            "\nThe aircraft's envelope: speeds in [{lo}, {hi}] m/s, yaw rate at most \
              g·tan(bank limit)/V = {} rad/s at {lo} m/s; the point mass has neither limit.",
             num(r)
         );
@@ -274,7 +273,7 @@ fn markdown(
         "\nτ events: yaw-moment (\"heading\") channel; T events: thrust (\"velocity\") \
          channel; ratio = events / N. Settle: last exit from the tolerance band; tail: the last \
          `metrics.tail_window` seconds (docs/metrics.md). On the fixed wing T and τ are the \
-         inputs of the aircraft's reference model, u is its airspeed and r its planar yaw rate \
+         inputs of the aircraft's reference model, u is its ground speed and r its planar yaw rate \
          −ψ̇_e. Each plant's full outputs are in its own directory."
     );
     s
@@ -326,6 +325,7 @@ fn fidelity(
         anyhow::bail!("expected one run per plant");
     };
     let limits = variants.get(1).map(aircraft_limits).unwrap_or_default();
+    let descriptions: Vec<String> = variants.iter().map(|v| v.plant.description()).collect();
     // Figures: the comparison overlays and the envelope; per-follower panels only for small
     // formations (one panel per follower would make a swarm's figure thousands of pixels tall).
     let labelled: Vec<(&str, &Collected)> = PLANTS
@@ -374,10 +374,11 @@ fn fidelity(
         plants: PLANTS
             .iter()
             .zip([pm, fw])
-            .map(|((name, label), o)| PlantEntry {
+            .zip(&descriptions)
+            .map(|(((name, label), o), description)| PlantEntry {
                 name,
                 label,
-                description: plant_description(name),
+                description,
                 run_dir: name,
                 status: &o.summary.status,
                 divergence: o.summary.divergence.as_ref(),
@@ -403,7 +404,7 @@ fn fidelity(
         .context("cannot write fidelity.json")?;
     write_atomic(
         &out.join("fidelity.md"),
-        markdown(base, presets, &runs, &limits, &figure_names).as_bytes(),
+        markdown(base, presets, &runs, &descriptions, &limits, &figure_names).as_bytes(),
     )
     .context("cannot write fidelity.md")?;
     Ok(outcomes

@@ -21,6 +21,7 @@ use echelon_report::figures;
 use echelon_report::plot;
 use echelon_report::report::{self, CalibrationNote, ConfigReport, FigureRef, ReportInput};
 use echelon_report::table2;
+use echelon_sim::fixed_wing::PlantSpec;
 use echelon_sim::metrics::Summary;
 use echelon_sim::presets::calibrated_triggers;
 use echelon_sim::scenario::Scenario;
@@ -51,14 +52,13 @@ pub struct ReproduceArgs {
 /// The default plant of `--plant`.
 const PLANT_POINT_MASS: &str = "point_mass";
 
-/// What the plant `name` is, for the report and the figure notes.
-pub fn plant_description(name: &str) -> &'static str {
-    match name {
-        "fixed_wing" => {
-            "the 6-DOF Aerosonde behind its autopilot (docs/architecture.md, \"6-DOF plant\")"
-        }
-        _ => "the planar point mass of §4.1 (the paper's model)",
-    }
+/// What the plant `name` is (with its default options: the embedded scenario flies the
+/// built-in Aerosonde), for the report and the figure notes.
+pub fn plant_description(name: &str) -> String {
+    PlantSpec::default()
+        .named(name)
+        .map(|p| p.description())
+        .unwrap_or_else(|_| format!("the plant `{name}`"))
 }
 
 /// Which figures a configuration gets.
@@ -361,7 +361,7 @@ fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Resu
         command: command_line(args),
         version: env!("CARGO_PKG_VERSION").to_string(),
         plant: args.plant.clone(),
-        plant_description: plant_description(&args.plant).to_string(),
+        plant_description: plant_description(&args.plant),
         configs: outcomes
             .iter()
             .map(|o| ConfigReport {

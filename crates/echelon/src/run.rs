@@ -3,7 +3,7 @@
 use crate::output::{write_atomic, AtomicFile};
 use crate::progress::ProgressObserver;
 use crate::scale::{
-    check_record_agents, deep_graph_warning, fleet_report, ScaleArgs, FLEET_REPORT_ABOVE,
+    check_record_agents, fleet_report, scenario_warnings, ScaleArgs, FLEET_REPORT_ABOVE,
 };
 use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
@@ -202,8 +202,10 @@ pub fn run(args: &RunArgs) -> u8 {
             return EXIT_BAD_SCENARIO;
         }
     };
-    if let Some(w) = deep_graph_warning(&scenario).filter(|_| !args.quiet) {
-        eprintln!("{w}");
+    if !args.quiet {
+        for w in scenario_warnings(&scenario) {
+            eprintln!("{w}");
+        }
     }
     let options = RunOptions {
         record: RecordFilter {
@@ -233,7 +235,7 @@ pub fn run(args: &RunArgs) -> u8 {
         } else {
             print!("{}", table::report(&summary));
             if !scenario.plant.is_point_mass() {
-                println!("plant: 6-DOF Aerosonde behind its autopilot (docs/architecture.md, \"6-DOF plant\")");
+                println!("plant: {}", scenario.plant.description());
             }
         }
         println!("outputs: {}", args.out.display());

@@ -2,6 +2,7 @@
 //! `--graph`, `--seed`), the worker-thread count, and the fleet summary printed for swarms.
 
 use clap::Args;
+use echelon_sim::fixed_wing::{PlantSpec, RateFeedback};
 use echelon_sim::formation::{DesiredMotion, FormationPattern, GraphPattern, ScaleOverrides};
 use echelon_sim::metrics::Summary;
 use echelon_sim::scenario::Scenario;
@@ -183,6 +184,34 @@ pub fn deep_graph_warning(scenario: &Scenario) -> Option<String> {
              --desired-motion relayed keeps them stable (docs/architecture.md)"
         )
     })
+}
+
+/// A warning when the aircraft fly in turbulence while the speed loop measures the reference
+/// model (`rate_feedback = "reference_model"`): gusts then move the ground speed unseen and
+/// push the followers out of their bounds (docs/results.md, "6-DOF fixed-wing plant").
+pub fn turbulence_warning(scenario: &Scenario) -> Option<String> {
+    match &scenario.plant {
+        PlantSpec::FixedWing(p)
+            if p.turbulence.is_some() && p.rate_feedback == RateFeedback::ReferenceModel =>
+        {
+            Some(
+                "warning: [plant.turbulence] is set but the speed loop measures the reference \
+                 model (rate_feedback = \"reference_model\"); gusts change the ground speed \
+                 unseen and push followers out of their bounds. rate_feedback = \
+                 \"measured_speed\" rejects them (docs/results.md)"
+                    .to_string(),
+            )
+        }
+        _ => None,
+    }
+}
+
+/// Every warning `run` prints about a valid scenario that is unlikely to do what is meant.
+pub fn scenario_warnings(scenario: &Scenario) -> Vec<String> {
+    [deep_graph_warning(scenario), turbulence_warning(scenario)]
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// Above this many followers the report shows fleet figures instead of one row per follower.
