@@ -323,7 +323,9 @@ pub struct EffortSummary {
 /// Largest errors over the final window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TailSummary {
-    /// Window length \[s\]: `metrics.tail_window`, clipped to the horizon.
+    /// Length of the window observed \[s\]: `metrics.tail_window` clipped to the horizon, and
+    /// shorter (down to 0) when the run stopped before the horizon; the maxima are over the
+    /// samples of that window.
     pub window: f64,
     /// max |e_x| over the window \[m\].
     pub max_abs_e_x: f64,
@@ -443,6 +445,9 @@ impl MetricsObserver {
         stats: &[(usize, TriggerStats, TriggerStats)],
     ) -> Summary {
         let h = self.h;
+        // The tail actually observed: a run that stopped before the window began has none.
+        let observed_tail =
+            (self.last_step as f64 * h - self.tail_start.max(0.0)).clamp(0.0, self.tail_window);
         let by_id: std::collections::HashMap<usize, (TriggerStats, TriggerStats)> =
             stats.iter().map(|(id, y, t)| (*id, (*y, *t))).collect();
         let agents: Vec<AgentSummary> = self
@@ -480,7 +485,7 @@ impl MetricsObserver {
                         peak_torque: m.peak_torque,
                     },
                     tail: TailSummary {
-                        window: self.tail_window,
+                        window: observed_tail,
                         max_abs_e_x: m.tail_max_ex,
                         max_abs_e_y: m.tail_max_ey,
                     },

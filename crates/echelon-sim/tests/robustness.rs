@@ -516,6 +516,9 @@ fn absurd_gains_overflow_to_infinity_and_end_the_run_at_once() {
     assert_eq!(text.lines().count(), 2, "{text}");
     assert!(text.lines().nth(1).unwrap().contains("inf"), "{text}");
     assert!(json.contains("\"status\":\"diverged\"") && json.contains("\"signal\":\"tau_d\""));
+    // Stopped at t = 0: the tail window observed is the single sample at 0, not the 2 s a
+    // completed run would have covered.
+    assert!(json.contains("\"window\":0.0"), "{json}");
 }
 
 #[test]

@@ -7,7 +7,7 @@
 
 use crate::output::write_atomic;
 use crate::run::{execute_observed, load_scaled};
-use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
+use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
 use anyhow::Context;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
@@ -424,20 +424,10 @@ pub fn run(args: &CompareArgs) -> u8 {
             args.out.display()
         );
     }
-    let diverged: Vec<&str> = variants
-        .iter()
-        .zip(&summaries)
-        .filter(|(_, s)| s.divergence.is_some())
-        .map(|((n, _), _)| n.as_str())
-        .collect();
-    if !diverged.is_empty() {
-        eprintln!(
-            "run diverged for: {} (tables and outputs up to the divergence are written)",
-            diverged.join(", ")
-        );
-        return EXIT_DIVERGED;
-    }
-    EXIT_OK
+    exit_for_runs(
+        variants.iter().map(|(n, _)| n.as_str()).zip(&summaries),
+        "tables and outputs",
+    )
 }
 
 #[cfg(test)]

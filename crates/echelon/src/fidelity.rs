@@ -12,7 +12,7 @@ use crate::compare::write_figures;
 use crate::output::write_atomic;
 use crate::run::{execute_observed, load_scaled};
 use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
-use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_OK};
+use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
 use anyhow::Context;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
@@ -508,18 +508,11 @@ pub fn run(args: &FidelityArgs) -> u8 {
             args.out.display()
         );
     }
-    let diverged: Vec<&str> = PLANTS
-        .iter()
-        .zip(&results)
-        .filter(|(_, (s, _))| s.divergence.is_some())
-        .map(|((name, _), _)| *name)
-        .collect();
-    if !diverged.is_empty() {
-        eprintln!(
-            "run diverged for: {} (tables and outputs up to the divergence are written)",
-            diverged.join(", ")
-        );
-        return EXIT_DIVERGED;
-    }
-    EXIT_OK
+    exit_for_runs(
+        PLANTS
+            .iter()
+            .map(|(name, _)| *name)
+            .zip(results.iter().map(|(s, _)| s)),
+        "tables and outputs",
+    )
 }

@@ -25,6 +25,34 @@ pub const EXIT_DIVERGED: u8 = 3;
 /// Exit status: --require-bounds was given and a follower left its bound.
 pub const EXIT_BOUNDS_VIOLATED: u8 = 4;
 
+/// The exit status of a command that flew several named runs (`compare`, `fidelity`,
+/// `reproduce`): [`EXIT_DIVERGED`] after naming, on stderr, every run that diverged with where
+/// and why; `written` says what was kept. [`EXIT_OK`] when none did.
+pub fn exit_for_runs<'a>(
+    runs: impl IntoIterator<Item = (&'a str, &'a echelon_sim::metrics::Summary)>,
+    written: &str,
+) -> u8 {
+    let diverged: Vec<String> = runs
+        .into_iter()
+        .filter_map(|(name, s)| {
+            s.divergence.as_ref().map(|d| {
+                format!(
+                    "{name} (t = {} s, agent {}, {}: {})",
+                    d.t, d.agent, d.signal, d.reason
+                )
+            })
+        })
+        .collect();
+    if diverged.is_empty() {
+        return EXIT_OK;
+    }
+    eprintln!(
+        "run diverged for: {} ({written} up to the divergence are written)",
+        diverged.join("; ")
+    );
+    EXIT_DIVERGED
+}
+
 #[derive(Parser)]
 #[command(
     name = "echelon",

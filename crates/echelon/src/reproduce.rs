@@ -11,7 +11,7 @@
 use crate::output::write_atomic;
 use crate::run::{execute_observed, load_scenario};
 use crate::scale::{plant_name, set_plant};
-use crate::{EXIT_BAD_SCENARIO, EXIT_DIVERGED, EXIT_IO, EXIT_OK};
+use crate::{exit_for_runs, EXIT_BAD_SCENARIO, EXIT_IO};
 use anyhow::Context;
 use clap::Args;
 use echelon_control::guidance::GuidanceMode;
@@ -423,25 +423,10 @@ pub fn run(args: &ReproduceArgs) -> u8 {
         }
         println!("report: {}", args.out.join("report.html").display());
     }
-    let diverged: Vec<String> = outcomes
-        .iter()
-        .filter_map(|o| {
-            o.summary.divergence.as_ref().map(|d| {
-                format!(
-                    "{} (t = {} s, agent {}, {}: {})",
-                    o.name, d.t, d.agent, d.signal, d.reason
-                )
-            })
-        })
-        .collect();
-    if !diverged.is_empty() {
-        eprintln!(
-            "run diverged for: {} (the report, tables and outputs up to the divergence are written)",
-            diverged.join("; ")
-        );
-        return EXIT_DIVERGED;
-    }
-    EXIT_OK
+    exit_for_runs(
+        outcomes.iter().map(|o| (o.name.as_str(), &o.summary)),
+        "the report, tables and outputs",
+    )
 }
 
 #[cfg(test)]
