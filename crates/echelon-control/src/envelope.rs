@@ -146,6 +146,54 @@ fn clamp_with(value: f64, lo: f64, hi: f64) -> (f64, Saturation) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn limit() -> impl Strategy<Value = Option<f64>> {
+        prop::option::of(0.01f64..100.0)
+    }
+
+    fn envelope() -> impl Strategy<Value = Envelope> {
+        (limit(), limit(), limit(), limit()).prop_map(|(a, r, lo, hi)| Envelope {
+            lateral_accel_max: a,
+            yaw_rate_max: r,
+            speed_min: lo,
+            speed_max: hi,
+        })
+    }
+
+    proptest! {
+        /// A clamped yaw rate keeps its sign, never exceeds the limit, and is the demand
+        /// itself exactly when the envelope says it was not clamped.
+        #[test]
+        fn clamped_yaw_rates_stay_inside_and_keep_their_sign(
+            e in envelope(), r_d in -1e3f64..1e3, u in 0.0f64..80.0,
+        ) {
+            let (r, sat) = e.clamp_yaw_rate(r_d, u);
+            let limit = e.yaw_rate_limit(u);
+            prop_assert!(r.abs() <= limit);
+            prop_assert!(r == 0.0 || r.signum() == r_d.signum());
+            prop_assert_eq!(sat == Saturation::None, r == r_d);
+        }
+
+        /// `within` is the intersection: commutative, idempotent, and never looser than
+        /// either side.
+        #[test]
+        fn within_is_an_intersection(a in envelope(), b in envelope(), u in 0.1f64..80.0) {
+            prop_assert_eq!(a.within(&b), b.within(&a));
+            prop_assert_eq!(a.within(&a), a);
+            let m = a.within(&b);
+            prop_assert!(m.yaw_rate_limit(u) <= a.yaw_rate_limit(u));
+            prop_assert!(m.yaw_rate_limit(u) <= b.yaw_rate_limit(u));
+            for v in [0.0, 10.0, 25.0, 50.0] {
+                let (clamped, _) = m.clamp_speed(v);
+                let (lo, hi) = (a.clamp_speed(v).0, b.clamp_speed(v).0);
+                // Whenever both sides agree a speed is fine, so does the intersection.
+                if lo == v && hi == v {
+                    prop_assert_eq!(clamped, v);
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_unlimited_envelope_passes_every_command_unchanged() {
