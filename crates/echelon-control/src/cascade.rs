@@ -129,7 +129,7 @@ impl CommandChain {
             &input.target,
             &input.hints,
         );
-        g.u_d = envelope.clamp_speed(g.u_d).0;
+        g.u_d = envelope.clamp_speed(g.u_d, input.pose.psi).0;
         let psi_d = if self.started {
             unwrap_near(g.psi_d, self.last_psi_d)
         } else {

@@ -24,6 +24,11 @@ pub struct Envelope {
     pub speed_min: Option<f64>,
     /// Highest speed command u_d \[m/s\].
     pub speed_max: Option<f64>,
+    /// Steady wind in the planar frame (x, y) \[m/s\], known to the law: `speed_min` and
+    /// `speed_max` are then limits of the speed through the air, and u_d, a speed over
+    /// ground along the vehicle's heading, is clamped to what those give along it
+    /// ([`Envelope::ground_speed_range`]). Absent: no wind (ground and air speed are one).
+    pub wind: Option<[f64; 2]>,
 }
 
 /// Which side of its limit a clamped command was on.
@@ -62,6 +67,7 @@ impl Envelope {
         yaw_rate_max: None,
         speed_min: None,
         speed_max: None,
+        wind: None,
     };
 
     /// Whether no limit is set.
@@ -82,6 +88,7 @@ impl Envelope {
             yaw_rate_max: tighter(self.yaw_rate_max, outer.yaw_rate_max, f64::min),
             speed_min: tighter(self.speed_min, outer.speed_min, f64::max),
             speed_max: tighter(self.speed_max, outer.speed_max, f64::min),
+            wind: self.wind.or(outer.wind),
         }
     }
 
@@ -95,6 +102,24 @@ impl Envelope {
         ] {
             if let Some(v) = value {
                 require_positive(name, v)?;
+            }
+        }
+        if let Some(w) = self.wind {
+            if !(w[0].is_finite() && w[1].is_finite()) {
+                return Err(ConfigError::new(
+                    "wind",
+                    format!("must be finite (got {w:?})"),
+                ));
+            }
+            let speed = w[0].hypot(w[1]);
+            if self.speed_min.is_some_and(|lo| speed >= lo) {
+                return Err(ConfigError::new(
+                    "wind",
+                    format!(
+                        "its speed {speed} m/s must be below speed_min = {} m/s",
+                        self.speed_min.unwrap_or_default()
+                    ),
+                ));
             }
         }
         if let (Some(lo), Some(hi)) = (self.speed_min, self.speed_max) {
@@ -123,13 +148,35 @@ impl Envelope {
         clamp_with(r_d, -limit, limit)
     }
 
-    /// u_d clamped to \[speed_min, speed_max\], and which side it was clamped on.
-    pub fn clamp_speed(&self, u_d: f64) -> (f64, Saturation) {
-        clamp_with(
-            u_d,
-            self.speed_min.unwrap_or(f64::NEG_INFINITY),
-            self.speed_max.unwrap_or(f64::INFINITY),
-        )
+    /// The ground speeds along `heading` \[rad, planar\] that airspeeds in
+    /// \[speed_min, speed_max\] give in the wind: V_g(V_a) = w_∥ + √(V_a² − w_⊥²), with w_∥,
+    /// w_⊥ the wind along and across the heading. Without wind, \[speed_min, speed_max\].
+    pub fn ground_speed_range(&self, heading: f64) -> (f64, f64) {
+        let lo = self.speed_min.unwrap_or(f64::NEG_INFINITY);
+        let hi = self.speed_max.unwrap_or(f64::INFINITY);
+        match self.wind {
+            Some([wx, wy]) if wx != 0.0 || wy != 0.0 => {
+                let (s, c) = heading.sin_cos();
+                let along = wx * c + wy * s;
+                let across = -wx * s + wy * c;
+                let ground = |air: f64| {
+                    if air.is_finite() {
+                        along + (air * air - across * across).max(0.0).sqrt()
+                    } else {
+                        air
+                    }
+                };
+                (ground(lo), ground(hi))
+            }
+            _ => (lo, hi),
+        }
+    }
+
+    /// u_d clamped to [`Envelope::ground_speed_range`] along `heading`, and which side it was
+    /// clamped on.
+    pub fn clamp_speed(&self, u_d: f64, heading: f64) -> (f64, Saturation) {
+        let (lo, hi) = self.ground_speed_range(heading);
+        clamp_with(u_d, lo, hi)
     }
 }
 
@@ -154,6 +201,7 @@ mod tests {
 
     fn envelope() -> impl Strategy<Value = Envelope> {
         (limit(), limit(), limit(), limit()).prop_map(|(a, r, lo, hi)| Envelope {
+            wind: None,
             lateral_accel_max: a,
             yaw_rate_max: r,
             speed_min: lo,
@@ -185,8 +233,8 @@ mod tests {
             prop_assert!(m.yaw_rate_limit(u) <= a.yaw_rate_limit(u));
             prop_assert!(m.yaw_rate_limit(u) <= b.yaw_rate_limit(u));
             for v in [0.0, 10.0, 25.0, 50.0] {
-                let (clamped, _) = m.clamp_speed(v);
-                let (lo, hi) = (a.clamp_speed(v).0, b.clamp_speed(v).0);
+                let (clamped, _) = m.clamp_speed(v, 0.3);
+                let (lo, hi) = (a.clamp_speed(v, 0.3).0, b.clamp_speed(v, 0.3).0);
                 // Whenever both sides agree a speed is fine, so does the intersection.
                 if lo == v && hi == v {
                     prop_assert_eq!(clamped, v);
@@ -201,7 +249,7 @@ mod tests {
         assert!(e.is_unlimited());
         for v in [-1e300, -3.0, 0.0, 2.5, 1e300] {
             assert_eq!(e.clamp_yaw_rate(v, 20.0), (v, Saturation::None));
-            assert_eq!(e.clamp_speed(v), (v, Saturation::None));
+            assert_eq!(e.clamp_speed(v, 1.0), (v, Saturation::None));
         }
     }
 
@@ -234,9 +282,26 @@ mod tests {
             speed_max: Some(35.0),
             ..Envelope::default()
         };
-        assert_eq!(e.clamp_speed(60.0), (35.0, Saturation::Upper));
-        assert_eq!(e.clamp_speed(1.0), (18.0, Saturation::Lower));
-        assert_eq!(e.clamp_speed(20.0), (20.0, Saturation::None));
+        assert_eq!(e.clamp_speed(60.0, 0.0), (35.0, Saturation::Upper));
+        assert_eq!(e.clamp_speed(1.0, 0.0), (18.0, Saturation::Lower));
+        assert_eq!(e.clamp_speed(20.0, 0.0), (20.0, Saturation::None));
+        // A 5 m/s wind along +x: heading +x (tailwind) flies 23–40 m/s over ground, heading −x
+        // (headwind) 13–30; across the wind √(18² − 5²) to √(35² − 5²).
+        let windy = Envelope {
+            wind: Some([5.0, 0.0]),
+            ..e
+        };
+        assert_eq!(windy.ground_speed_range(0.0), (23.0, 40.0));
+        let (lo, hi) = windy.ground_speed_range(std::f64::consts::PI);
+        assert!((lo - 13.0).abs() < 1e-12 && (hi - 30.0).abs() < 1e-12);
+        let (lo, hi) = windy.ground_speed_range(std::f64::consts::FRAC_PI_2);
+        assert!((lo - 299f64.sqrt()).abs() < 1e-9 && (hi - 1200f64.sqrt()).abs() < 1e-9);
+        assert_eq!(windy.clamp_speed(20.0, 0.0), (23.0, Saturation::Lower));
+        let bad = Envelope {
+            wind: Some([18.0, 1.0]),
+            ..e
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "wind");
     }
 
     #[test]

@@ -605,6 +605,7 @@ mod tests {
             yaw_rate_max: Some(1e12),
             speed_min: Some(1e-12),
             speed_max: Some(1e12),
+            wind: None,
         };
         let run = |envelope: Envelope| {
             let p = ProposedParams {

@@ -45,8 +45,9 @@ use echelon_control::config::require_positive;
 use echelon_control::envelope::Envelope;
 use echelon_sixdof::autopilot::AutopilotOutput;
 use echelon_sixdof::state::{wrap_angle, Observation};
+pub use echelon_sixdof::DrydenParams;
 use echelon_sixdof::{trim, Aircraft, Airframe, Autopilot, AutopilotParams, Setpoints, State};
-use echelon_sixdof::{DrydenGust, DrydenParams, TrimRequest, Wind};
+use echelon_sixdof::{DrydenGust, TrimRequest, Wind};
 use serde::{Deserialize, Serialize};
 
 /// Where the formation controller's speed and yaw-rate measurements come from.
@@ -157,6 +158,9 @@ impl FixedWingParams {
             yaw_rate_max: None,
             speed_min: Some(self.speed_min),
             speed_max: Some(self.speed_max),
+            // Planar x = north, y = west.
+            wind: (self.wind[0] != 0.0 || self.wind[1] != 0.0)
+                .then_some([self.wind[0], -self.wind[1]]),
         }
     }
 
@@ -347,6 +351,9 @@ pub struct FixedWing {
     planar: PointMassState,
     /// The steady wind of `params`, with the current gust in `gust_body`.
     wind: Wind,
+    /// The aircraft's envelope ([`FixedWingParams::envelope`]): the reference model's speed
+    /// range along its course.
+    envelope: Envelope,
     /// The Dryden filters' state (used only with turbulence).
     gust: DrydenGust,
     /// The turbulence noise stream of this agent.
@@ -436,11 +443,18 @@ impl FixedWing {
                 x: 0.0,
                 y: 0.0,
                 psi: initial.psi,
-                u: ground_speed,
+                // In wind the trim may have clamped the airspeed: start at the ground speed
+                // actually flown.
+                u: if wind.is_calm() {
+                    ground_speed
+                } else {
+                    planar.u
+                },
                 r: 0.0,
             },
             planar,
             wind,
+            envelope: params.envelope(aircraft.airframe().environment.gravity),
             gust: DrydenGust::default(),
             noise: SplitMix64::stream(params.turbulence_seed, 0, STREAM_TURBULENCE),
             last: AutopilotOutput {
@@ -513,14 +527,27 @@ impl FixedWing {
     /// steady wind (the wind triangle; the horizontal wind only), clamped to
     /// \[speed_min, speed_max\]. In calm air it is `ground_speed` itself.
     pub fn airspeed_for(&self, ground_speed: f64, course: f64) -> f64 {
-        if self.wind.is_calm() {
+        let [w_n, w_e, _] = self.wind.steady_ned;
+        if w_n == 0.0 && w_e == 0.0 {
             return ground_speed;
         }
         let (sin_c, cos_c) = course.sin_cos();
-        let [w_n, w_e, _] = self.wind.steady_ned;
         (ground_speed * cos_c - w_n)
             .hypot(ground_speed * sin_c - w_e)
             .clamp(self.params.speed_min, self.params.speed_max)
+    }
+
+    /// Bank of a coordinated turn at course rate `course_rate` (NED, clockwise positive):
+    /// atan(V_a χ̇/g) in calm air; in wind the exact atan(V_g χ̇/(g cos(χ − ψ))), since the
+    /// heading rate g tan φ/V_a turns the ground track at V_a cos(χ − ψ)/V_g of it.
+    fn roll_feedforward(&self, y: &Observation, course_rate: f64) -> f64 {
+        let [w_n, w_e, _] = self.wind.steady_ned;
+        if w_n == 0.0 && w_e == 0.0 {
+            (y.va * course_rate / self.gravity).atan()
+        } else {
+            let crab = (y.chi - y.psi).cos().max(0.1);
+            (y.vg * course_rate / (self.gravity * crab)).atan()
+        }
     }
 
     /// One step of length `h`: the virtual point mass integrates `applied` and the
@@ -540,7 +567,10 @@ impl FixedWing {
             |f: fn(&ChannelDisturbance) -> f64| (f(&d[0]) + 4.0 * f(&d[1]) + f(&d[2])) / 6.0;
         let c0 = self.command;
         let mut c = c0;
-        c.u = (c0.u + h * (applied.thrust + simpson(|d| d.u))).clamp(p.speed_min, p.speed_max);
+        // V_c is a ground speed: in wind its range follows the course (the airspeed range
+        // through the wind triangle).
+        let (lo, hi) = self.envelope.ground_speed_range(c0.psi);
+        c.u = (c0.u + h * (applied.thrust + simpson(|d| d.u))).clamp(lo, hi);
         c.r = c0.r + h * (applied.torque + simpson(|d| d.r));
         // The course moves at most at the bank-limited rate (trapezoid in r, as RK4 for a
         // linear r); r_c itself is not clamped, so the controller's rate loop does not wind up.
@@ -554,7 +584,7 @@ impl FixedWing {
             airspeed: self.airspeed_for(c.u, -c.psi),
             course: -c.psi,
             altitude: p.altitude,
-            roll_feedforward: (y.va * -r_c / g).atan(),
+            roll_feedforward: self.roll_feedforward(&y, -r_c),
         };
         self.last = self.autopilot.step(&setpoints, &y);
         self.state = self
@@ -754,7 +784,7 @@ mod tests {
             y0.va
         );
         assert!((y0.vg - 25.0).abs() < 1e-3 && y0.chi.abs() < 1e-3, "{y0:?}");
-        assert_eq!(fw.command().u, 25.0);
+        assert!((fw.command().u - 25.0).abs() < 1e-3, "{}", fw.command().u);
         assert!((fw.airspeed_for(25.0, 0.0) - expected_airspeed).abs() < 1e-12);
         for _ in 0..3000 {
             fw.step(&PlantInput::default(), &ZERO_D, 0.01);
@@ -764,9 +794,9 @@ mod tests {
         assert!(y.chi.abs() < 0.01, "course {}", y.chi);
         assert!((s.u - 25.0).abs() < 0.2, "ground speed {}", s.u);
         assert!((y.va - expected_airspeed).abs() < 0.2, "airspeed {}", y.va);
-        // Crabbed into the wind: heading west of north by about atan(5/25).
+        // Crabbed into the wind: heading west of north by atan(5/25).
         assert!(
-            (y.psi + (5.0f64 / 25.0).asin()).abs() < 0.02,
+            (y.psi + (5.0f64 / 25.0).atan()).abs() < 0.005,
             "heading {}",
             y.psi
         );

@@ -243,9 +243,9 @@ fn turbulent_scenario(count: usize, horizon: f64, seed: u64, feedback: RateFeedb
 }
 
 /// Gusts change the ground speed while the autopilot holds airspeed, and the barrier guidance
-/// can correct at most ≈ 0.5 m/s near b_∞ = 2 m. Measuring the aircraft's ground speed (the
-/// default `measured_speed`) lets the speed loop reject the gusts and every follower holds its
-/// bound; with the reference model's speed (`reference_model`) the followers are pushed out.
+/// can correct at most ≈ 0.5 m/s near b_∞ = 2 m. Measuring the aircraft's ground speed
+/// (`measured_speed`) lets the speed loop reject the gusts and every follower holds its bound;
+/// with the reference model's speed (`reference_model`, the default) they are pushed out.
 #[test]
 fn in_light_turbulence_the_formation_needs_the_measured_ground_speed() {
     let (status, held, _) = run(
@@ -295,7 +295,10 @@ fn turbulence_is_deterministic_for_any_thread_count_and_follows_its_seed() {
         run(&other, Parallelism::Serial).2 != csv,
         "the seed changes nothing"
     );
-    let calm = fixed_wing_scenario(20, 5.0);
+    let mut calm = s.clone();
+    if let PlantSpec::FixedWing(p) = &mut calm.plant {
+        p.turbulence = None;
+    }
     assert!(
         run(&calm, Parallelism::Serial).2 != csv,
         "turbulence changes nothing"

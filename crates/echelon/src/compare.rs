@@ -360,6 +360,11 @@ pub fn run(args: &CompareArgs) -> u8 {
             return EXIT_BAD_SCENARIO;
         }
     };
+    if !args.quiet {
+        for w in crate::scale::scenario_warnings(&base) {
+            eprintln!("{w}");
+        }
+    }
     let names = match controller_list(&args.controllers) {
         Ok(n) => n,
         Err(e) => {

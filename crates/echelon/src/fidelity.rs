@@ -481,6 +481,11 @@ pub fn run(args: &FidelityArgs) -> u8 {
             return EXIT_BAD_SCENARIO;
         }
     };
+    if !args.quiet {
+        for w in crate::scale::scenario_warnings(&base) {
+            eprintln!("{w}");
+        }
+    }
     // Derive and validate both plants' scenarios before running either.
     let variants = match variants(&base) {
         Ok(v) => v,

@@ -187,18 +187,23 @@ pub fn deep_graph_warning(scenario: &Scenario) -> Option<String> {
 }
 
 /// A warning when the aircraft fly in turbulence while the speed loop measures the reference
-/// model (`rate_feedback = "reference_model"`): gusts then move the ground speed unseen and
-/// push the followers out of their bounds (docs/results.md, "6-DOF fixed-wing plant").
+/// model (`rate_feedback = "reference_model"` or `"commanded"`): gusts then move the ground
+/// speed unseen and push the followers out of their bounds (docs/results.md, "6-DOF
+/// fixed-wing plant").
 pub fn turbulence_warning(scenario: &Scenario) -> Option<String> {
     match &scenario.plant {
         PlantSpec::FixedWing(p)
-            if p.turbulence.is_some() && p.rate_feedback == RateFeedback::ReferenceModel =>
+            if p.turbulence.is_some()
+                && matches!(
+                    p.rate_feedback,
+                    RateFeedback::ReferenceModel | RateFeedback::Commanded
+                ) =>
         {
             Some(
                 "warning: [plant.turbulence] is set but the speed loop measures the reference \
-                 model (rate_feedback = \"reference_model\"); gusts change the ground speed \
-                 unseen and push followers out of their bounds. rate_feedback = \
-                 \"measured_speed\" rejects them (docs/results.md)"
+                 model's speed (rate_feedback = \"reference_model\" or \"commanded\"); gusts \
+                 change the ground speed unseen and push followers out of their bounds. \
+                 rate_feedback = \"measured_speed\" rejects light turbulence (docs/results.md)"
                     .to_string(),
             )
         }
@@ -206,12 +211,46 @@ pub fn turbulence_warning(scenario: &Scenario) -> Option<String> {
     }
 }
 
-/// Every warning `run` prints about a valid scenario that is unlikely to do what is meant.
+/// A warning when, in the scenario's steady wind, the aircraft cannot fly the reference's
+/// ground speed along its course at some time (sampled every second): with airspeeds of
+/// [speed_min, speed_max] a tailwind above V_0 − speed_min leaves no way to fly as slowly as the
+/// slots move, a headwind above speed_max − V_0 none to fly as fast.
+pub fn wind_feasibility_warning(scenario: &Scenario) -> Option<String> {
+    let PlantSpec::FixedWing(p) = &scenario.plant else {
+        return None;
+    };
+    if p.wind[0] == 0.0 && p.wind[1] == 0.0 {
+        return None;
+    }
+    let envelope = p.envelope(p.airframe.environment.gravity);
+    let seconds = scenario.time.horizon.floor() as usize;
+    (0..=seconds).find_map(|k| {
+        let r = scenario.leader.trajectory.at(k as f64);
+        let speed = r.speed;
+        let (lo, hi) = envelope.ground_speed_range(r.course);
+        (speed < lo || speed > hi).then(|| {
+            format!(
+                "warning: in the [plant] wind the aircraft cannot fly the reference's ground \
+                 speed: at t = {k} s the reference flies {speed:.2} m/s along its course, where \
+                 airspeeds of [{}, {}] m/s give {lo:.2}–{hi:.2} m/s over ground; the followers \
+                 cannot hold their slots",
+                p.speed_min, p.speed_max
+            )
+        })
+    })
+}
+
+/// Every warning `run`, `compare` and `fidelity` print about a valid scenario that is
+/// unlikely to do what is meant.
 pub fn scenario_warnings(scenario: &Scenario) -> Vec<String> {
-    [deep_graph_warning(scenario), turbulence_warning(scenario)]
-        .into_iter()
-        .flatten()
-        .collect()
+    [
+        deep_graph_warning(scenario),
+        turbulence_warning(scenario),
+        wind_feasibility_warning(scenario),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// Above this many followers the report shows fleet figures instead of one row per follower.
@@ -281,6 +320,51 @@ pub fn fleet_report(summary: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fixed-wing warnings: turbulence with a speed loop on the reference model, and a
+    /// wind in which the aircraft cannot fly the reference's ground speed.
+    #[test]
+    fn fixed_wing_warnings_name_turbulence_and_infeasible_winds() {
+        use echelon_sim::fixed_wing::{DrydenParams, FixedWingParams, PlantSpec, RateFeedback};
+        let mut s = Scenario::paper();
+        assert!(scenario_warnings(&s).is_empty());
+        let with = |params: FixedWingParams| {
+            let mut t = s.clone();
+            t.plant = PlantSpec::FixedWing(params);
+            scenario_warnings(&t)
+        };
+        assert!(with(FixedWingParams::default()).is_empty());
+        let turbulent = FixedWingParams {
+            turbulence: Some(DrydenParams::default()),
+            ..FixedWingParams::default()
+        };
+        let w = with(turbulent);
+        assert!(w.len() == 1 && w[0].contains("measured_speed"), "{w:?}");
+        for feedback in [RateFeedback::MeasuredSpeed, RateFeedback::Measured] {
+            assert!(with(FixedWingParams {
+                rate_feedback: feedback,
+                ..turbulent
+            })
+            .is_empty());
+        }
+        // The path heads west at about 20 m/s: a 5 m/s tailwind (air moving west) leaves a
+        // slowest ground speed of 23 m/s; a 10 m/s headwind is fine.
+        let tail = with(FixedWingParams {
+            wind: [0.0, -5.0, 0.0],
+            ..FixedWingParams::default()
+        });
+        assert!(
+            tail.len() == 1 && tail[0].contains("cannot fly the reference"),
+            "{tail:?}"
+        );
+        assert!(with(FixedWingParams {
+            wind: [0.0, 10.0, 0.0],
+            ..FixedWingParams::default()
+        })
+        .is_empty());
+        s.time.horizon = 1.0;
+        assert!(scenario_warnings(&s).is_empty());
+    }
 
     #[test]
     fn plant_is_chosen_by_name_and_validated() {
