@@ -85,13 +85,15 @@ pub struct FixedWingParams {
     pub altitude: f64,
     /// Lowest speed \[m/s\] (default 18): of the reference model's ground speed V_c, of the
     /// airspeed set-point, and of the law's u_d. With wind the ground speeds the aircraft can
-    /// really fly depend on its course; the limits do not follow them.
+    /// really fly depend on the course: the reference model and the law's envelope use the
+    /// ground speeds this airspeed range gives along it ([`Envelope::ground_speed_range`]).
     pub speed_min: f64,
     /// Highest speed \[m/s\] (default 35), applied as `speed_min` is.
     pub speed_max: f64,
-    /// Lowest initial airspeed \[m/s\] (default 20): an aircraft starts trimmed at its
-    /// follower's initial speed clamped to \[initial_speed_min, speed_max\] (Table 1's 1 m/s is
-    /// far below the Aerosonde's stall speed).
+    /// Lowest initial speed \[m/s\] (default 20): an aircraft starts at its follower's ground
+    /// speed clamped to \[initial_speed_min, speed_max\] (Table 1's 1 m/s is far below the
+    /// Aerosonde's stall speed), trimmed at the airspeed the wind triangle gives for it,
+    /// clamped to the same range.
     pub initial_speed_min: f64,
     /// Bank limit of the yaw-rate set-point, |r_c| ≤ g tan(bank_limit)/V_c \[rad\]
     /// (default 30°, the autopilot's roll limit).
