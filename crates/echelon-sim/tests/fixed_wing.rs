@@ -48,12 +48,7 @@ fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
             "UAV {}",
             a.id
         );
-        assert!(
-            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
-            "UAV {}: tail {:?}",
-            a.id,
-            a.tail
-        );
+        assert_tail_settled(a);
         assert!(a.settle.x.is_some_and(|t| t < 5.0) && a.settle.y.is_some_and(|t| t < 5.0));
     }
 }
@@ -61,6 +56,16 @@ fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
 /// Tail tolerance on |e_x|, |e_y| over the last 20 s \[m\]: a tenth of the terminal bound
 /// b_∞ = 2 m (the run measures 0.027–0.061 m, see docs/results.md, "6-DOF fixed-wing plant").
 const TAIL_TOLERANCE: f64 = 0.2;
+
+/// Asserts a follower's tail max |e_x| and |e_y| are below [`TAIL_TOLERANCE`].
+fn assert_tail_settled(a: &echelon_sim::metrics::AgentSummary) {
+    assert!(
+        a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
+        "UAV {}: tail {:?}",
+        a.id,
+        a.tail
+    );
+}
 
 #[test]
 fn a_fixed_wing_run_is_deterministic_for_any_thread_count() {
@@ -145,12 +150,7 @@ fn the_table1_start_flies_on_the_aircraft_only_with_its_envelope_held() {
             "envelope held, UAV {}: tail |e| = {:.4}, {:.4} m; settle {:?}; outside {:.2} s",
             a.id, a.tail.max_abs_e_x, a.tail.max_abs_e_y, a.settle, a.bound.violation_time
         );
-        assert!(
-            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
-            "UAV {}: tail {:?}",
-            a.id,
-            a.tail
-        );
+        assert_tail_settled(a);
         assert!(a.settle.y.is_some_and(|t| t < 60.0), "UAV {}", a.id);
     }
     // The physics does not allow the paper's bound: UAV1 starts facing 84° away from its
@@ -185,12 +185,7 @@ fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
     let slow = run_with(1.0);
     assert!(slow.bounds_held, "k_ψ1 = 1: a follower left its bound");
     for a in &slow.agents {
-        assert!(
-            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
-            "UAV {}: tail {:?}",
-            a.id,
-            a.tail
-        );
+        assert_tail_settled(a);
     }
     let paper = run_with(10.0);
     assert!(
@@ -215,12 +210,7 @@ fn the_formation_holds_its_bounds_in_a_steady_wind() {
         assert_eq!(status, RunStatus::Completed);
         assert!(summary.bounds_held, "{wind:?}: a follower left its bound");
         for a in &summary.agents {
-            assert!(
-                a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
-                "{wind:?}, UAV {}: tail {:?}",
-                a.id,
-                a.tail
-            );
+            assert_tail_settled(a);
             assert!(
                 a.settle.y.is_some_and(|t| t < 10.0),
                 "{wind:?}, UAV {}",
@@ -258,12 +248,7 @@ fn in_light_turbulence_the_formation_needs_the_measured_ground_speed() {
         "measured_speed: a follower left its bound"
     );
     for a in &held.agents {
-        assert!(
-            a.tail.max_abs_e_x < TAIL_TOLERANCE && a.tail.max_abs_e_y < TAIL_TOLERANCE,
-            "UAV {}: tail {:?}",
-            a.id,
-            a.tail
-        );
+        assert_tail_settled(a);
     }
     let (_, blind, _) = run(
         &turbulent_scenario(3, 100.0, 0, RateFeedback::ReferenceModel),

@@ -6,7 +6,7 @@
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
 use crate::output::write_atomic;
-use crate::run::{execute_observed, load_scaled};
+use crate::run::{execute_observed, load_for_command};
 use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
 use anyhow::Context;
 use clap::Args;
@@ -353,18 +353,15 @@ fn compare(
 
 /// The `compare` subcommand; returns the exit status.
 pub fn run(args: &CompareArgs) -> u8 {
-    let base = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale) {
+    let base = match load_for_command(
+        args.scenario.as_deref(),
+        &args.presets,
+        &args.scale,
+        args.quiet,
+    ) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
+        Err(status) => return status,
     };
-    if !args.quiet {
-        for w in crate::scale::scenario_warnings(&base) {
-            eprintln!("{w}");
-        }
-    }
     let names = match controller_list(&args.controllers) {
         Ok(n) => n,
         Err(e) => {

@@ -10,7 +10,7 @@
 
 use crate::compare::write_figures;
 use crate::output::write_atomic;
-use crate::run::{execute_observed, load_scaled};
+use crate::run::{execute_observed, load_for_command};
 use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
 use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
 use anyhow::Context;
@@ -474,18 +474,15 @@ pub fn run(args: &FidelityArgs) -> u8 {
         eprintln!("error: --plant: `echelon fidelity` flies both plants; drop --plant");
         return EXIT_BAD_SCENARIO;
     }
-    let base = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale) {
+    let base = match load_for_command(
+        args.scenario.as_deref(),
+        &args.presets,
+        &args.scale,
+        args.quiet,
+    ) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
+        Err(status) => return status,
     };
-    if !args.quiet {
-        for w in crate::scale::scenario_warnings(&base) {
-            eprintln!("{w}");
-        }
-    }
     // Derive and validate both plants' scenarios before running either.
     let variants = match variants(&base) {
         Ok(v) => v,

@@ -191,21 +191,40 @@ pub fn load_scaled(
     Ok(scenario)
 }
 
-/// The `run` subcommand; returns the exit status.
-pub fn run(args: &RunArgs) -> u8 {
-    let scenario = match load_scaled(args.scenario.as_deref(), &args.presets, &args.scale)
-        .and_then(|s| check_record_agents(&s, &args.record_agents).map(|()| s))
-    {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
-    };
-    if !args.quiet {
+/// [`load_scaled`] for a subcommand: prints the error (returning the exit status for it) or,
+/// unless `quiet`, the scenario's warnings ([`crate::scale::scenario_warnings`]).
+pub fn load_for_command(
+    path: Option<&Path>,
+    presets: &[String],
+    scale: &crate::scale::ScaleArgs,
+    quiet: bool,
+) -> Result<Scenario, u8> {
+    let scenario = load_scaled(path, presets, scale).map_err(|e| {
+        eprintln!("error: {e}");
+        EXIT_BAD_SCENARIO
+    })?;
+    if !quiet {
         for w in scenario_warnings(&scenario) {
             eprintln!("{w}");
         }
+    }
+    Ok(scenario)
+}
+
+/// The `run` subcommand; returns the exit status.
+pub fn run(args: &RunArgs) -> u8 {
+    let scenario = match load_for_command(
+        args.scenario.as_deref(),
+        &args.presets,
+        &args.scale,
+        args.quiet,
+    ) {
+        Ok(s) => s,
+        Err(status) => return status,
+    };
+    if let Err(e) = check_record_agents(&scenario, &args.record_agents) {
+        eprintln!("error: {e}");
+        return EXIT_BAD_SCENARIO;
     }
     let options = RunOptions {
         record: RecordFilter {
