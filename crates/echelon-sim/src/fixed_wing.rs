@@ -435,7 +435,7 @@ impl FixedWing {
         let mut planar = planar_view(&state.observe(&wind), initial.psi);
         // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
         planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
-        Ok(Self {
+        let mut fw = Self {
             params: *params,
             gravity: aircraft.airframe().environment.gravity,
             aircraft: *aircraft,
@@ -463,12 +463,28 @@ impl FixedWing {
                 controls: t.controls,
                 ..AutopilotOutput::default()
             },
-        })
+        };
+        fw.start_turbulence();
+        Ok(fw)
+    }
+
+    /// Draws the turbulence filters from their stationary distribution (so the gusts have
+    /// their full variance from t = 0) from the start of the noise stream; nothing without
+    /// turbulence.
+    fn start_turbulence(&mut self) {
+        if let Some(turbulence) = &self.params.turbulence {
+            let noise = std::array::from_fn(|_| self.noise.next_gaussian());
+            let va = self.state.observe(&self.wind).va;
+            self.gust = DrydenGust::stationary(turbulence, va, noise);
+            self.wind.gust_body = self.gust.gust(turbulence, va);
+        }
     }
 
     /// The same aircraft drawing its turbulence noise from the stream of agent `id`.
     pub fn for_agent(mut self, id: usize) -> Self {
         self.noise = SplitMix64::stream(self.params.turbulence_seed, id as u64, STREAM_TURBULENCE);
+        self.wind.gust_body = [0.0; 3];
+        self.start_turbulence();
         self
     }
 

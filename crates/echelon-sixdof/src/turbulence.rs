@@ -109,6 +109,21 @@ fn second_order_step(x: [f64; 2], a: f64, n: f64, h: f64) -> [f64; 2] {
 }
 
 impl DrydenGust {
+    /// Filters drawn from their stationary distribution at airspeed `va`, from five standard
+    /// normal samples: x_u ~ N(0, 1/(2a_u)); each second-order filter x₁ ~ N(0, 1/(4a³)),
+    /// x₂ ~ N(0, 1/(4a)) (the solution of the Lyapunov equation of ẋ₁ = x₂,
+    /// ẋ₂ = −a²x₁ − 2a x₂ + n), so the gust has variance σ² from the first step on.
+    pub fn stationary(p: &DrydenParams, va: f64, noise: [f64; 5]) -> Self {
+        let speed = va.max(DRYDEN_SPEED_FLOOR);
+        let pair =
+            |a: f64, n1: f64, n2: f64| [n1 / (4.0 * a * a * a).sqrt(), n2 / (4.0 * a).sqrt()];
+        Self {
+            u: noise[0] / (2.0 * speed / p.length_u).sqrt(),
+            v: pair(speed / p.length_v, noise[1], noise[2]),
+            w: pair(speed / p.length_w, noise[3], noise[4]),
+        }
+    }
+
     /// The gust (u_g, v_g, w_g) \[m/s\] in body axes at airspeed `va`.
     pub fn gust(&self, p: &DrydenParams, va: f64) -> [f64; 3] {
         let speed = va.max(DRYDEN_SPEED_FLOOR);
@@ -199,6 +214,28 @@ mod tests {
         }
         let rho = cross / count as f64 / var[0];
         assert!((rho - (-1f64).exp()).abs() < 0.05, "ρ(L/V) = {rho}");
+    }
+
+    /// Over 40 000 independent starts the first gust already has variance σ² on every axis
+    /// (to 5 %): the filters start stationary, not at rest.
+    #[test]
+    fn a_stationary_start_has_the_gust_variance_from_the_first_step() {
+        let p = DrydenParams::LIGHT_LOW_ALTITUDE;
+        let mut rng = Normal(7);
+        let n = 40_000;
+        let mut sq = [0.0f64; 3];
+        for _ in 0..n {
+            let noise = [rng.next(), rng.next(), rng.next(), rng.next(), rng.next()];
+            let g = DrydenGust::stationary(&p, 25.0, noise).gust(&p, 25.0);
+            for i in 0..3 {
+                sq[i] += g[i] * g[i];
+            }
+        }
+        for (i, sigma) in [p.sigma_u, p.sigma_v, p.sigma_w].into_iter().enumerate() {
+            let ratio = sq[i] / n as f64 / (sigma * sigma);
+            assert!((ratio - 1.0).abs() < 0.05, "axis {i}: {ratio}");
+        }
+        assert_eq!(DrydenGust::default().gust(&p, 25.0), [0.0; 3]);
     }
 
     #[test]
