@@ -327,7 +327,8 @@ pub fn euler_yaw_rate(y: &Observation) -> f64 {
 }
 
 /// The planar view of an aircraft: x = p_n, y = −p_e, ψ = −χ on the branch nearest
-/// `psi_previous`, u = V_g, r = −ψ̇_e.
+/// `psi_previous`, u = V_g, r = −ψ̇_e (in calm air the course rate; [`FixedWing::step`]
+/// rescales it to the course rate in a steady wind).
 pub fn planar_view(y: &Observation, psi_previous: f64) -> PointMassState {
     PointMassState {
         x: y.north,
@@ -617,7 +618,14 @@ impl FixedWing {
             ];
             self.wind.gust_body = self.gust.step(turbulence, y.va, n, h);
         }
-        self.planar = planar_view(&self.state.observe(&self.wind), self.planar.psi);
+        let y = self.state.observe(&self.wind);
+        self.planar = planar_view(&y, self.planar.psi);
+        let [w_n, w_e, _] = self.wind.steady_ned;
+        if w_n != 0.0 || w_e != 0.0 {
+            // ψ is the course: in a steady wind a coordinated turn moves it at
+            // ψ̇_e·V_a cos(χ − ψ_e)/V_g, not at the heading rate ψ̇_e.
+            self.planar.r *= y.va * (y.chi - y.psi).cos() / y.vg.max(1.0);
+        }
         self.planar
     }
 }
@@ -817,6 +825,44 @@ mod tests {
             (y.psi + (5.0f64 / 25.0).atan()).abs() < 0.005,
             "heading {}",
             y.psi
+        );
+    }
+
+    /// Turning in an 8 m/s wind, the planar r is the rate of the planar ψ (the course), not
+    /// the heading rate: over the last second of a 6 s turn r matches the finite difference of
+    /// ψ to 5 %, while the heading rate differs from it by more.
+    #[test]
+    fn in_wind_the_planar_yaw_rate_is_the_course_rate() {
+        let params = FixedWingParams {
+            wind: [0.0, 8.0, 0.0],
+            ..FixedWingParams::default()
+        };
+        let start = PointMassState {
+            u: 25.0,
+            ..PointMassState::default()
+        };
+        let mut fw = FixedWing::new(&aircraft(), &params, &start, 0.01).unwrap();
+        let turn = PlantInput {
+            thrust: 0.0,
+            torque: 0.05,
+        };
+        let (mut worst_r, mut worst_heading) = (0.0f64, 0.0f64);
+        let mut previous = fw.planar();
+        for k in 0..600 {
+            let s = fw.step(&turn, &ZERO_D, 0.01);
+            if k >= 500 {
+                let course_rate = (s.psi - previous.psi) / 0.01;
+                let heading_rate = -euler_yaw_rate(&fw.state().observe(&fw.wind));
+                worst_r = worst_r.max((s.r - course_rate).abs() / course_rate.abs());
+                worst_heading =
+                    worst_heading.max((heading_rate - course_rate).abs() / course_rate.abs());
+            }
+            previous = s;
+        }
+        assert!(worst_r < 0.05, "planar r off the course rate by {worst_r}");
+        assert!(
+            worst_heading > 2.0 * worst_r,
+            "{worst_heading} vs {worst_r}"
         );
     }
 
