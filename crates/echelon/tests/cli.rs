@@ -187,3 +187,40 @@ fn a_diverging_run_exits_3_and_keeps_its_data() {
         "the time series up to the divergence is kept ({rows} lines)"
     );
 }
+
+/// Every example scenario in `scenarios/` is valid and flies (5 s, no warning, exit 0), and the
+/// aircraft examples fly the 6-DOF plant with the options their comments describe.
+#[test]
+fn the_example_scenarios_run() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files: Vec<_> = fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 4, "{files:?}");
+    let dir = scratch("cli", "examples");
+    for file in &files {
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.join(&name);
+        let o = echelon(&[
+            "run",
+            file.to_str().unwrap(),
+            "--horizon",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("warning"), "{name}: {}", stderr(&o));
+        let saved = fs::read_to_string(out.join("scenario.toml")).unwrap();
+        if name.starts_with("aircraft_") {
+            assert!(saved.contains("type = \"fixed_wing\""), "{name}");
+            assert!(
+                String::from_utf8_lossy(&o.stdout).contains("6-DOF Aerosonde"),
+                "{name}"
+            );
+        }
+    }
+}
