@@ -24,15 +24,13 @@ use std::path::{Path, PathBuf};
 /// Arguments of `echelon compare`.
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// Scenario file (TOML). Without it, the embedded paper scenario runs.
-    pub scenario: Option<PathBuf>,
+    /// The scenario file and presets.
+    #[command(flatten)]
+    pub input: crate::scale::ScenarioArgs,
     /// Controllers to compare, comma-separated (default: all of proposed, time_triggered,
     /// fixed_time_smc, proposed_no_nn, proposed_no_estimates, proposed_no_adaptation).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub controllers: Vec<String>,
-    /// Apply a named preset on top of the scenario (repeatable; see `echelon presets`).
-    #[arg(long = "preset", value_name = "NAME")]
-    pub presets: Vec<String>,
     /// Output directory: the comparison files, and one run directory per controller.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
@@ -353,12 +351,7 @@ fn compare(
 
 /// The `compare` subcommand; returns the exit status.
 pub fn run(args: &CompareArgs) -> u8 {
-    let base = match load_for_command(
-        args.scenario.as_deref(),
-        &args.presets,
-        &args.scale,
-        args.quiet,
-    ) {
+    let base = match load_for_command(&args.input, &args.scale, args.quiet) {
         Ok(s) => s,
         Err(status) => return status,
     };

@@ -30,15 +30,13 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `echelon fidelity`.
+/// Arguments of `echelon fidelity`. A scenario file's `[plant]` options (if `fixed_wing`)
+/// are kept for the fixed-wing run.
 #[derive(Args, Debug)]
 pub struct FidelityArgs {
-    /// Scenario file (TOML). Without it, the embedded paper scenario runs. Its `[plant]`
-    /// options (if fixed_wing) are kept for the fixed-wing run.
-    pub scenario: Option<PathBuf>,
-    /// Apply a named preset on top of the scenario (repeatable; see `echelon presets`).
-    #[arg(long = "preset", value_name = "NAME")]
-    pub presets: Vec<String>,
+    /// The scenario file and presets.
+    #[command(flatten)]
+    pub input: crate::scale::ScenarioArgs,
     /// Output directory: the fidelity files, figures/, and one run directory per plant.
     #[arg(long, default_value = "out/fidelity")]
     pub out: PathBuf,
@@ -474,12 +472,7 @@ pub fn run(args: &FidelityArgs) -> u8 {
         eprintln!("error: --plant: `echelon fidelity` flies both plants; drop --plant");
         return EXIT_BAD_SCENARIO;
     }
-    let base = match load_for_command(
-        args.scenario.as_deref(),
-        &args.presets,
-        &args.scale,
-        args.quiet,
-    ) {
+    let base = match load_for_command(&args.input, &args.scale, args.quiet) {
         Ok(s) => s,
         Err(status) => return status,
     };
@@ -494,7 +487,7 @@ pub fn run(args: &FidelityArgs) -> u8 {
     let results = match args.scale.run_or_exit(|| {
         fidelity(
             &base,
-            &args.presets,
+            &args.input.presets,
             &variants,
             &args.out,
             args.record_every,

@@ -20,11 +20,9 @@ use std::path::{Path, PathBuf};
 /// Arguments of `echelon run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// Scenario file (TOML). Without it, the embedded paper scenario runs.
-    pub scenario: Option<PathBuf>,
-    /// Apply a named preset on top of the scenario (repeatable; see `echelon presets`).
-    #[arg(long = "preset", value_name = "NAME")]
-    pub presets: Vec<String>,
+    /// The scenario file and presets.
+    #[command(flatten)]
+    pub input: crate::scale::ScenarioArgs,
     /// Output directory.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
@@ -194,12 +192,11 @@ pub fn load_scaled(
 /// [`load_scaled`] for a subcommand: prints the error (returning the exit status for it) or,
 /// unless `quiet`, the scenario's warnings ([`crate::scale::scenario_warnings`]).
 pub fn load_for_command(
-    path: Option<&Path>,
-    presets: &[String],
+    input: &crate::scale::ScenarioArgs,
     scale: &crate::scale::ScaleArgs,
     quiet: bool,
 ) -> Result<Scenario, u8> {
-    let scenario = load_scaled(path, presets, scale).map_err(|e| {
+    let scenario = load_scaled(input.scenario.as_deref(), &input.presets, scale).map_err(|e| {
         eprintln!("error: {e}");
         EXIT_BAD_SCENARIO
     })?;
@@ -213,12 +210,7 @@ pub fn load_for_command(
 
 /// The `run` subcommand; returns the exit status.
 pub fn run(args: &RunArgs) -> u8 {
-    let scenario = match load_for_command(
-        args.scenario.as_deref(),
-        &args.presets,
-        &args.scale,
-        args.quiet,
-    ) {
+    let scenario = match load_for_command(&args.input, &args.scale, args.quiet) {
         Ok(s) => s,
         Err(status) => return status,
     };

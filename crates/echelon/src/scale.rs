@@ -7,6 +7,18 @@ use echelon_sim::formation::{DesiredMotion, FormationPattern, GraphPattern, Scal
 use echelon_sim::metrics::Summary;
 use echelon_sim::scenario::Scenario;
 use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// The scenario of `run`, `compare` and `fidelity`: a file (or the embedded paper scenario)
+/// and the presets applied on top of it.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML). Without it, the embedded paper scenario runs.
+    pub scenario: Option<PathBuf>,
+    /// Apply a named preset on top of the scenario (repeatable; see `echelon presets`).
+    #[arg(long = "preset", value_name = "NAME")]
+    pub presets: Vec<String>,
+}
 
 /// Options of `run`, `compare` and `fidelity` that scale the scenario and choose the threads.
 #[derive(Args, Debug, Clone, Default)]
