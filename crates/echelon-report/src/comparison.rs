@@ -308,6 +308,10 @@ mod tests {
         c.into_data()
     }
 
+    /// Two runs of the paper scenario (event-triggered and every-step updates) overlaid per
+    /// controller and per plant: titles, stems and notes name the overlay, the e_y panel
+    /// holds each run's own samples, the event bars count each run's updates, and every
+    /// figure renders to a drawn PNG of its size and an SVG with lines.
     #[test]
     fn overlays_carry_each_runs_own_data_and_render() {
         let mut a = Scenario::paper();
@@ -355,9 +359,30 @@ mod tests {
         let n = 3.0 * db.driving_steps as f64;
         assert_eq!(velocity.points[1].1, n);
         assert!(velocity.points[0].1 < n);
+        // Each figure renders: a PNG that decodes to the figure's size with more than the
+        // background in it, and an SVG with drawn lines. (Checked separately: the former
+        // `png && path || polyline` passed on any SVG with a polyline, PNG or not.)
         for f in &figs {
             let r = render(f).unwrap();
-            assert!(r.png.len() > 1000 && r.svg.contains("<path") || r.svg.contains("<polyline"));
+            let mut reader = png::Decoder::new(std::io::Cursor::new(&r.png))
+                .read_info()
+                .unwrap_or_else(|e| panic!("{}: not a PNG ({e})", f.name));
+            let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+            let info = reader.next_frame(&mut rgb).unwrap();
+            assert_eq!((info.width, info.height), f.size, "{}", f.name);
+            rgb.truncate(info.buffer_size());
+            let background = &rgb[..3];
+            let drawn = rgb.chunks(3).filter(|px| *px != background).count();
+            assert!(
+                drawn > rgb.len() / 3 / 100,
+                "{}: {drawn} pixels drawn",
+                f.name
+            );
+            assert!(
+                r.svg.contains("<path") || r.svg.contains("<polyline"),
+                "{}: no line in the SVG",
+                f.name
+            );
         }
     }
 }

@@ -271,6 +271,10 @@ mod tests {
         m.summary(&s, &status, &sim.trigger_stats())
     }
 
+    /// table2.csv of a 6 s paper run: one row per follower and loop (heading, then velocity,
+    /// followers in order), every one of our columns the summary's value read back exactly,
+    /// and the paper's columns the values of `echelon_sim::paper` (Table 2 as min, mean, max
+    /// and the §16.2 trigger ratio), looked up here independently of `paper_row`.
     #[test]
     fn csv_reads_back_to_the_summary_values() {
         let sum = summary(6.0);
@@ -284,19 +288,47 @@ mod tests {
         assert_eq!(lines.next(), Some(CSV_HEADER));
         let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), 2 * sum.agents.len());
-        for row in rows {
-            let id: usize = row[1].parse().unwrap();
-            let a = sum.agents.iter().find(|a| a.id == id).unwrap();
-            let e = loop_events(a, row[2]);
+        assert_eq!(sum.agents.len(), paper::TABLE2.len());
+        let number = |cell: &str| -> Option<f64> {
+            (!cell.is_empty()).then(|| cell.parse().expect("a number or nothing"))
+        };
+        for (row, (a, l)) in rows.iter().zip(
+            sum.agents
+                .iter()
+                .flat_map(|a| [(a, "heading"), (a, "velocity")]),
+        ) {
+            assert_eq!(row.len(), CSV_HEADER.split(',').count());
+            assert_eq!(row[0], "x");
+            assert_eq!(row[1], a.id.to_string());
+            assert_eq!(row[2], l);
+            let e = if l == "heading" {
+                &a.events.heading
+            } else {
+                &a.events.velocity
+            };
             assert_eq!(row[3].parse::<u64>().unwrap(), e.count);
-            assert_eq!(row[4].parse::<f64>().unwrap(), e.ratio);
-            assert_eq!(row[6].parse::<f64>().ok(), e.mean);
-            assert_eq!(row[7].parse::<f64>().ok(), e.max);
-            assert_eq!(row[11].parse::<f64>().unwrap(), a.trigger_ratio_mean);
-            let p = paper_row(id, row[2]).unwrap();
-            assert_eq!(row[9].parse::<f64>().unwrap(), p[2]);
-            assert_eq!(row[10].parse::<f64>().unwrap(), p[1]);
+            assert_eq!(number(row[4]), Some(e.ratio));
+            assert_eq!(number(row[5]), e.min);
+            assert_eq!(number(row[6]), e.mean);
+            assert_eq!(number(row[7]), e.max);
+            assert_eq!(number(row[11]), Some(a.trigger_ratio_mean));
+            // The paper's Table 2 cells: [min, max, avg] of this follower's loop.
+            let t = &paper::TABLE2[a.id - 1];
+            let [min, max, avg] = if l == "heading" {
+                t.heading
+            } else {
+                t.velocity
+            };
+            assert_eq!(
+                (number(row[8]), number(row[9]), number(row[10])),
+                (Some(min), Some(avg), Some(max)),
+                "UAV{} {l}",
+                a.id
+            );
+            assert_eq!(number(row[12]), Some(paper::TRIGGER_RATIO[a.id - 1]));
         }
+        // The run has events and inter-event statistics to compare, not only empty cells.
+        assert!(rows.iter().all(|r| !r[5].is_empty() && !r[7].is_empty()));
     }
 
     #[test]

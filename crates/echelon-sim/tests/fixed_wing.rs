@@ -4,7 +4,7 @@
 
 use echelon_sim::engine::{Parallelism, RunStatus};
 use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec, RateFeedback};
-use echelon_sim::formation::GeneratedFormation;
+use echelon_sim::formation::{GeneratedFormation, GraphPattern};
 use echelon_sim::metrics::Summary;
 use echelon_sim::presets::apply_preset;
 use echelon_sim::scenario::{FormationSpec, Scenario};
@@ -31,6 +31,8 @@ fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) 
 
 use echelon_sim::session::run_in_memory;
 
+/// Three aircraft with the robust preset for 100 s: every bound held, the tails within
+/// [`TAIL_TOLERANCE`], every follower settled within 5 s.
 #[test]
 fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
     let s = fixed_wing_scenario(3, 100.0);
@@ -67,29 +69,67 @@ fn assert_tail_settled(a: &echelon_sim::metrics::AgentSummary) {
     );
 }
 
+/// Swarm size and pools of the thread-count tests. `step_all` in engine.rs cuts the agents
+/// into chunks of `max(agents / (4·threads), 16)`: 256 agents on pools of 1, 2, 3 and 4 threads
+/// give chunks of 64, 32, 21 and 16 (4, 8, 13 and 16 chunks), so every pool partitions the
+/// swarm differently, and differently from the serial loop (one chunk). (With 20 agents, 2
+/// and 4 threads both gave chunks of 16 and 4.) The runs are 0.1 s (10 steps) to stay fast.
+const SPLIT_AGENTS: usize = 256;
+/// The pool sizes of the thread-count tests (see [`SPLIT_AGENTS`]).
+const SPLIT_THREADS: [usize; 4] = [1, 2, 3, 4];
+
+/// [`SPLIT_AGENTS`] aircraft of a V wired by nearest neighbours for 0.1 s, so that most track
+/// another aircraft, often one of another chunk (another thread): they read its planar view
+/// of the previous step.
+fn split_scenario(turbulence: Option<u64>) -> Scenario {
+    let mut s = match turbulence {
+        Some(seed) => turbulent_scenario(SPLIT_AGENTS, 0.1, seed, RateFeedback::MeasuredSpeed),
+        None => fixed_wing_scenario(SPLIT_AGENTS, 0.1),
+    };
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        count: SPLIT_AGENTS,
+        graph: GraphPattern::Nearest,
+        ..GeneratedFormation::default()
+    });
+    s.validate().unwrap();
+    assert!(s.graph().unwrap().max_depth() >= 3);
+    s
+}
+
+/// Runs `s` on a rayon pool of `threads` threads, every step on the pool.
+fn run_on_pool(s: &Scenario, threads: usize) -> (RunStatus, Summary, Vec<u8>) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run(s, Parallelism::Parallel))
+}
+
+/// 256 aircraft tracking each other for 0.1 s ([`split_scenario`]): a repeated serial run is
+/// identical, and pools of 1–4 threads, each cutting the swarm into other chunks, give the
+/// serial status, summary and time series.
 #[test]
 fn a_fixed_wing_run_is_deterministic_for_any_thread_count() {
-    // 20 followers, 5 s: enough agents for several chunks on the pool.
-    let s = fixed_wing_scenario(20, 5.0);
+    let s = split_scenario(None);
     let (status, summary, csv) = run(&s, Parallelism::Serial);
     assert_eq!(status, RunStatus::Completed);
+    assert_eq!(summary.agents.len(), SPLIT_AGENTS);
     let (_, _, again) = run(&s, Parallelism::Serial);
     assert!(csv == again, "a repeated run differs");
-    for threads in [2, 4] {
-        let (st, su, bytes) = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&s, Parallelism::Parallel));
+    for threads in SPLIT_THREADS {
+        let (st, su, bytes) = run_on_pool(&s, threads);
         assert_eq!(st, status);
         assert!(bytes == csv, "{threads} threads change the time series");
         assert_eq!(
             serde_json::to_string(&su).unwrap(),
-            serde_json::to_string(&summary).unwrap()
+            serde_json::to_string(&summary).unwrap(),
+            "{threads} threads change the summary"
         );
     }
 }
 
+/// The plant is written to and read from scenario files (by name, options checked and
+/// located), and the aircraft flies differently from the point mass.
 #[test]
 fn the_fixed_wing_plant_differs_from_the_point_mass_and_round_trips() {
     let fw = fixed_wing_scenario(3, 2.0);
@@ -260,22 +300,20 @@ fn in_light_turbulence_the_formation_needs_the_measured_ground_speed() {
     );
 }
 
-/// Each aircraft draws its own noise stream from (seed, agent): a turbulent run repeats bit for
-/// bit for any thread count, and another seed gives other gusts.
+/// Each aircraft draws its own noise stream from (seed, agent): a turbulent run of 256
+/// aircraft tracking each other (0.1 s, [`split_scenario`]) repeats bit for bit on pools of
+/// 1–4 threads (each partitioning the swarm differently, see [`SPLIT_AGENTS`]), another seed
+/// gives other gusts, and calm air another run.
 #[test]
 fn turbulence_is_deterministic_for_any_thread_count_and_follows_its_seed() {
-    let s = turbulent_scenario(20, 5.0, 7, RateFeedback::MeasuredSpeed);
+    let s = split_scenario(Some(7));
     let (status, _, csv) = run(&s, Parallelism::Serial);
     assert_eq!(status, RunStatus::Completed);
-    for threads in [2, 4] {
-        let (_, _, bytes) = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&s, Parallelism::Parallel));
+    for threads in SPLIT_THREADS {
+        let (_, _, bytes) = run_on_pool(&s, threads);
         assert!(bytes == csv, "{threads} threads change a turbulent run");
     }
-    let other = turbulent_scenario(20, 5.0, 8, RateFeedback::MeasuredSpeed);
+    let other = split_scenario(Some(8));
     assert!(
         run(&other, Parallelism::Serial).2 != csv,
         "the seed changes nothing"

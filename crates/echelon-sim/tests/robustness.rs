@@ -407,24 +407,34 @@ proptest! {
         // The resolved file gives back the same scenario: a run can always be repeated.
         let back = Scenario::from_toml(&s.to_toml()).expect("the resolved scenario parses");
         prop_assert_eq!(&back, &s.resolved());
-        let (status, csv, json) = run(&s);
-        let steps = s.time.steps();
-        let agents = s.formation.followers().len() + usize::from(s.leader.mode == LeaderMode::Controlled);
-        let rows = csv.iter().filter(|&&b| b == b'\n').count() - 1;
-        match &status {
-            RunStatus::Completed => {
-                prop_assert_eq!(rows as u64, (steps + 1) * agents as u64);
-                prop_assert!(json.contains("\"status\":\"completed\""));
-            }
-            RunStatus::Diverged(d) => {
-                prop_assert!(d.t >= 0.0 && d.t <= s.time.horizon + 1e-9, "{:?}", d);
-                prop_assert!(d.agent <= s.formation.followers().len());
-                prop_assert!(!d.signal.is_empty() && !d.reason.is_empty());
-                prop_assert!(rows >= agents && rows as u64 <= (steps + 1) * agents as u64);
-                prop_assert!(json.contains("\"status\":\"diverged\""));
-            }
+        runs_to_a_status(&s)?;
+    }
+}
+
+/// Runs a valid scenario and checks that it ended with a status the outputs agree with: a
+/// completed run recorded every step of every agent and says `completed`; a diverged one
+/// names a time within the horizon, an existing agent, a signal and a reason, recorded at
+/// least its first step and no more than all, and says `diverged`.
+fn runs_to_a_status(s: &Scenario) -> Result<(), TestCaseError> {
+    let (status, csv, json) = run(s);
+    let steps = s.time.steps();
+    let agents =
+        s.formation.followers().len() + usize::from(s.leader.mode == LeaderMode::Controlled);
+    let rows = csv.iter().filter(|&&b| b == b'\n').count() - 1;
+    match &status {
+        RunStatus::Completed => {
+            prop_assert_eq!(rows as u64, (steps + 1) * agents as u64);
+            prop_assert!(json.contains("\"status\":\"completed\""));
+        }
+        RunStatus::Diverged(d) => {
+            prop_assert!(d.t >= 0.0 && d.t <= s.time.horizon + 1e-9, "{:?}", d);
+            prop_assert!(d.agent <= s.formation.followers().len());
+            prop_assert!(!d.signal.is_empty() && !d.reason.is_empty());
+            prop_assert!(rows >= agents && rows as u64 <= (steps + 1) * agents as u64);
+            prop_assert!(json.contains("\"status\":\"diverged\""));
         }
     }
+    Ok(())
 }
 
 proptest! {
@@ -443,15 +453,23 @@ proptest! {
         }
     }
 
+    /// The paper scenario's file with up to four lines changed (a key given an odd value,
+    /// removed, repeated or misspelt): refused with a located field (or as not TOML), or
+    /// accepted, and then its resolved file reads back to the same scenario and a short run
+    /// of it ends with a status its outputs agree with.
     #[test]
     fn mutated_scenarios_are_refused_with_a_located_field_or_run(text in mutated_paper()) {
         match Scenario::from_toml(&text) {
             Ok(mut s) => {
+                // What was accepted can be written out and read back: the run repeats.
+                let back = Scenario::from_toml(&s.to_toml());
+                prop_assert!(back.is_ok(), "the resolved file is refused: {:?}", back.err());
+                prop_assert_eq!(&back.unwrap(), &s.resolved());
                 // A mutation that is still valid runs (briefly) to a status.
                 s.time.horizon = 20.0 * s.time.h;
                 s.metrics.iae_from = 0.0;
                 if s.validate().is_ok() {
-                    let _ = run(&s);
+                    runs_to_a_status(&s)?;
                 }
             }
             Err(e) => {

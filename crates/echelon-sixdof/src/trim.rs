@@ -369,29 +369,113 @@ mod tests {
         assert!(left.euler.phi < 0.0);
     }
 
+    /// Trims `req` and checks the result is an equilibrium: the residual is within
+    /// [`TRIM_TOLERANCE`] and the model's own derivatives at the returned state and inputs
+    /// vanish.
+    fn assert_trimmed(ac: &Aircraft, req: &TrimRequest) -> Trim {
+        let t = trim(ac, req).unwrap_or_else(|e| panic!("{req:?}: {e}"));
+        assert!(
+            t.residual <= TRIM_TOLERANCE,
+            "{req:?}: residual {}",
+            t.residual
+        );
+        let d = ac.euler_derivative(&t.euler, &t.controls, &Wind::CALM);
+        for v in [d.u, d.v, d.w, d.p, d.q, d.r] {
+            assert!(v.abs() < 1e-9, "{req:?}: derivative {v}");
+        }
+        t
+    }
+
+    /// Requests outside the documented ranges are refused before any iteration, with
+    /// `TrimError::Invalid` naming exactly the offending field and quoting the value; the
+    /// valid requests next to each of them trim. A climb the propeller cannot sustain at
+    /// full throttle (15 m/s at γ = 1.2 rad: the thrust at δt = 1 is below m·g·sin γ alone,
+    /// checked here) is not an error — trim leaves the inputs unbounded — but an equilibrium
+    /// that says so, δt > 1.
     #[test]
     fn impossible_requests_fail_cleanly() {
         let ac = Aircraft::default();
-        let bad = TrimRequest {
-            airspeed: -1.0,
-            ..TrimRequest::default()
+        let base = TrimRequest::default();
+        let refused = |req: TrimRequest, field: &str, value: &str| match trim(&ac, &req) {
+            Err(TrimError::Invalid(e)) => {
+                assert_eq!(e.field, field, "{req:?}");
+                assert!(e.reason.contains(&format!("(got {value})")), "{}", e.reason);
+            }
+            other => panic!("{req:?}: expected `{field}` refused, got {other:?}"),
         };
-        assert!(matches!(trim(&ac, &bad), Err(TrimError::Invalid(e)) if e.field == "airspeed"));
-        let bad = TrimRequest {
-            turn_radius: Some(0.0),
-            ..TrimRequest::default()
-        };
-        assert!(matches!(trim(&ac, &bad), Err(TrimError::Invalid(e)) if e.field == "turn_radius"));
-        // A steep climb at low speed needs far more than full throttle; Newton must either
-        // report non-convergence or return a genuine (if unflyable) solution, never panic.
+        for (v, shown) in [
+            (-1.0, "-1"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+        ] {
+            refused(
+                TrimRequest {
+                    airspeed: v,
+                    ..base
+                },
+                "airspeed",
+                shown,
+            );
+        }
+        for (g, shown) in [(1.5, "1.5"), (-1.5, "-1.5"), (2.0, "2"), (f64::NAN, "NaN")] {
+            let req = TrimRequest {
+                flight_path_angle: g,
+                ..base
+            };
+            refused(req, "flight_path_angle", shown);
+        }
+        for (r, shown) in [
+            (0.0, "0"),
+            (-0.0, "-0"),
+            (f64::INFINITY, "inf"),
+            (f64::NAN, "NaN"),
+        ] {
+            let req = TrimRequest {
+                turn_radius: Some(r),
+                ..base
+            };
+            refused(req, "turn_radius", shown);
+        }
+        // The neighbours inside the ranges trim: a slow 12 m/s, a climb at γ = 1.49 just
+        // inside |γ| < 1.5, a shallow descent, tight turns either way, and straight flight.
+        for req in [
+            TrimRequest {
+                airspeed: 12.0,
+                ..base
+            },
+            TrimRequest {
+                flight_path_angle: 1.49,
+                ..base
+            },
+            TrimRequest {
+                flight_path_angle: -0.05,
+                ..base
+            },
+            TrimRequest {
+                turn_radius: Some(20.0),
+                ..base
+            },
+            TrimRequest {
+                turn_radius: Some(-20.0),
+                ..base
+            },
+            base,
+        ] {
+            assert_trimmed(&ac, &req);
+        }
+        // Beyond full throttle: thrust(δt = 1) < m g sin γ, so no δt ≤ 1 can hold the climb.
         let steep = TrimRequest {
             airspeed: 15.0,
             flight_path_angle: 1.2,
             turn_radius: None,
         };
-        match trim(&ac, &steep) {
-            Ok(t) => assert!(t.residual <= TRIM_TOLERANCE),
-            Err(e) => assert!(matches!(e, TrimError::NotConverged { .. })),
-        }
+        let pa = ac.airframe();
+        let (_, full_thrust, _) = ac.propeller(steep.airspeed, 1.0);
+        let weight_along_path =
+            pa.mass.mass * pa.environment.gravity * steep.flight_path_angle.sin();
+        assert!(full_thrust < weight_along_path, "{full_thrust} N at δt = 1");
+        let t = assert_trimmed(&ac, &steep);
+        assert!(t.controls.throttle > 1.0, "{:?}", t.controls);
     }
 }

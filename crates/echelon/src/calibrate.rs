@@ -586,38 +586,74 @@ mod tests {
         assert_eq!(round3(0.0), 0.0);
     }
 
+    /// A yaw scale search at ρ = 20 on an 8 s run (on 3 s, as before, no grid point comes
+    /// near the paper's 0.12 s and the bisection was never reached): the grid is φ₀·2^(k/2),
+    /// k = −2…10, in order; the fleet heading average crosses the paper's inside the grid
+    /// (found from the grid's own evaluations, not assumed), so exactly six bisections follow,
+    /// inside the first crossing interval, each at the midpoint in ln s of the interval left
+    /// by the previous one, keeping the half that brackets the crossing. The result is the
+    /// first closest evaluated point.
     #[test]
     fn scale_search_bisects_inside_one_grid_interval_and_keeps_the_closest() {
         let mut base = base_scenario();
-        base.time.horizon = 3.0;
+        base.time.horizon = 8.0;
         let thrust = ChannelChoice::new(THRUST_DEFAULT.0, THRUST_DEFAULT.1, THRUST_DEFAULT);
-        let (evals, best) = scale_search(&base, Which::Yaw, 5.0, thrust, "test");
-        let grid = SCALE_STEPS.count();
-        assert!(
-            evals.len() == grid || evals.len() == grid + BISECTIONS,
-            "{}",
-            evals.len()
-        );
+        let rho = 20.0;
+        let (evals, best) = scale_search(&base, Which::Yaw, rho, thrust, "test");
+        let phi0 = YAW_DEFAULT.1;
+        let scales: Vec<f64> = SCALE_STEPS.map(|k| 2f64.powf(k as f64 / 2.0)).collect();
+        let grid = scales.len();
+        // The point evaluated at scale s: φ = φ₀·s and γ = ρ·φ₀·s, to three digits.
+        let at = |s: f64| ChannelChoice::new(round3(rho * phi0 * s), round3(phi0 * s), YAW_DEFAULT);
+        for (e, &s) in evals.iter().zip(&scales) {
+            assert_eq!(e.yaw, at(s), "grid point at scale {s}");
+        }
         for e in &evals {
-            assert!(evals[best].miss(0) <= e.miss(0));
             assert_eq!(e.thrust, thrust, "the other channel is held");
-            // The split ratio is held (to the three-digit rounding of γ and φ).
-            assert!(
-                (e.yaw.gamma / e.yaw.phi / 5.0 - 1.0).abs() < 0.01,
-                "{:?}",
-                e.yaw
-            );
-            assert_eq!(round3(e.yaw.gamma), e.yaw.gamma);
-            assert_eq!(round3(e.yaw.phi), e.yaw.phi);
+            assert!(e.miss(0).is_finite(), "every point has a heading average");
         }
-        if evals.len() > grid {
-            // Bisection points lie in one grid interval (a factor √2 in φ).
-            let phis: Vec<f64> = evals[grid..].iter().map(|e| e.yaw.phi).collect();
-            let (lo, hi) = phis
+        // The first grid interval whose ends straddle the paper's fleet average.
+        let target = paper_fleet_means()[0];
+        let side = |e: &Evaluation| e.fleet_mean(0) < target;
+        let i = (0..grid - 1)
+            .find(|&i| side(&evals[i]) != side(&evals[i + 1]))
+            .expect("the grid brackets the paper's heading average");
+        assert_eq!(evals.len(), grid + BISECTIONS, "six bisections");
+        // Replay: each bisection point is the midpoint of the current interval; the half
+        // whose ends lie on either side of the paper's value is kept.
+        let (mut lo, mut hi) = (scales[i].ln(), scales[i + 1].ln());
+        let lo_side = side(&evals[i]);
+        for (b, e) in evals[grid..].iter().enumerate() {
+            let mid = 0.5 * (lo + hi);
+            assert_eq!(e.yaw, at(mid.exp()), "bisection {b} is not the midpoint");
+            if side(e) == lo_side {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        // After six halvings the interval is 1/64 of a grid step (ln √2) wide and still
+        // brackets the crossing: its ends are evaluated points on either side of the target.
+        assert!((hi - lo - std::f64::consts::SQRT_2.ln() / 64.0).abs() < 1e-12);
+        let end_point = |l: f64| {
+            let c = at(l.exp());
+            evals
                 .iter()
-                .fold((f64::INFINITY, 0.0f64), |(a, b), &p| (a.min(p), b.max(p)));
-            assert!(hi / lo < std::f64::consts::SQRT_2 * 1.01, "{lo} … {hi}");
-        }
+                .find(|e| e.yaw == c)
+                .expect("the interval ends were evaluated")
+        };
+        assert_ne!(
+            side(end_point(lo)),
+            side(end_point(hi)),
+            "the crossing was lost"
+        );
+        // The kept point is the first of the smallest misses.
+        let min = evals
+            .iter()
+            .map(|e| e.miss(0))
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(best, evals.iter().position(|e| e.miss(0) == min).unwrap());
+        assert!(evals[best].miss(0) <= evals[i].miss(0).min(evals[i + 1].miss(0)));
     }
 
     #[test]

@@ -188,10 +188,23 @@ fn a_diverging_run_exits_3_and_keeps_its_data() {
     );
 }
 
-/// Every example scenario in `scenarios/` is valid and flies (5 s, no warning, exit 0), and the
-/// aircraft examples fly the 6-DOF plant with the options their comments describe.
+/// Every example scenario in `scenarios/` is valid and flies (5 s, no warning, exit 0), and its
+/// saved scenario.toml is what ran (an in-process run of it gives the same time series). The
+/// aircraft examples fly the 6-DOF plant with the options their comments describe, and those
+/// options take effect: the 8 m/s crosswind from the north (w_n = −8) changes the run; the
+/// light low-altitude Dryden turbulence (σ_u = σ_v = 1.06, σ_w = 0.7 m/s) is seeded (seed 0:
+/// the run repeats in another process, another seed gives other gusts) and changes the run,
+/// as does the measured ground speed; the Table 1 example flies in calm air with the recover
+/// guidance.
 #[test]
 fn the_example_scenarios_run() {
+    use echelon_control::guidance::GuidanceMode;
+    use echelon_control::proposed::GainMap;
+    use echelon_sim::engine::Parallelism;
+    use echelon_sim::fixed_wing::{DrydenParams, FixedWingParams, PlantSpec, RateFeedback};
+    use echelon_sim::scenario::{ControllerSpec, FormationSpec, Scenario};
+    use echelon_sim::session::run_in_memory;
+
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let mut files: Vec<_> = fs::read_dir(&root)
         .unwrap()
@@ -201,6 +214,8 @@ fn the_example_scenarios_run() {
     files.sort();
     assert!(files.len() >= 4, "{files:?}");
     let dir = scratch("cli", "examples");
+    let csv_of = |s: &Scenario| run_in_memory(s, Parallelism::Serial).unwrap().2;
+    let mut aircraft = Vec::new();
     for file in &files {
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
         let out = dir.join(&name);
@@ -215,12 +230,93 @@ fn the_example_scenarios_run() {
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         assert!(!stderr(&o).contains("warning"), "{name}: {}", stderr(&o));
         let saved = fs::read_to_string(out.join("scenario.toml")).unwrap();
-        if name.starts_with("aircraft_") {
-            assert!(saved.contains("type = \"fixed_wing\""), "{name}");
-            assert!(
-                String::from_utf8_lossy(&o.stdout).contains("6-DOF Aerosonde"),
-                "{name}"
-            );
+        let scenario =
+            Scenario::from_toml(&saved).unwrap_or_else(|e| panic!("{name}: {}", e.explain(&saved)));
+        let ran = fs::read(out.join("timeseries.csv")).unwrap();
+        assert!(
+            csv_of(&scenario) == ran,
+            "{name}: scenario.toml does not give the run's time series"
+        );
+        if !name.starts_with("aircraft_") {
+            continue;
+        }
+        aircraft.push(name.clone());
+        assert!(saved.contains("type = \"fixed_wing\""), "{name}");
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("6-DOF Aerosonde"),
+            "{name}"
+        );
+        let PlantSpec::FixedWing(plant) = scenario.plant else {
+            panic!("{name}: {:?}", scenario.plant)
+        };
+        let ControllerSpec::Proposed(law) = &scenario.controller else {
+            panic!("{name}: {:?}", scenario.controller)
+        };
+        assert_eq!(law.gain_map, GainMap::B, "{name}: gain map B");
+        // The same scenario with the plant changed by `change`, run for the same 5 s.
+        let variant = |change: &dyn Fn(&mut FixedWingParams)| {
+            let mut p = plant;
+            change(&mut p);
+            csv_of(&Scenario {
+                plant: PlantSpec::FixedWing(p),
+                ..scenario.clone()
+            })
+        };
+        match name.as_str() {
+            "aircraft_crosswind" => {
+                assert_eq!(plant.wind, [-8.0, 0.0, 0.0], "{name}: 8 m/s from the north");
+                assert_eq!(plant.turbulence, None, "{name}");
+                assert_eq!(plant.rate_feedback, RateFeedback::ReferenceModel, "{name}");
+                assert_eq!(law.guidance.mode, GuidanceMode::Robust, "{name}");
+                let followers = match &scenario.formation {
+                    FormationSpec::Explicit { followers } => followers.len(),
+                    other => panic!("{name}: not resolved: {other:?}"),
+                };
+                assert_eq!(followers, 3, "{name}: a V of three");
+                assert!(
+                    variant(&|p| p.wind = [0.0; 3]) != ran,
+                    "{name}: the wind changes nothing"
+                );
+            }
+            "aircraft_turbulence" => {
+                let light = DrydenParams::LIGHT_LOW_ALTITUDE;
+                assert_eq!(plant.turbulence, Some(light), "{name}");
+                assert_eq!(
+                    (light.sigma_u, light.sigma_v, light.sigma_w),
+                    (1.06, 1.06, 0.7)
+                );
+                assert_eq!(plant.turbulence_seed, 0, "{name}");
+                assert_eq!(plant.rate_feedback, RateFeedback::MeasuredSpeed, "{name}");
+                assert_eq!(plant.wind, [0.0; 3], "{name}");
+                assert_eq!(law.guidance.mode, GuidanceMode::Robust, "{name}");
+                assert!(
+                    variant(&|p| p.turbulence = None) != ran,
+                    "{name}: the turbulence changes nothing"
+                );
+                assert!(
+                    variant(&|p| p.turbulence_seed = 1) != ran,
+                    "{name}: the seed changes nothing"
+                );
+                assert!(
+                    variant(&|p| p.rate_feedback = RateFeedback::ReferenceModel) != ran,
+                    "{name}: the measured ground speed changes nothing"
+                );
+            }
+            "aircraft_table1_recover" => {
+                assert_eq!(plant.wind, [0.0; 3], "{name}");
+                assert_eq!(plant.turbulence, None, "{name}");
+                assert_eq!(plant.rate_feedback, RateFeedback::ReferenceModel, "{name}");
+                assert_eq!(law.guidance.mode, GuidanceMode::Recover, "{name}");
+            }
+            _ => panic!("{name}: an aircraft example whose comments this test does not check"),
         }
     }
+    assert_eq!(
+        aircraft,
+        [
+            "aircraft_crosswind",
+            "aircraft_table1_recover",
+            "aircraft_turbulence"
+        ]
+    );
 }

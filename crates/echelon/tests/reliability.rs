@@ -22,6 +22,8 @@ fn partial_files(dir: &Path) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// An overflowing controller gain ends the run at t = 0 as diverged (exit 3) naming the agent
+/// and signal, with summary.json's divergence record and the recorded step kept.
 #[test]
 fn an_infinite_command_ends_the_run_as_diverged_with_its_data() {
     let dir = scratch("reliability", "inf");
@@ -62,6 +64,9 @@ fn an_infinite_command_ends_the_run_as_diverged_with_its_data() {
     assert!(partial_files(&out).is_empty(), "{:?}", partial_files(&out));
 }
 
+/// A run killed while writing its time series leaves no summary.json (neither a truncated one
+/// nor the previous run's) and no timeseries.csv under its real name; what remains is the
+/// complete scenario.toml and `.partial` files, which the next run clears.
 #[test]
 fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
     let dir = scratch("reliability", "kill");
@@ -73,13 +78,14 @@ fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
     let scenario = dir.join("long.toml");
     // 10^7 steps: minutes even in release, so the run is surely going when it is killed.
     fs::write(&scenario, "[time]\nhorizon = 100000.0\n").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_echelon"))
-        .args(["run", scenario.to_str().unwrap(), "-q", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the binary starts");
+    // Guarded: should an assertion below fail, the 10^7-step run is killed with the test.
+    let mut child = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_echelon"))
+            .args(["run", scenario.to_str().unwrap(), "-q", "--out"])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    );
     let partial = out.join("timeseries.csv.partial");
     let start = Instant::now();
     while !partial.exists() && start.elapsed() < Duration::from_secs(60) {
@@ -88,11 +94,14 @@ fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
     assert!(partial.exists(), "the run never started writing");
     std::thread::sleep(Duration::from_millis(300));
     assert!(
-        child.try_wait().unwrap().is_none(),
+        child.child().try_wait().unwrap().is_none(),
         "the run ended before it was killed"
     );
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let status = child.kill_and_wait();
+    assert!(
+        !status.success(),
+        "the killed run reports success: {status}"
+    );
     // No summary: neither a truncated one nor the earlier run's, which would claim success.
     assert!(
         !out.join("summary.json").exists(),
@@ -146,6 +155,44 @@ fn echelon_parses(text: &str) -> bool {
     o.status.code() == Some(0)
 }
 
+/// `ChildGuard` kills and reaps its child when dropped during a panic (a failing test): the
+/// process is gone, not running on and not left a zombie.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_child_guard_kills_and_reaps_its_child_when_the_test_fails() {
+    let dir = scratch("reliability", "guard");
+    let scenario = dir.join("long.toml");
+    fs::write(&scenario, "[time]\nhorizon = 100000.0\n").unwrap();
+    let mut guard = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_echelon"))
+            .args(["run", scenario.to_str().unwrap(), "-q", "--out"])
+            .arg(dir.join("out"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    );
+    let pid = guard.child().id();
+    let proc_entry = Path::new("/proc").join(pid.to_string());
+    assert!(proc_entry.exists(), "the child is not running");
+    let failed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+        let _guard = guard;
+        panic!("a test fails while its child runs (expected in this test)");
+    }));
+    assert!(failed.is_err());
+    // Killed and waited for: the kernel has released the process entry (a zombie would keep it).
+    assert!(
+        !proc_entry.exists(),
+        "process {pid} outlived its guard: {:?}",
+        fs::read_to_string(proc_entry.join("status")).map(|s| s
+            .lines()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join("; "))
+    );
+    let _ = fs::remove_dir_all(&dir);
+}
+
+/// `echelon compare` run twice on the same scenario writes byte-identical tables, summaries,
+/// time series and figures.
 #[test]
 fn compare_writes_the_same_files_every_time() {
     let dir = scratch("reliability", "compare");

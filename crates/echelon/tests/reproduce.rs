@@ -168,6 +168,9 @@ fn table2_carries_the_numbers_of_summary_json() {
     }
 }
 
+/// report.md and report.html print summary.json's numbers (bound margins, settle times,
+/// trigger ratios, final speed errors), and the bound claim's verdict is the one summary.json
+/// implies, with its reason when the bounds were left.
 #[test]
 fn the_report_carries_the_numbers_of_summary_json() {
     let s = summary();
@@ -197,17 +200,143 @@ fn the_report_carries_the_numbers_of_summary_json() {
             }
         }
     }
-    // The bound claim is honestly reported as not holding in paper mode, with the reason
-    // (§19 E2) and the √2·b trap of the printed law named.
+    // The bound claim's verdict follows summary.json in both outcomes: "reproduced" when every
+    // follower stayed inside, otherwise "partly" / "not reproduced" (some / none stayed) with
+    // the reason (§19 E2) and the √2·b trap of the printed law named.
     let md = read("report.md");
     let bounds_line = md
         .lines()
         .find(|l| l.starts_with("| errors stay within"))
-        .unwrap();
-    if !s.bounds_held {
-        assert!(!bounds_line.ends_with("| reproduced |"), "{bounds_line}");
-        assert!(md.contains("(E2)") && md.contains("√2·b"));
+        .expect("report.md has the bound claim's row");
+    let inside = s
+        .agents
+        .iter()
+        .filter(|a| a.bound.violation_steps == 0)
+        .count();
+    assert_eq!(s.bounds_held, inside == s.agents.len());
+    if s.bounds_held {
+        assert!(bounds_line.ends_with("| reproduced |"), "{bounds_line}");
+        assert!(
+            !md.contains("leave their bounds"),
+            "held, yet a reason is given"
+        );
+    } else {
+        let verdict = if inside == 0 {
+            "| not reproduced |"
+        } else {
+            "| partly |"
+        };
+        assert!(bounds_line.ends_with(verdict), "{bounds_line}");
+        assert!(md.contains("leave their bounds") && md.contains("(E2)") && md.contains("√2·b"));
     }
+    // Which outcome it is today: in paper mode the followers that start far from their slots
+    // leave their bounds at start-up (README, "What the reproduction shows"), so the branch
+    // with the reason is the one exercised.
+    assert!(!s.bounds_held, "the paper-mode run kept every bound");
+}
+
+/// claims.json parses, holds the primary configuration with one claim per key (each verdict
+/// one of the four the report knows), agrees exactly with the claim rules applied to the run's
+/// summary.json and its own series metrics (`echelon_report::claims::evaluate`), and the
+/// report's claim table prints the same verdict for each claim.
+#[test]
+fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
+    use echelon_report::claims::{evaluate, FollowerSeriesMetrics, Verdict};
+    let claims: serde_json::Value =
+        serde_json::from_str(&read("claims.json")).expect("claims.json parses");
+    let configs = claims.as_array().expect("claims.json is an array");
+    assert_eq!(configs.len(), 1, "--primary-only runs one configuration");
+    assert_eq!(configs[0]["configuration"], "paper");
+    let listed = configs[0]["claims"].as_array().expect("claims");
+    // Verdicts from the known set, keys unique.
+    let known: Vec<serde_json::Value> = [
+        Verdict::Reproduced,
+        Verdict::Partly,
+        Verdict::NotReproduced,
+        Verdict::NotAssessed,
+    ]
+    .iter()
+    .map(|v| serde_json::to_value(v).unwrap())
+    .collect();
+    let mut keys = std::collections::HashSet::new();
+    for c in listed {
+        assert!(known.contains(&c["verdict"]), "unknown verdict in {c}");
+        assert!(keys.insert(c["key"].as_str().expect("a key")), "{c}");
+    }
+    // The same rules applied again give the same claims (keys, verdicts, texts), from
+    // summary.json and the series metrics the file records.
+    let metrics: Vec<FollowerSeriesMetrics> = configs[0]["series_metrics"]
+        .as_array()
+        .expect("series_metrics")
+        .iter()
+        .map(|m| {
+            // JSON has no NaN: a null is one.
+            let f = |k: &str| {
+                let v = m.get(k).unwrap_or_else(|| panic!("{k} missing in {m}"));
+                v.as_f64().unwrap_or_else(|| {
+                    assert!(v.is_null(), "{k}: {v}");
+                    f64::NAN
+                })
+            };
+            let back = FollowerSeriesMetrics {
+                id: m["id"].as_u64().unwrap() as usize,
+                initial_distance: f("initial_distance"),
+                peak_speed_first_10s: f("peak_speed_first_10s"),
+                thrust_stable: f("thrust_stable"),
+                torque_stable: f("torque_stable"),
+                heading_density_drop: f("heading_density_drop"),
+                velocity_density_drop: f("velocity_density_drop"),
+                heading_early_late: f("heading_early_late"),
+                velocity_early_late: f("velocity_early_late"),
+                thrust_estimate_r2: f("thrust_estimate_r2"),
+                torque_estimate_r2: f("torque_estimate_r2"),
+                final_b_x: f("final_b_x"),
+                final_b_y: f("final_b_y"),
+            };
+            // Every field read, none left over.
+            assert_eq!(&serde_json::to_value(&back).unwrap(), m);
+            back
+        })
+        .collect();
+    let scenario =
+        echelon_sim::scenario::Scenario::from_toml(&read("runs/paper/scenario.toml")).unwrap();
+    let trap =
+        scenario.controller.guidance().mode == echelon_control::guidance::GuidanceMode::Paper;
+    assert!(
+        trap,
+        "the primary configuration flies the printed (paper-mode) guidance"
+    );
+    let expected = evaluate(&summary(), &metrics, trap);
+    assert_eq!(
+        configs[0]["claims"],
+        serde_json::to_value(&expected).unwrap(),
+        "claims.json is not what the claim rules give for this run"
+    );
+    // The report's table row of each claim (found by the paper's statement) ends with the
+    // same verdict, and the summary line counts them.
+    let md = read("report.md");
+    for c in &expected {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with('|') && l.contains(&format!("| {} |", c.statement)))
+            .unwrap_or_else(|| panic!("report.md has no row for `{}`", c.key));
+        assert!(
+            row.ends_with(&format!("| {} |", c.verdict.label())),
+            "{}: claims.json says {:?}, report.md `{row}`",
+            c.key,
+            c.verdict
+        );
+    }
+    let count = |v: Verdict| expected.iter().filter(|c| c.verdict == v).count();
+    let line = format!(
+        "of {} claims checked, {} reproduced, {} partly, {} not reproduced ({} not assessed here)",
+        expected.len() - count(Verdict::NotAssessed),
+        count(Verdict::Reproduced),
+        count(Verdict::Partly),
+        count(Verdict::NotReproduced),
+        count(Verdict::NotAssessed)
+    );
+    assert!(md.contains(&line), "report.md lacks `{line}`");
 }
 
 #[test]
@@ -270,6 +399,9 @@ fn the_report_names_the_point_mass_plant() {
     );
 }
 
+/// `reproduce --plant fixed_wing` writes the same layout with the plant named in the report,
+/// the figure notes and the scenario, exits with the status its summaries imply (and today
+/// completes), and its run differs from the point mass's.
 #[test]
 fn reproduce_on_the_fixed_wing_writes_a_report_that_names_the_plant() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reproduce-fixed-wing");
@@ -290,13 +422,35 @@ fn reproduce_on_the_fixed_wing_writes_a_report_that_names_the_plant() {
         std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
     };
     let summary: Summary = serde_json::from_str(&file("runs/paper/summary.json")).unwrap();
-    // Completed (0) or, should the aircraft ever diverge, 3 with the report still written.
-    let expected = if summary.divergence.is_some() { 3 } else { 0 };
+    // The exit status follows the summaries: 3 exactly when some configuration's summary.json
+    // says "diverged" (the report is still written), 0 otherwise.
+    let mut statuses = Vec::new();
+    for entry in std::fs::read_dir(dir.join("runs")).unwrap() {
+        let run = entry.unwrap().path();
+        let s: Summary =
+            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s.status == "diverged", s.divergence.is_some(), "{run:?}");
+        statuses.push(s.status);
+    }
+    assert_eq!(statuses.len(), 1, "--primary-only runs one configuration");
+    let diverged = statuses.iter().any(|s| s == "diverged");
+    let expected = if diverged { 3 } else { 0 };
     assert_eq!(
         out.status.code(),
         Some(expected),
-        "{}",
+        "statuses {statuses:?}: {}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    // Today the aircraft completes the 100 s (exit 0): its command envelope (the default since
+    // issue #7) keeps r_d and u_d inside its turn and speed limits, so no signal goes
+    // non-finite and no follower drifts past `divergence.max_position_error`, although the
+    // far-out followers never get back inside their bounds (docs/results.md, "6-DOF
+    // fixed-wing plant"). A divergence here would be a regression of the aircraft or autopilot.
+    assert_eq!(
+        statuses,
+        ["completed"],
+        "the fixed-wing paper run no longer completes"
     );
     let md = file("report.md");
     assert!(
@@ -356,16 +510,129 @@ fn reproduce_refuses_an_unknown_plant() {
     assert!(!dir.exists());
 }
 
-/// The Chromium executable, if installed.
-fn chromium() -> Option<PathBuf> {
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
-        .into_iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_file())
+/// Browser executables looked up on `PATH`, in this order.
+const BROWSERS: [&str; 3] = ["chromium", "chromium-browser", "google-chrome"];
+
+/// Whether `CI` (as returned by `var`) marks a CI run: set, non-empty and not "false" or "0".
+fn is_ci(var: Option<&str>) -> bool {
+    var.is_some_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
+/// Whether `p` is a file with an execute bit.
+fn is_executable(p: &Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::metadata(p).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+}
+
+/// The browser to use, given the values of `ECHELON_CHROMIUM` and `PATH`: the former if set
+/// (a path, or a name looked up on `PATH`), else the first of [`BROWSERS`] on `PATH`.
+/// `Err` says what was looked for.
+fn find_browser(
+    explicit: Option<&std::ffi::OsStr>,
+    path: Option<&std::ffi::OsStr>,
+) -> Result<PathBuf, String> {
+    let on_path = |name: &std::ffi::OsStr| {
+        path.into_iter()
+            .flat_map(std::env::split_paths)
+            .map(|d| d.join(name))
+            .find(|p| is_executable(p))
+    };
+    match explicit.filter(|e| !e.is_empty()) {
+        Some(e) if Path::new(e).components().count() > 1 => {
+            let p = PathBuf::from(e);
+            if is_executable(&p) {
+                Ok(p)
+            } else {
+                Err(format!(
+                    "ECHELON_CHROMIUM={} is not an executable file",
+                    p.display()
+                ))
+            }
+        }
+        Some(e) => on_path(e)
+            .ok_or_else(|| format!("ECHELON_CHROMIUM={} is not on PATH", e.to_string_lossy())),
+        None => BROWSERS
+            .iter()
+            .find_map(|b| on_path(b.as_ref()))
+            .ok_or_else(|| {
+                format!(
+                    "none of {} is on PATH and ECHELON_CHROMIUM is not set",
+                    BROWSERS.join(", ")
+                )
+            }),
+    }
+}
+
+/// The browser of this environment (`ECHELON_CHROMIUM`, else `PATH`).
+fn chromium() -> Result<PathBuf, String> {
+    find_browser(
+        std::env::var_os("ECHELON_CHROMIUM").as_deref(),
+        std::env::var_os("PATH").as_deref(),
+    )
+}
+
+/// The browser lookup: `ECHELON_CHROMIUM` wins (as a path or a name on `PATH`), then
+/// chromium, chromium-browser, google-chrome on `PATH` in that order (executables only); a
+/// missing browser is an error naming what was looked for; and `CI` counts as set unless
+/// empty, "0" or "false", so a CI run cannot skip the browser test.
+#[test]
+fn the_browser_is_found_by_env_var_or_on_path_and_ci_is_recognised() {
+    use std::ffi::OsStr;
+    use std::os::unix::fs::PermissionsExt;
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("browser-lookup");
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("a"), root.join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let make = |p: &Path, mode: u32| {
+        std::fs::write(p, "#!/bin/sh\n").unwrap();
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
+    };
+    make(&a.join("chromium"), 0o644); // not executable: ignored
+    make(&a.join("google-chrome"), 0o755);
+    make(&b.join("chromium-browser"), 0o755);
+    make(&b.join("my-browser"), 0o755);
+    let path = std::env::join_paths([&a, &b]).unwrap();
+    let path = Some(path.as_os_str());
+    // chromium-browser comes before google-chrome, wherever each is on PATH.
+    assert_eq!(find_browser(None, path), Ok(b.join("chromium-browser")));
+    std::fs::remove_file(b.join("chromium-browser")).unwrap();
+    assert_eq!(find_browser(None, path), Ok(a.join("google-chrome")));
+    assert_eq!(
+        find_browser(Some(OsStr::new("")), path),
+        Ok(a.join("google-chrome"))
+    );
+    assert_eq!(
+        find_browser(Some(OsStr::new("my-browser")), path),
+        Ok(b.join("my-browser"))
+    );
+    let explicit = b.join("my-browser");
+    assert_eq!(find_browser(Some(explicit.as_os_str()), None), Ok(explicit));
+    let missing = find_browser(None, Some(OsStr::new(""))).unwrap_err();
+    assert!(
+        missing.contains("chromium, chromium-browser, google-chrome"),
+        "{missing}"
+    );
+    assert!(find_browser(Some(OsStr::new("/nonexistent/chromium")), path).is_err());
+    assert!(find_browser(Some(OsStr::new("chromium")), path).is_err());
+    for (v, ci) in [
+        (None, false),
+        (Some(""), false),
+        (Some("0"), false),
+        (Some("false"), false),
+        (Some("FALSE"), false),
+        (Some("1"), true),
+        (Some("true"), true),
+        (Some("yes"), true),
+    ] {
+        assert_eq!(is_ci(v), ci, "CI={v:?}");
+    }
+    let _ = std::fs::remove_dir_all(&root);
 }
 
 fn headless(profile: &Path) -> Command {
-    let mut c = Command::new(chromium().unwrap());
+    let mut c = Command::new(chromium().expect("a browser"));
     c.args([
         "--headless",
         "--no-sandbox",
@@ -382,12 +649,31 @@ fn headless(profile: &Path) -> Command {
     c
 }
 
+/// report.html loads in headless Chromium with every image decoded (the page's own check),
+/// no script or resource error, and a screenshot that is not blank. Without a browser the test
+/// fails under CI (`CI` set, see [`is_ci`]) or when `ECHELON_CHROMIUM` names a browser that is
+/// not there, and is skipped with a SKIPPED line otherwise.
 #[test]
 fn the_html_report_opens_in_a_real_browser_without_errors() {
-    if chromium().is_none() {
-        println!(
-            "SKIPPED the_html_report_opens_in_a_real_browser_without_errors: chromium is not \
-             installed (apt-get install chromium; .ci/run installs it)"
+    if let Err(why) = chromium() {
+        let ci = std::env::var("CI").ok();
+        assert!(
+            !is_ci(ci.as_deref()),
+            "no browser for the_html_report_opens_in_a_real_browser_without_errors: {why}; \
+             CI={} is set, so this test may not be skipped: install chromium (.ci/run does: \
+             apt-get install chromium) or set ECHELON_CHROMIUM to the browser",
+            ci.as_deref().unwrap_or_default()
+        );
+        assert!(
+            std::env::var_os("ECHELON_CHROMIUM").is_none_or(|v| v.is_empty()),
+            "no browser for the_html_report_opens_in_a_real_browser_without_errors: {why}"
+        );
+        // Straight to the process's stderr, past the test harness's capture: a skip is seen.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED the_html_report_opens_in_a_real_browser_without_errors: {why} (install \
+             chromium or set ECHELON_CHROMIUM; under CI this fails)"
         );
         return;
     }

@@ -1,10 +1,10 @@
 //! Helpers shared by the binary's end-to-end tests: run `echelon`, make a scratch directory,
-//! read stderr and JSON outputs.
+//! read stderr and JSON outputs, and keep a spawned child from outliving its test.
 #![allow(dead_code)] // each test file uses a different subset
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, ExitStatus, Output};
 
 /// Runs the `echelon` binary with `args` and waits for it.
 pub fn echelon(args: &[&str]) -> Output {
@@ -30,4 +30,39 @@ pub fn stderr(o: &Output) -> String {
 /// A JSON file parsed.
 pub fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// A spawned child process that is killed and waited for when the guard is dropped, so a test
+/// that fails (panics) while its child runs never leaves it running. Every test that starts a
+/// child with `spawn()` holds it in one; `.output()` and `.status()` wait for theirs.
+pub struct ChildGuard(Option<Child>);
+
+impl ChildGuard {
+    /// Spawns `command` and guards the child.
+    pub fn spawn(command: &mut Command) -> Self {
+        Self(Some(command.spawn().expect("the child process starts")))
+    }
+
+    /// The child.
+    pub fn child(&mut self) -> &mut Child {
+        self.0
+            .as_mut()
+            .expect("the child is guarded until the guard is consumed")
+    }
+
+    /// Kills the child (if it is still running) and waits for it; its exit status.
+    pub fn kill_and_wait(mut self) -> ExitStatus {
+        let mut child = self.0.take().expect("guarded");
+        let _ = child.kill(); // fails only when it has already exited
+        child.wait().expect("the child is waited for")
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
 }
