@@ -2,7 +2,7 @@
 //! refusal must never panic, and whatever validates must serialise and parse back.
 #![no_main]
 
-use echelon_sim::scenario::{Scenario, ScenarioError};
+use echelon_scenario::scenario::{Scenario, ScenarioError};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -3,7 +3,7 @@
 
 use echelon_sim::engine::{Observer, Simulation};
 use echelon_sim::metrics::MetricsObserver;
-use echelon_sim::scenario::Scenario;
+use echelon_scenario::scenario::Scenario;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

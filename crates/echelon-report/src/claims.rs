@@ -5,8 +5,8 @@
 //! verdict but not be misled about what it means.
 
 use crate::collect::{AgentSeries, Collected};
+use echelon_scenario::paper;
 use echelon_sim::metrics::{AgentSummary, Summary};
-use echelon_sim::paper;
 use serde::Serialize;
 
 /// How a claim fared.

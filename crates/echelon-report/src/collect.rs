@@ -239,9 +239,9 @@ impl Observer for SeriesCollector {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_scenario::scenario::Scenario;
     use echelon_sim::engine::Simulation;
     use echelon_sim::metrics::MetricsObserver;
-    use echelon_sim::scenario::Scenario;
 
     fn short_paper(horizon: f64) -> Scenario {
         let mut s = Scenario::paper();

@@ -297,8 +297,8 @@ mod tests {
     use super::*;
     use crate::collect::SeriesCollector;
     use crate::plot::render;
+    use echelon_scenario::scenario::Scenario;
     use echelon_sim::engine::{Observer, Simulation};
-    use echelon_sim::scenario::Scenario;
 
     fn collect(s: &Scenario) -> Collected {
         let mut sim = Simulation::new(s).unwrap();

@@ -518,9 +518,9 @@ mod tests {
     use super::*;
     use crate::collect::SeriesCollector;
     use crate::plot::render;
+    use echelon_scenario::scenario::Scenario;
     use echelon_sim::engine::Simulation;
     use echelon_sim::metrics::MetricsObserver;
-    use echelon_sim::scenario::Scenario;
 
     /// Collected series, envelopes and summary of `s`.
     fn fly(s: &Scenario) -> (Collected, Vec<FlownRange>, Summary) {

@@ -762,7 +762,7 @@ mod tests {
     fn diverged_summary() -> Summary {
         use echelon_sim::engine::Simulation;
         use echelon_sim::metrics::{DivergenceSummary, MetricsObserver};
-        let mut s = echelon_sim::scenario::Scenario::paper();
+        let mut s = echelon_scenario::scenario::Scenario::paper();
         s.time.horizon = 1.0;
         let mut sim = Simulation::new(&s).unwrap();
         let mut m = MetricsObserver::new(&s);

@@ -3,8 +3,8 @@
 //! The CSV carries every number with full precision (the shortest text that reads back to the
 //! same f64, as in summary.json); the Markdown rounds to milliseconds and tenths of a percent.
 
+use echelon_scenario::paper;
 use echelon_sim::metrics::{AgentSummary, ChannelEvents, Summary};
-use echelon_sim::paper;
 use std::fmt::Write as _;
 
 /// One run to tabulate: its configuration name and its summary.
@@ -258,9 +258,9 @@ pub fn markdown(primary: &Run<'_>, runs: &[Run<'_>]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_scenario::scenario::Scenario;
     use echelon_sim::engine::Simulation;
     use echelon_sim::metrics::MetricsObserver;
-    use echelon_sim::scenario::Scenario;
 
     fn summary(horizon: f64) -> Summary {
         let mut s = Scenario::paper();
@@ -273,7 +273,7 @@ mod tests {
 
     /// table2.csv of a 6 s paper run: one row per follower and loop (heading, then velocity,
     /// followers in order), every one of our columns the summary's value read back exactly,
-    /// and the paper's columns the values of `echelon_sim::paper` (Table 2 as min, mean, max
+    /// and the paper's columns the values of `echelon_scenario::paper` (Table 2 as min, mean, max
     /// and the §16.2 trigger ratio), looked up here independently of `paper_row`.
     #[test]
     fn csv_reads_back_to_the_summary_values() {

@@ -3,15 +3,15 @@
 //!
 //! Every test starts from a fixture in which every claim holds, perturbs one input, and checks
 //! the verdict and the key part of the reason (`why`) at the rule's threshold and on either side
-//! of it. The claimed values come from `echelon_sim::paper`; the thresholds below are the rules
+//! of it. The claimed values come from `echelon_scenario::paper`; the thresholds below are the rules
 //! as stated in `RULES` and in the claims' own rule texts, not outputs of `evaluate`.
 
 use echelon_report::claims::{evaluate, Claim, FollowerSeriesMetrics, Verdict, ESTIMATE_FROM};
+use echelon_scenario::paper;
 use echelon_sim::metrics::{
     AgentSummary, BoundSummary, ChannelEvents, EffortSummary, EventsSummary, FinalErrors,
     SettleSummary, Summary, TailSummary, TrackingIntegrals,
 };
-use echelon_sim::paper;
 use std::f64::consts::SQRT_2;
 
 /// Step of the fixtures \[s\] (the paper's).

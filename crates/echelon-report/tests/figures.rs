@@ -6,10 +6,10 @@ use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::figures::{self, Axis, Channel};
 use echelon_report::plot::{self, Figure, Style};
 use echelon_report::table2::paper_implied_counts;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Simulation;
 use echelon_sim::metrics::{MetricsObserver, Summary};
-use echelon_sim::presets::apply_preset;
-use echelon_sim::scenario::Scenario;
 use std::sync::OnceLock;
 
 struct Run {

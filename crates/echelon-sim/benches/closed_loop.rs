@@ -13,12 +13,12 @@ use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, TargetPoint};
 use echelon_control::proposed::ProposedController;
 use echelon_control::rbf::{RbfGains, RbfLayout, RbfNetwork};
+use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_model::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
+use echelon_scenario::scenario::{ControllerSpec, FormationSpec, Scenario};
 use echelon_sim::engine::{AgentFrame, Frame, Observer, Parallelism, Simulation};
-use echelon_sim::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_sim::metrics::MetricsObserver;
-use echelon_sim::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
 use echelon_sim::record::{CsvRecorder, RecordFilter};
-use echelon_sim::scenario::{ControllerSpec, FormationSpec, Scenario};
 
 /// The paper's scenario with `count` followers in a V (star graph) over `steps` steps.
 fn swarm_scenario(count: usize, steps: u64) -> Scenario {

@@ -8,19 +8,22 @@
 //! Values shared by every agent (reference, disturbances, the scenario fault's onset profile)
 //! are evaluated once per step.
 
-use crate::disturbance::DisturbanceParams;
-use crate::fault::{ChannelFault, FaultParams};
-use crate::fixed_wing::{FixedWing, PlantSpec};
-use crate::formation::DesiredMotion;
-use crate::plant::{rk4_step_with, ChannelDisturbance, PlantInput, PointMassState};
-use crate::reference::{ReferenceState, Trajectory};
-use crate::scenario::{ActuatorLimits, ControllerSpec, DivergenceLimits, LeaderMode, Scenario};
 use crate::ConfigError;
 use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::controller::{ControlInput, ControlOutput, FormationController};
 use echelon_control::guidance::{GuidanceParams, PlanarPose, StepHints, TargetPoint};
 use echelon_control::proposed::ProposedController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, TriggerStats};
+use echelon_model::disturbance::DisturbanceParams;
+use echelon_model::fault::{ChannelFault, FaultParams};
+use echelon_model::fixed_wing::FixedWing;
+use echelon_model::formation::DesiredMotion;
+use echelon_model::plant::{rk4_step_with, ChannelDisturbance, PlantInput, PointMassState};
+use echelon_model::reference::{ReferenceState, Trajectory};
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::scenario::{
+    ActuatorLimits, ControllerSpec, DivergenceLimits, LeaderMode, Scenario,
+};
 use serde::Serialize;
 
 /// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
@@ -567,7 +570,7 @@ impl Simulation {
         // parameters and the RBF basis.
         let aircraft = match &scenario.plant {
             PlantSpec::PointMass {} => None,
-            PlantSpec::FixedWing(p) => Some((crate::fixed_wing::aircraft(p)?, *p)),
+            PlantSpec::FixedWing(p) => Some((echelon_model::fixed_wing::aircraft(p)?, p.clone())),
         };
         // A fixed-wing plant holds the law's virtual commands inside its envelope, unless
         // `command_envelope = false`.

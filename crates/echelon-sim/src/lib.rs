@@ -1,20 +1,10 @@
-//! The simulated world of Echelon.
+//! Echelon's engine: steps a scenario (`echelon-scenario`) at a fixed step, reference →
+//! controllers → triggers → faults → plants ([`engine`]), with observers watching every step:
+//! the online metrics of `summary.json` ([`metrics`]), the CSV recorder ([`record`]), and the
+//! standard wiring of both ([`session`]).
+
 pub use echelon_control::config::ConfigError;
-pub mod airframe;
-pub mod comparison;
-pub mod diagnostics;
-pub mod disturbance;
 pub mod engine;
-pub mod fault;
-pub mod fixed_wing;
-pub mod formation;
-pub mod graph;
 pub mod metrics;
-pub mod paper;
-pub mod plant;
-pub mod presets;
-pub mod random;
 pub mod record;
-pub mod reference;
-pub mod scenario;
 pub mod session;

@@ -11,9 +11,9 @@
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
 use crate::engine::{AgentFrame, Divergence, Frame, Observer, RunStatus};
-use crate::scenario::{MetricsParams, Scenario};
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
+use echelon_scenario::scenario::{MetricsParams, Scenario};
 use serde::{Deserialize, Serialize};
 
 /// Settling tracker: the last step at which the signal was outside its tolerance.
@@ -527,8 +527,8 @@ impl MetricsObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reference::ReferenceState;
-    use crate::scenario::TimeParams;
+    use echelon_model::reference::ReferenceState;
+    use echelon_scenario::scenario::TimeParams;
 
     /// 5000 followers (and a leader) updated on 1 and on 3 threads give the same summary, each
     /// follower's accumulator fed by its own agent only.

@@ -205,7 +205,7 @@ impl<W: Write> Observer for CsvRecorder<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reference::ReferenceState;
+    use echelon_model::reference::ReferenceState;
 
     /// `n` agents with distinct, awkward values (long decimals, negatives, integers).
     fn agents(n: usize) -> Vec<AgentFrame> {

@@ -5,8 +5,8 @@
 use crate::engine::{Observer, Parallelism, RunStatus, Simulation};
 use crate::metrics::{MetricsObserver, Summary};
 use crate::record::{CsvRecorder, RecordFilter};
-use crate::scenario::Scenario;
 use crate::ConfigError;
+use echelon_scenario::scenario::Scenario;
 use std::io::Write;
 
 /// What a recorded run produced.

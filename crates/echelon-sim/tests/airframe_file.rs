@@ -1,10 +1,10 @@
 //! `\[plant\] airframe`: the built-in name, an airframe file (relative to the scenario's
 //! directory) or an inline table; what it loads is flown, and the saved scenario repeats it.
 
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{Scenario, ScenarioError};
 use echelon_sim::engine::{Parallelism, RunStatus};
-use echelon_sim::fixed_wing::PlantSpec;
-use echelon_sim::presets::apply_preset;
-use echelon_sim::scenario::{Scenario, ScenarioError};
 use echelon_sim::session::run_in_memory;
 use echelon_sixdof::airframe::AEROSONDE_TOML;
 use echelon_sixdof::Airframe;
@@ -38,8 +38,8 @@ fn load(text: &str, dir: &Path) -> Scenario {
 }
 
 fn airframe_of(s: &Scenario) -> Airframe {
-    match s.plant {
-        PlantSpec::FixedWing(p) => p.airframe,
+    match &s.plant {
+        PlantSpec::FixedWing(p) => *p.airframe.loaded().unwrap(),
         PlantSpec::PointMass {} => panic!("not a fixed-wing scenario"),
     }
 }

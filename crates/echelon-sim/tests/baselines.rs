@@ -3,12 +3,12 @@
 //! ablation comparison.
 
 use echelon_control::trigger::UpdatePolicy;
-use echelon_sim::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{ControllerSpec, Scenario, TimeParams};
 use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{Frame, Observer, Simulation};
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::apply_preset;
-use echelon_sim::scenario::{ControllerSpec, Scenario, TimeParams};
 
 /// The paper scenario cut to `horizon` seconds.
 fn paper(horizon: f64) -> Scenario {

@@ -2,12 +2,13 @@
 
 use echelon_control::bound::PerformanceBound;
 use echelon_control::math::wrap_angle;
+use echelon_model::formation::FollowerSpec;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{Frame, Observer, RunStatus};
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::apply_preset;
 use echelon_sim::record::RecordFilter;
-use echelon_sim::scenario::{FollowerSpec, FormationSpec, Scenario};
 use echelon_sim::session::run_recorded;
 
 /// Keeps a copy of every frame's agents (small runs only).
@@ -276,7 +277,7 @@ fn trigger_holds_and_faults_act_as_specified_in_the_loop() {
 #[test]
 fn controlled_leader_flies_and_followers_converge() {
     let mut s = with_presets(&["robust"]);
-    s.leader.mode = echelon_sim::scenario::LeaderMode::Controlled;
+    s.leader.mode = echelon_scenario::scenario::LeaderMode::Controlled;
     let (status, summary, tape, _) = run(&s);
     assert_eq!(status, RunStatus::Completed);
     assert_eq!(

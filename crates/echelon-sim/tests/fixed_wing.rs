@@ -2,12 +2,13 @@
 //! settles with the robust preset, the run is deterministic for any thread count, and the
 //! plant choice round-trips through scenario files.
 
+use echelon_model::fixed_wing::{FixedWingParams, RateFeedback};
+use echelon_model::formation::{GeneratedFormation, GraphPattern};
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{Parallelism, RunStatus};
-use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec, RateFeedback};
-use echelon_sim::formation::{GeneratedFormation, GraphPattern};
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::apply_preset;
-use echelon_sim::scenario::{FormationSpec, Scenario};
 use echelon_sixdof::DrydenParams;
 
 /// The paper scenario with the robust preset, `count` generated followers (pattern `v`, star,

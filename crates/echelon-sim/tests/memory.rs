@@ -2,11 +2,11 @@
 //! online metrics allocates nothing per step (counted with a global allocator that this test
 //! binary installs).
 
+use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{Observer, Parallelism, Simulation};
-use echelon_sim::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_sim::metrics::MetricsObserver;
 use echelon_sim::record::{CsvRecorder, RecordFilter};
-use echelon_sim::scenario::{FormationSpec, Scenario};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 

@@ -6,16 +6,16 @@
 use echelon_control::baseline::FixedTimeSmcParams;
 use echelon_control::proposed::{InnerLoopGains, ProposedParams};
 use echelon_control::trigger::TriggerParams;
-use echelon_sim::diagnostics::{config_error, parse_error};
-use echelon_sim::disturbance::Sinusoid;
+use echelon_model::disturbance::Sinusoid;
+use echelon_model::fault::{ChannelFault, FaultParams};
+use echelon_model::formation::FollowerSpec;
+use echelon_model::plant::PointMassState;
+use echelon_scenario::diagnostics::{config_error, parse_error};
+use echelon_scenario::scenario::{
+    ActuatorLimits, ControllerSpec, FormationSpec, LeaderMode, Scenario, ScenarioError,
+};
 use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{RunStatus, Simulation};
-use echelon_sim::fault::{ChannelFault, FaultParams};
-use echelon_sim::plant::PointMassState;
-use echelon_sim::scenario::{
-    ActuatorLimits, ControllerSpec, FollowerSpec, FormationSpec, LeaderMode, Scenario,
-    ScenarioError,
-};
 use echelon_sim::session::run_in_memory;
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -336,7 +336,7 @@ const ODD_VALUES: &[&str] = &[
 /// The paper's scenario with up to four lines changed: a value replaced by an odd one, a line
 /// dropped or doubled, a key misspelt. Most of these parse and reach the range checks.
 fn mutated_paper() -> impl Strategy<Value = String> {
-    let lines: Vec<String> = echelon_sim::scenario::PAPER_SCENARIO_TOML
+    let lines: Vec<String> = echelon_scenario::scenario::PAPER_SCENARIO_TOML
         .lines()
         .map(str::to_string)
         .collect();

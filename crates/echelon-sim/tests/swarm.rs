@@ -3,14 +3,14 @@
 
 use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::proposed::ProposedController;
-use echelon_sim::engine::{Parallelism, RunStatus, Simulation};
-use echelon_sim::formation::{
+use echelon_model::formation::{
     DesiredMotion, FormationPattern, GeneratedFormation, GraphPattern, TrackingParams,
 };
-use echelon_sim::graph::CommGraph;
+use echelon_model::graph::CommGraph;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{FormationSpec, Scenario};
+use echelon_sim::engine::{Parallelism, RunStatus, Simulation};
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::apply_preset;
-use echelon_sim::scenario::{FormationSpec, Scenario};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 

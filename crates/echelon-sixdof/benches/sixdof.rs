@@ -5,7 +5,7 @@
 //! `cargo bench -p echelon-sixdof --bench sixdof`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use echelon_sim::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
+use echelon_model::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
 use echelon_sixdof::autopilot::{Autopilot, AutopilotParams, Setpoints};
 use echelon_sixdof::model::Aircraft;
 use echelon_sixdof::state::Wind;

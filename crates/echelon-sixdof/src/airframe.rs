@@ -3,7 +3,7 @@
 //! The Aerosonde set of Beard & McLain (`mavsim_python` variant) ships as
 //! `airframes/aerosonde.toml` and is embedded with `include_str!`; it is what
 //! [`Airframe::default`] returns. Another airframe is another file with the same fields; a
-//! scenario flies it with `\[plant\] airframe = "path/to/file.toml"` (`echelon_sim::airframe`).
+//! scenario flies it with `\[plant\] airframe = "path/to/file.toml"` (`echelon_scenario::airframe`).
 //!
 //! Unlike most Echelon parameter structs, an airframe file must give **every** field
 //! (`deny_unknown_fields`, no `serde(default)`): an airframe that silently inherits

@@ -28,11 +28,11 @@
 use crate::output::write_atomic;
 use crate::{EXIT_BAD_SCENARIO, EXIT_IO, EXIT_OK};
 use clap::Args;
+use echelon_scenario::paper;
+use echelon_scenario::presets::{apply_preset, calibrated_triggers};
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Simulation;
 use echelon_sim::metrics::{MetricsObserver, Summary};
-use echelon_sim::paper;
-use echelon_sim::presets::{apply_preset, calibrated_triggers};
-use echelon_sim::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;

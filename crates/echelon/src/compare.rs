@@ -2,7 +2,7 @@
 //! side by side (compare.csv, compare.json, compare.md), keeping each run's own outputs in
 //! `<out>/<controller>/` (scenario.toml, timeseries.csv, summary.json).
 //!
-//! The controllers are the named entries of [`echelon_sim::comparison`]; `fixed_time_smc` is
+//! The controllers are the named entries of [`echelon_scenario::comparison`]; `fixed_time_smc` is
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
 use crate::output::write_atomic;
@@ -13,10 +13,10 @@ use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::comparison::{comparison_figures, num, Overlay};
 use echelon_report::plot::{self, Figure};
-use echelon_sim::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
-use echelon_sim::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -444,7 +444,7 @@ mod tests {
     #[test]
     fn csv_has_one_row_per_controller_and_follower_with_every_column() {
         let base = Scenario {
-            time: echelon_sim::scenario::TimeParams {
+            time: echelon_scenario::scenario::TimeParams {
                 h: 0.01,
                 horizon: 0.5,
             },

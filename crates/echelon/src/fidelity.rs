@@ -22,10 +22,10 @@ use echelon_report::fidelity::{
     speed_and_yaw_rate, EnvelopeLimits, FlownRange, FlownRangeObserver, MetricRow, PlantRun,
     PLANTS,
 };
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Observer;
-use echelon_sim::fixed_wing::PlantSpec;
 use echelon_sim::metrics::{DivergenceSummary, Summary};
-use echelon_sim::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -125,13 +125,13 @@ struct PlantOutcome {
 
 /// The aircraft's speed range and turn-rate limit at its lowest speed.
 fn aircraft_limits(fw: &Scenario) -> EnvelopeLimits {
-    match fw.plant {
+    match &fw.plant {
         PlantSpec::FixedWing(p) => EnvelopeLimits {
             speed: Some((p.speed_min, p.speed_max)),
-            yaw_rate: Some(
-                p.envelope(p.airframe.environment.gravity)
-                    .yaw_rate_limit(p.speed_min),
-            ),
+            yaw_rate: p
+                .airframe_envelope()
+                .ok()
+                .map(|e| e.yaw_rate_limit(p.speed_min)),
         },
         PlantSpec::PointMass {} => EnvelopeLimits::default(),
     }

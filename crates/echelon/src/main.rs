@@ -96,13 +96,13 @@ fn main() -> ExitCode {
         Command::Fidelity(args) => fidelity::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Presets => {
-            for (name, what) in echelon_sim::presets::PRESETS {
+            for (name, what) in echelon_scenario::presets::PRESETS {
                 println!("{name:<26} {what}");
             }
             EXIT_OK
         }
         Command::DefaultScenario => {
-            print!("{}", echelon_sim::scenario::PAPER_SCENARIO_TOML);
+            print!("{}", echelon_scenario::scenario::PAPER_SCENARIO_TOML);
             EXIT_OK
         }
     };

@@ -87,9 +87,9 @@ impl Drop for ProgressObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_model::reference::ReferenceState;
+    use echelon_scenario::scenario::Scenario;
     use echelon_sim::engine::{AgentFrame, Simulation};
-    use echelon_sim::reference::ReferenceState;
-    use echelon_sim::scenario::Scenario;
 
     #[test]
     fn short_runs_get_no_bar_and_long_ones_follow_the_steps() {

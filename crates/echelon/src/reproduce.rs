@@ -21,10 +21,10 @@ use echelon_report::figures;
 use echelon_report::plot;
 use echelon_report::report::{self, CalibrationNote, ConfigReport, FigureRef, ReportInput};
 use echelon_report::table2;
-use echelon_sim::fixed_wing::PlantSpec;
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::presets::calibrated_triggers;
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::calibrated_triggers;
-use echelon_sim::scenario::Scenario;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 

@@ -8,11 +8,11 @@ use crate::scale::{
 use crate::{table, EXIT_BAD_SCENARIO, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use anyhow::Context;
 use clap::Args;
+use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::{Scenario, ScenarioError, PAPER_SCENARIO_TOML};
 use echelon_sim::engine::{Observer, Parallelism};
 use echelon_sim::metrics::Summary;
-use echelon_sim::presets::apply_preset;
 use echelon_sim::record::RecordFilter;
-use echelon_sim::scenario::{Scenario, ScenarioError, PAPER_SCENARIO_TOML};
 use echelon_sim::session::run_recorded;
 use std::fs;
 use std::path::{Path, PathBuf};

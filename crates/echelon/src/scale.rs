@@ -2,10 +2,12 @@
 //! `--graph`, `--seed`), the worker-thread count, and the fleet summary printed for swarms.
 
 use clap::Args;
-use echelon_sim::fixed_wing::{PlantSpec, RateFeedback};
-use echelon_sim::formation::{DesiredMotion, FormationPattern, GraphPattern, ScaleOverrides};
+use echelon_model::fixed_wing::RateFeedback;
+use echelon_model::formation::{DesiredMotion, FormationPattern, GraphPattern};
+use echelon_scenario::plant::PlantSpec;
+use echelon_scenario::scale::ScaleOverrides;
+use echelon_scenario::scenario::Scenario;
 use echelon_sim::metrics::Summary;
-use echelon_sim::scenario::Scenario;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -166,7 +168,7 @@ pub fn plant_name(scenario: &Scenario) -> &'static str {
 /// is simulated).
 pub fn check_record_agents(scenario: &Scenario, ids: &[usize]) -> Result<(), String> {
     let n = scenario.followers().len();
-    let leader = scenario.leader.mode == echelon_sim::scenario::LeaderMode::Controlled;
+    let leader = scenario.leader.mode == echelon_scenario::scenario::LeaderMode::Controlled;
     for &id in ids {
         if id > n || (id == 0 && !leader) {
             let lowest = if leader { 0 } else { 1 };
@@ -234,7 +236,7 @@ pub fn wind_feasibility_warning(scenario: &Scenario) -> Option<String> {
     if p.wind[0] == 0.0 && p.wind[1] == 0.0 {
         return None;
     }
-    let envelope = p.envelope(p.airframe.environment.gravity);
+    let envelope = p.airframe_envelope().ok()?;
     let seconds = scenario.time.horizon.floor() as usize;
     (0..=seconds).find_map(|k| {
         let r = scenario.leader.trajectory.at(k as f64);
@@ -337,7 +339,8 @@ mod tests {
     /// wind in which the aircraft cannot fly the reference's ground speed.
     #[test]
     fn fixed_wing_warnings_name_turbulence_and_infeasible_winds() {
-        use echelon_sim::fixed_wing::{DrydenParams, FixedWingParams, PlantSpec, RateFeedback};
+        use echelon_model::fixed_wing::{DrydenParams, FixedWingParams, RateFeedback};
+        use echelon_scenario::plant::PlantSpec;
         let mut s = Scenario::paper();
         assert!(scenario_warnings(&s).is_empty());
         let with = |params: FixedWingParams| {
@@ -350,12 +353,12 @@ mod tests {
             turbulence: Some(DrydenParams::default()),
             ..FixedWingParams::default()
         };
-        let w = with(turbulent);
+        let w = with(turbulent.clone());
         assert!(w.len() == 1 && w[0].contains("measured_speed"), "{w:?}");
         for feedback in [RateFeedback::MeasuredSpeed, RateFeedback::Measured] {
             assert!(with(FixedWingParams {
                 rate_feedback: feedback,
-                ..turbulent
+                ..turbulent.clone()
             })
             .is_empty());
         }
@@ -380,7 +383,8 @@ mod tests {
 
     #[test]
     fn plant_is_chosen_by_name_and_validated() {
-        use echelon_sim::fixed_wing::{FixedWingParams, PlantSpec};
+        use echelon_model::fixed_wing::FixedWingParams;
+        use echelon_scenario::plant::PlantSpec;
         let fw = ScaleArgs {
             plant: Some("fixed_wing".into()),
             ..ScaleArgs::default()

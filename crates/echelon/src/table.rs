@@ -1,7 +1,7 @@
 //! The short text report printed after a run: our metrics beside the paper's (§16).
 
+use echelon_scenario::paper;
 use echelon_sim::metrics::Summary;
-use echelon_sim::paper;
 use std::fmt::Write;
 
 fn opt(v: Option<f64>, digits: usize) -> String {

@@ -200,9 +200,10 @@ fn a_diverging_run_exits_3_and_keeps_its_data() {
 fn the_example_scenarios_run() {
     use echelon_control::guidance::GuidanceMode;
     use echelon_control::proposed::GainMap;
+    use echelon_model::fixed_wing::{DrydenParams, FixedWingParams, RateFeedback};
+    use echelon_scenario::plant::PlantSpec;
+    use echelon_scenario::scenario::{ControllerSpec, FormationSpec, Scenario};
     use echelon_sim::engine::Parallelism;
-    use echelon_sim::fixed_wing::{DrydenParams, FixedWingParams, PlantSpec, RateFeedback};
-    use echelon_sim::scenario::{ControllerSpec, FormationSpec, Scenario};
     use echelon_sim::session::run_in_memory;
 
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -246,7 +247,7 @@ fn the_example_scenarios_run() {
             String::from_utf8_lossy(&o.stdout).contains("6-DOF Aerosonde"),
             "{name}"
         );
-        let PlantSpec::FixedWing(plant) = scenario.plant else {
+        let PlantSpec::FixedWing(plant) = scenario.plant.clone() else {
             panic!("{name}: {:?}", scenario.plant)
         };
         let ControllerSpec::Proposed(law) = &scenario.controller else {
@@ -255,7 +256,7 @@ fn the_example_scenarios_run() {
         assert_eq!(law.gain_map, GainMap::B, "{name}: gain map B");
         // The same scenario with the plant changed by `change`, run for the same 5 s.
         let variant = |change: &dyn Fn(&mut FixedWingParams)| {
-            let mut p = plant;
+            let mut p = plant.clone();
             change(&mut p);
             csv_of(&Scenario {
                 plant: PlantSpec::FixedWing(p),

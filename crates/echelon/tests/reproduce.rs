@@ -299,7 +299,7 @@ fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
         })
         .collect();
     let scenario =
-        echelon_sim::scenario::Scenario::from_toml(&read("runs/paper/scenario.toml")).unwrap();
+        echelon_scenario::scenario::Scenario::from_toml(&read("runs/paper/scenario.toml")).unwrap();
     let trap =
         scenario.controller.guidance().mode == echelon_control::guidance::GuidanceMode::Paper;
     assert!(

@@ -16,10 +16,11 @@
 //!
 //! Nothing here panics on any input: spans are clamped and cut at character boundaries.
 
-use crate::scenario::{ControllerSpec, FollowerSpec, FormationSpec, Table1Mode, Table1Preset};
+use crate::scenario::{ControllerSpec, FormationSpec, Table1Mode, Table1Preset};
 use crate::ConfigError;
 use echelon_control::baseline::FixedTimeSmcParams;
 use echelon_control::proposed::ProposedParams;
+use echelon_model::formation::FollowerSpec;
 use serde::de::{DeserializeOwned, IntoDeserializer};
 use serde::Deserialize;
 use std::fmt;
@@ -479,9 +480,11 @@ fn probe_section(map: &SourceMap<'_>, section: &str, tag: &str) -> Option<Probe>
         ("controller", "fixed_time_smc") => probe::<FixedTimeSmcParams>(value, base, span),
         ("formation", "table1") => probe::<Table1Probe>(value, base, span),
         ("plant", "point_mass") => probe::<PointMassProbe>(value, base, span),
-        ("plant", "fixed_wing") => probe::<crate::fixed_wing::FixedWingParams>(value, base, span),
+        ("plant", "fixed_wing") => {
+            probe::<echelon_model::fixed_wing::FixedWingParams>(value, base, span)
+        }
         ("formation", "generated") => {
-            probe::<crate::formation::GeneratedFormation>(value, base, span)
+            probe::<echelon_model::formation::GeneratedFormation>(value, base, span)
         }
         ("formation", "explicit") => {
             // Each follower on its own first, so the error carries its index.
@@ -531,7 +534,7 @@ fn tag_values(section: &str, tag: &str) -> Vec<String> {
     let message = match section {
         "controller" => toml::from_str::<ControllerSpec>(&text).err(),
         "formation" => toml::from_str::<FormationSpec>(&text).err(),
-        "leader.trajectory" => toml::from_str::<crate::reference::Trajectory>(&text).err(),
+        "leader.trajectory" => toml::from_str::<echelon_model::reference::Trajectory>(&text).err(),
         _ => None,
     }
     .map(|e| e.message().to_string())

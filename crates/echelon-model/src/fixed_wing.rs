@@ -40,8 +40,8 @@
 
 use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use crate::random::{SplitMix64, STREAM_TURBULENCE};
-use crate::ConfigError;
 use echelon_control::config::require_positive;
+use echelon_control::config::ConfigError;
 use echelon_control::envelope::Envelope;
 use echelon_sixdof::autopilot::AutopilotOutput;
 use echelon_sixdof::state::{wrap_angle, Observation};
@@ -78,7 +78,7 @@ pub enum RateFeedback {
 }
 
 /// Options of the fixed-wing plant (`\[plant\] type = "fixed_wing"`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FixedWingParams {
     /// Constant altitude command h_c \[m\] (default 100); every aircraft starts level there.
@@ -121,11 +121,10 @@ pub struct FixedWingParams {
     pub command_envelope: bool,
     /// The aircraft every agent flies: `airframe = "aerosonde"` (the built-in, default), the
     /// path of an airframe file (relative to the scenario file's directory), or the parameters
-    /// inline as `\[plant.airframe\]`. Held loaded; always written back inline, so a saved
-    /// scenario repeats its run even if the file changes (see [`crate::airframe`]). The
-    /// engine builds the aircraft from it ([`aircraft`]).
-    #[serde(with = "crate::airframe")]
-    pub airframe: Airframe,
+    /// inline as `\[plant.airframe\]` ([`AirframeChoice`]). Loading a scenario loads a named
+    /// airframe, and a saved scenario holds the parameters inline, so it repeats its run even
+    /// if the file changes. The engine builds the aircraft from it ([`aircraft`]).
+    pub airframe: AirframeChoice,
 }
 
 impl Default for FixedWingParams {
@@ -141,8 +140,70 @@ impl Default for FixedWingParams {
             turbulence: None,
             turbulence_seed: 0,
             command_envelope: true,
-            airframe: Airframe::aerosonde(),
+            airframe: AirframeChoice::Loaded(Airframe::aerosonde()),
         }
+    }
+}
+
+/// The airframe of a fixed-wing plant as a scenario gives it (`\[plant\] airframe`).
+///
+/// Deserialised as written: a string is the name of a built-in airframe or the path of an
+/// airframe file, held [`AirframeChoice::Named`] until the scenario loader reads it
+/// (`echelon_scenario::airframe`, relative to the scenario file's directory); a table is the
+/// parameter set itself. A loaded airframe is written back inline, every parameter, so a saved
+/// scenario repeats its run even if the file is later edited, moved or deleted.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AirframeChoice {
+    /// A built-in name or a file path, not yet read.
+    Named(String),
+    /// The parameters.
+    Loaded(Airframe),
+}
+
+impl AirframeChoice {
+    /// The parameters, once loaded; a name that was never loaded is an error at `airframe`.
+    pub fn loaded(&self) -> Result<&Airframe, ConfigError> {
+        match self {
+            AirframeChoice::Loaded(a) => Ok(a),
+            AirframeChoice::Named(name) => Err(ConfigError::new(
+                "airframe",
+                format!("the airframe `{name}` was named but never loaded (load scenarios through echelon_scenario)"),
+            )),
+        }
+    }
+}
+
+impl Serialize for AirframeChoice {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            AirframeChoice::Named(name) => serializer.serialize_str(name),
+            AirframeChoice::Loaded(a) => a.serialize(serializer),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for AirframeChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ChoiceVisitor;
+        impl<'de> serde::de::Visitor<'de> for ChoiceVisitor {
+            type Value = AirframeChoice;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(
+                    "the name of a built-in airframe (`aerosonde`), the path of an airframe file, or a table of airframe parameters",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<AirframeChoice, E> {
+                Ok(AirframeChoice::Named(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<AirframeChoice, A::Error> {
+                Airframe::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(AirframeChoice::Loaded)
+            }
+        }
+        deserializer.deserialize_any(ChoiceVisitor)
     }
 }
 
@@ -164,6 +225,12 @@ impl FixedWingParams {
             wind: (self.wind[0] != 0.0 || self.wind[1] != 0.0)
                 .then_some([self.wind[0], -self.wind[1]]),
         }
+    }
+
+    /// [`FixedWingParams::envelope`] under the airframe's own gravity; an error if the
+    /// airframe is only named, not loaded.
+    pub fn airframe_envelope(&self) -> Result<Envelope, ConfigError> {
+        Ok(self.envelope(self.airframe.loaded()?.environment.gravity))
     }
 
     /// Checks every field; the error names it.
@@ -191,10 +258,8 @@ impl FixedWingParams {
                 ),
             ));
         }
-        require_positive(
-            "airframe.environment.gravity",
-            self.airframe.environment.gravity,
-        )?;
+        let airframe = self.airframe.loaded()?;
+        require_positive("airframe.environment.gravity", airframe.environment.gravity)?;
         if let Some(t) = &self.turbulence {
             t.validate().map_err(|e| e.within("turbulence"))?;
         }
@@ -220,86 +285,8 @@ impl FixedWingParams {
                 format!("must be below π/2 rad (got {})", self.bank_limit),
             ));
         }
-        self.airframe.validate().map_err(|e| e.within("airframe"))?;
+        airframe.validate().map_err(|e| e.within("airframe"))?;
         Ok(())
-    }
-}
-
-/// Which plant every simulated agent flies (`\[plant\] type = ...`).
-// `FixedWing` holds its airframe by value (≈ 500 bytes) to stay `Copy`; a scenario has one.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum PlantSpec {
-    /// The planar point-mass model of §4.1 (default). Takes no options.
-    PointMass {},
-    /// The 6-DOF Aerosonde with its autopilot, driven through [`FixedWing`].
-    FixedWing(FixedWingParams),
-}
-
-impl Default for PlantSpec {
-    fn default() -> Self {
-        PlantSpec::PointMass {}
-    }
-}
-
-impl PlantSpec {
-    /// Whether this is the point-mass model (the default, not written to scenario files).
-    pub fn is_point_mass(&self) -> bool {
-        matches!(self, PlantSpec::PointMass {})
-    }
-
-    /// The plant named `name` (`point_mass` or `fixed_wing`); keeps `self`'s fixed-wing
-    /// options when it already is `fixed_wing`.
-    pub fn named(&self, name: &str) -> Result<Self, ConfigError> {
-        match (name, self) {
-            ("point_mass", _) => Ok(PlantSpec::PointMass {}),
-            ("fixed_wing", PlantSpec::FixedWing(p)) => Ok(PlantSpec::FixedWing(*p)),
-            ("fixed_wing", PlantSpec::PointMass {}) => {
-                Ok(PlantSpec::FixedWing(FixedWingParams::default()))
-            }
-            _ => Err(ConfigError::new(
-                "plant.type",
-                format!("unknown plant `{name}`; expected `point_mass` or `fixed_wing`"),
-            )),
-        }
-    }
-
-    /// What the plant is, for reports: the point mass, or the 6-DOF aircraft (named when it
-    /// is the built-in Aerosonde) behind its autopilot.
-    pub fn description(&self) -> String {
-        match self {
-            PlantSpec::PointMass {} => "the planar point mass of §4.1 (the paper's model)".into(),
-            PlantSpec::FixedWing(p) => {
-                let aircraft = if p.airframe == Airframe::aerosonde() {
-                    "Aerosonde"
-                } else {
-                    "aircraft of the scenario's airframe parameters"
-                };
-                format!(
-                    "the 6-DOF {aircraft} behind its autopilot (docs/architecture.md, \"6-DOF plant\")"
-                )
-            }
-        }
-    }
-
-    /// Checks the options for scenario step `h`.
-    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
-        match self {
-            PlantSpec::PointMass {} => Ok(()),
-            PlantSpec::FixedWing(p) => {
-                p.validate()?;
-                if h > MAX_STEP {
-                    return Err(ConfigError::new(
-                        "type",
-                        format!(
-                            "the fixed-wing plant needs time.h ≤ {MAX_STEP} s (the autopilot runs once per step; got h = {h})"
-                        ),
-                    ));
-                }
-                Ok(())
-            }
-        }
     }
 }
 
@@ -437,7 +424,7 @@ impl FixedWing {
         // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
         planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
         let mut fw = Self {
-            params: *params,
+            params: params.clone(),
             gravity: aircraft.airframe().environment.gravity,
             aircraft: *aircraft,
             autopilot,
@@ -638,7 +625,7 @@ pub fn aerosonde() -> Result<Aircraft, ConfigError> {
 /// The aircraft of `params.airframe`, built once per run and flown by every agent; an invalid
 /// parameter is named as `airframe.group.field`.
 pub fn aircraft(params: &FixedWingParams) -> Result<Aircraft, ConfigError> {
-    Aircraft::new(params.airframe).map_err(|e| e.within("airframe"))
+    Aircraft::new(*params.airframe.loaded()?).map_err(|e| e.within("airframe"))
 }
 
 #[cfg(test)]
@@ -942,26 +929,12 @@ mod tests {
         };
         assert_eq!(bad.validate().unwrap_err().field, "bank_limit");
         let mut weightless = FixedWingParams::default();
-        weightless.airframe.environment.gravity = 0.0;
+        if let AirframeChoice::Loaded(a) = &mut weightless.airframe {
+            a.environment.gravity = 0.0;
+        }
         assert_eq!(
             weightless.validate().unwrap_err().field,
             "airframe.environment.gravity"
         );
-        let spec = PlantSpec::FixedWing(FixedWingParams::default());
-        assert_eq!(spec.validate(0.05).unwrap_err().field, "type");
-        assert!(spec.validate(0.01).is_ok());
-        assert_eq!(
-            PlantSpec::PointMass {}.named("bogus").unwrap_err().field,
-            "plant.type"
-        );
-        let p: PlantSpec = toml::from_str("type = \"fixed_wing\"\naltitude = 50.0").unwrap();
-        assert_eq!(
-            p,
-            PlantSpec::FixedWing(FixedWingParams {
-                altitude: 50.0,
-                ..FixedWingParams::default()
-            })
-        );
-        assert!(toml::from_str::<PlantSpec>("type = \"fixed_wing\"\naltitud = 50.0").is_err());
     }
 }

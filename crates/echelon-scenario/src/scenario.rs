@@ -1,13 +1,7 @@
 //! Scenario files: every parameter of a run, with the spec's defaults (§15, §18), read from
 //! TOML, checked field by field, and written back fully resolved so a run can be repeated.
 
-use crate::disturbance::DisturbanceParams;
-use crate::fault::FaultParams;
-use crate::fixed_wing::PlantSpec;
-use crate::formation::{GeneratedFormation, TrackingParams};
-use crate::graph::CommGraph;
-use crate::plant::PointMassState;
-use crate::reference::Trajectory;
+use crate::plant::PlantSpec;
 use crate::ConfigError;
 use echelon_control::baseline::{FixedTimeSmcParams, FIXED_TIME_SMC_DESCRIPTION};
 use echelon_control::config::{require_finite, require_non_negative, require_positive, show};
@@ -15,6 +9,12 @@ use echelon_control::envelope::Envelope;
 use echelon_control::guidance::GuidanceParams;
 use echelon_control::proposed::ProposedParams;
 use echelon_control::trigger::{TriggerParams, UpdatePolicy};
+use echelon_model::disturbance::DisturbanceParams;
+use echelon_model::fault::FaultParams;
+use echelon_model::formation::{FollowerSpec, GeneratedFormation, TrackingParams};
+use echelon_model::graph::CommGraph;
+use echelon_model::plant::PointMassState;
+use echelon_model::reference::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -125,22 +125,6 @@ pub struct LeaderParams {
     pub mode: LeaderMode,
     /// Reference trajectory. Default: the paper's (§15.2).
     pub trajectory: Trajectory,
-}
-
-/// One follower: its initial state, its slot and whom it tracks.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FollowerSpec {
-    /// Initial state (x \[m\], y \[m\], psi \[rad\], u \[m/s\], r \[rad/s\]).
-    pub initial: PointMassState,
-    /// Offset Δ_ij = \[Δx, Δy\] \[m\] from the tracked vertex (§7.1).
-    pub offset: [f64; 2],
-    /// Vertex tracked: 0 is the leader, k ≥ 1 is follower k. Default 0 (the paper's star).
-    #[serde(default)]
-    pub neighbour: usize,
-    /// This follower's own actuator fault; default: the scenario's `fault`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fault: Option<FaultParams>,
 }
 
 /// Sign restorations of Table 1 (A19).
@@ -539,9 +523,9 @@ impl Scenario {
     /// Limits that cross once combined are an error naming `controller.envelope`.
     pub fn flown_controller(&self) -> Result<ControllerSpec, ConfigError> {
         let mut controller = self.controller.clone();
-        if let crate::fixed_wing::PlantSpec::FixedWing(p) = &self.plant {
+        if let PlantSpec::FixedWing(p) = &self.plant {
             if p.command_envelope {
-                let aircraft = p.envelope(p.airframe.environment.gravity);
+                let aircraft = p.airframe_envelope()?;
                 let merged = controller.envelope().within(&aircraft);
                 merged.validate().map_err(|e| {
                     ConfigError::new(
@@ -571,15 +555,28 @@ impl Scenario {
     /// A relative `\[plant\] airframe` path is resolved against the current directory; for
     /// the text of a scenario file use [`Scenario::parse_toml_in`].
     pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| {
-            ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
-        })
+        Self::parse_with_base(text, None)
     }
 
     /// [`Scenario::parse_toml`] for the text of a scenario file in directory `dir`: a relative
     /// `\[plant\] airframe` path is resolved against `dir` (see [`crate::airframe`]).
     pub fn parse_toml_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
-        crate::airframe::with_base_dir(Some(dir), || Self::parse_toml(text))
+        Self::parse_with_base(text, Some(dir))
+    }
+
+    /// Parses `text` and loads a named airframe (relative to `dir`, or the current directory).
+    fn parse_with_base(text: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
+        let mut scenario: Self = toml::from_str(text).map_err(|e| {
+            ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
+        })?;
+        if let PlantSpec::FixedWing(p) = &mut scenario.plant {
+            crate::airframe::load_choice(&mut p.airframe, dir).map_err(|e| {
+                ScenarioError::Parse(
+                    crate::diagnostics::config_error(Some(text), &e.within("plant")).to_string(),
+                )
+            })?;
+        }
+        Ok(scenario)
     }
 
     /// [`Scenario::from_toml`] for the text of a scenario file in directory `dir` (see

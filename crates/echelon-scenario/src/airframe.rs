@@ -14,31 +14,27 @@
 //! * a table `\[plant.airframe\]` holding the parameters inline: the airframe file's tables one
 //!   level down (`\[plant.airframe.mass\]`, `\[plant.airframe.geometry\]`, …), every one required.
 //!
-//! **Design.** Whatever the key names, the scenario holds the loaded parameter set (an
-//! [`Airframe`], which is `Copy`, so [`crate::fixed_wing::FixedWingParams`] and
-//! [`crate::fixed_wing::PlantSpec`] stay `Copy`), and a scenario is always *written back with the
+//! **Design.** Whatever the key names, a loaded scenario holds the parameter set
+//! ([`AirframeChoice::Loaded`]), and a scenario is always *written back with the
 //! parameters inline* (`\[plant.airframe.mass\]` and the rest, about 60 values). A saved run's
 //! `scenario.toml` is then self-contained: it repeats the run exactly even if the airframe file
 //! is later edited, moved or deleted, or a later version changes the built-in Aerosonde set.
 //! Writing back the name or an absolute path would be shorter but would not reproduce the run
 //! once the file (or the built-in) changed; which file the parameters came from is not kept.
 //!
-//! A file is read while the scenario is deserialised (serde gives a field no context, so the
-//! scenario's directory reaches the field through a thread-local set for the duration of the
-//! parse, `with_base_dir`). A file that cannot be read, does not parse or holds an invalid
+//! A name is kept as written while the scenario is deserialised
+//! ([`AirframeChoice::Named`]) and loaded right after, by the loader that knows the scenario
+//! file's directory ([`load_choice`]). A file that cannot be read, does not parse or holds an invalid
 //! value is a parse error of the scenario located at `plant.airframe`; its message names the
 //! file, the parameter (`mass.mass`) with its line and column in the airframe file, and what is
 //! allowed. Inline parameters are checked with the rest of the scenario
-//! ([`crate::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
+//! ([`echelon_model::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
 //! the scenario file).
 
 use crate::diagnostics::{config_error, parse_error, suggest, Diagnostic};
 use crate::ConfigError;
+use echelon_model::fixed_wing::AirframeChoice;
 use echelon_sixdof::Airframe;
-use serde::de::{self, MapAccess, Visitor};
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use std::cell::RefCell;
-use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -55,27 +51,6 @@ pub fn built_in(name: &str) -> Option<Airframe> {
         "aerosonde" => Some(Airframe::aerosonde()),
         _ => None,
     }
-}
-
-thread_local! {
-    /// Directory against which a relative airframe path is resolved while a scenario is parsed.
-    static BASE_DIR: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
-}
-
-/// Runs `f` (which parses a scenario) with relative airframe paths resolved against `dir`
-/// (`None`: the current directory). Nests, and restores the previous directory even if `f`
-/// panics.
-pub(crate) fn with_base_dir<R>(dir: Option<&Path>, f: impl FnOnce() -> R) -> R {
-    struct Restore(Option<PathBuf>);
-    impl Drop for Restore {
-        fn drop(&mut self) {
-            let previous = self.0.take();
-            BASE_DIR.with(|b| *b.borrow_mut() = previous);
-        }
-    }
-    let previous = BASE_DIR.with(|b| b.replace(dir.map(Path::to_path_buf)));
-    let _restore = Restore(previous);
-    f()
 }
 
 /// The file `spec` names: `spec` itself when absolute, else `spec` inside `base_dir` (or as
@@ -173,40 +148,17 @@ pub fn parse_file(text: &str, name: &str) -> Result<Airframe, ConfigError> {
     Ok(airframe)
 }
 
-/// Writes the airframe inline, every parameter (`serde(with)` of
-/// [`crate::fixed_wing::FixedWingParams::airframe`]; see the module's design note).
-pub fn serialize<S: Serializer>(airframe: &Airframe, serializer: S) -> Result<S::Ok, S::Error> {
-    airframe.serialize(serializer)
-}
-
-/// Reads a built-in name, a path (resolved against the directory of the scenario being parsed,
-/// see [`crate::scenario::Scenario::parse_toml_in`]) or an inline table (`serde(with)` of
-/// [`crate::fixed_wing::FixedWingParams::airframe`]). A named airframe is validated here; an
-/// inline one by `FixedWingParams::validate`.
-pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Airframe, D::Error> {
-    deserializer.deserialize_any(AirframeVisitor)
-}
-
-struct AirframeVisitor;
-
-impl<'de> Visitor<'de> for AirframeVisitor {
-    type Value = Airframe;
-
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(
-            "the name of a built-in airframe (`aerosonde`), the path of an airframe file, or a table of airframe parameters",
-        )
+/// Loads a named airframe of a fixed-wing plant ([`AirframeChoice::Named`]) with [`load`],
+/// relative paths against `base_dir`; a loaded one is left as it is. The error's field is
+/// `airframe` (the caller places it under `plant`).
+pub fn load_choice(
+    choice: &mut AirframeChoice,
+    base_dir: Option<&Path>,
+) -> Result<(), ConfigError> {
+    if let AirframeChoice::Named(spec) = choice {
+        *choice = AirframeChoice::Loaded(load(spec, base_dir)?);
     }
-
-    fn visit_str<E: de::Error>(self, v: &str) -> Result<Airframe, E> {
-        BASE_DIR
-            .with(|b| load(v, b.borrow().as_deref()))
-            .map_err(|e| E::custom(e.reason))
-    }
-
-    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Airframe, A::Error> {
-        Airframe::deserialize(de::value::MapAccessDeserializer::new(map))
-    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -299,14 +251,22 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// A named choice is loaded in place (a relative path against the base directory); a
+    /// loaded one is left alone; a name that is neither built in nor a file is an error.
     #[test]
-    fn the_base_directory_is_restored() {
-        let inner = with_base_dir(Some(Path::new("/a")), || {
-            with_base_dir(Some(Path::new("/b")), || {
-                BASE_DIR.with(|b| b.borrow().clone())
-            })
-        });
-        assert_eq!(inner, Some(PathBuf::from("/b")));
-        assert_eq!(BASE_DIR.with(|b| b.borrow().clone()), None);
+    fn named_choices_are_loaded_in_place() {
+        let mut named = AirframeChoice::Named("aerosonde".into());
+        load_choice(&mut named, None).unwrap();
+        assert_eq!(named, AirframeChoice::Loaded(Airframe::aerosonde()));
+        let dir = scratch("choice");
+        std::fs::write(dir.join("mine.toml"), AEROSONDE_TOML).unwrap();
+        let mut file = AirframeChoice::Named("mine.toml".into());
+        load_choice(&mut file, Some(&dir)).unwrap();
+        assert_eq!(file, AirframeChoice::Loaded(Airframe::aerosonde()));
+        let mut missing = AirframeChoice::Named("nowhere.toml".into());
+        let e = load_choice(&mut missing, Some(&dir)).unwrap_err();
+        assert!(e.reason.contains("cannot read airframe file"), "{e}");
+        assert_eq!(missing, AirframeChoice::Named("nowhere.toml".into()));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
