@@ -152,6 +152,8 @@ impl Default for FixedWingParams {
 /// (`echelon_scenario::airframe`, relative to the scenario file's directory); a table is the
 /// parameter set itself. A loaded airframe is written back inline, every parameter, so a saved
 /// scenario repeats its run even if the file is later edited, moved or deleted.
+// One per scenario: the size difference of the variants costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum AirframeChoice {
     /// A built-in name or a file path, not yet read.
