@@ -22,6 +22,60 @@ use crate::filter::{CommandFilter, FilterParams};
 use crate::guidance::{self, GuidanceMode, GuidanceOutput, GuidanceParams};
 use crate::math::{unwrap_near, wrap_angle};
 use core::f64::consts::TAU;
+use serde::{Deserialize, Serialize};
+
+/// The parameters every cascade law shares, whatever its inner loops: the guidance (§7), the
+/// three command filters X, Y, Z (§8.2, §9.1, §10) and the envelope of the virtual commands.
+/// In a scenario they sit in `\[controller\]` beside the law's own keys
+/// (`\[controller.guidance\]`, `\[controller.heading_filter\]`, …), so switching the law keeps
+/// them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CascadeParams {
+    /// Guidance law (§7).
+    pub guidance: GuidanceParams,
+    /// Command filter on ψ_d (X).
+    pub heading_filter: FilterParams,
+    /// Command filter on r_d (Y).
+    pub yaw_rate_filter: FilterParams,
+    /// Command filter on u_d (Z).
+    pub speed_filter: FilterParams,
+    /// Limits of the vehicle on r_d and u_d (none by default; a fixed-wing plant supplies its
+    /// own, docs/architecture.md "6-DOF plant").
+    pub envelope: Envelope,
+}
+
+impl CascadeParams {
+    /// The keys of the block in a `\[controller\]` table.
+    pub const KEYS: [&'static str; 5] = [
+        "guidance",
+        "heading_filter",
+        "yaw_rate_filter",
+        "speed_filter",
+        "envelope",
+    ];
+
+    /// Checks the guidance (named `guidance.…`).
+    pub fn validate_guidance(&self) -> Result<(), ConfigError> {
+        self.guidance.validate().map_err(|e| e.within("guidance"))
+    }
+
+    /// Checks the filters at step `h` and the envelope (named `heading_filter.…`, …,
+    /// `envelope.…`).
+    pub fn validate_filters_and_envelope(&self, h: f64) -> Result<(), ConfigError> {
+        validate_filters(self.filters(), h)?;
+        self.envelope.validate().map_err(|e| e.within("envelope"))
+    }
+
+    /// The three filters X, Y, Z in that order.
+    pub fn filters(&self) -> [&FilterParams; 3] {
+        [
+            &self.heading_filter,
+            &self.yaw_rate_filter,
+            &self.speed_filter,
+        ]
+    }
+}
 
 /// Guidance and heading reference at t_k, handed to the law's heading loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -64,6 +64,8 @@ pub trait FormationController: Send {
     /// Computes the commands at t_k and advances the internal state to t_k + h.
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput;
 
-    /// A short label for reports ("proposed", "fixed_time_smc", …).
-    fn label(&self) -> &'static str;
+    /// A hint that `step` is about to run (a few agents ahead): the controller may ask the
+    /// processor to bring its working memory into cache. Changes no result; nothing by default.
+    #[inline]
+    fn prefetch(&self) {}
 }

@@ -12,12 +12,15 @@ pub mod envelope;
 pub mod filter;
 pub mod guidance;
 pub mod hint;
+pub mod law;
 pub mod math;
 pub mod proposed;
 pub mod rbf;
 pub mod trigger;
 
 pub use baseline::{FixedTimeSmcController, FixedTimeSmcParams};
+pub use cascade::CascadeParams;
 pub use controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 pub use envelope::Envelope;
-pub use proposed::{ProposedController, ProposedParams};
+pub use law::{AgentController, Law, LawVariant, RobustTerm, RobustTerms};
+pub use proposed::{ProposedController, ProposedParams, TimeTriggeredController};

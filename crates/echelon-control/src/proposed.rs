@@ -2,13 +2,12 @@
 //! network and adaptive estimate → τ_d; speed loop with RBF network and adaptive estimate → T_d.
 
 use crate::adaptive::{EstimatorGains, SigmaModEstimator};
-use crate::cascade::{robust_term, CommandChain};
+use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
-use crate::envelope::Envelope;
-use crate::filter::FilterParams;
-use crate::guidance::GuidanceParams;
+use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
+use crate::trigger::UpdatePolicy;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -195,12 +194,11 @@ impl ResolvedLoopGains {
     }
 }
 
-/// Parameters of the proposed controller (§8–10, §15.4).
+/// Parameters of the proposed controller (§8–10, §15.4), beside the shared
+/// [`CascadeParams`] (guidance, command filters, envelope).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ProposedParams {
-    /// Guidance law (§7).
-    pub guidance: GuidanceParams,
     /// Gain map for the speed loop (A8). Default A.
     pub gain_map: GainMap,
     /// Heading loop (§8).
@@ -209,12 +207,6 @@ pub struct ProposedParams {
     pub yaw_rate: InnerLoopGains,
     /// Speed loop (§10).
     pub speed: InnerLoopGains,
-    /// Command filter on ψ_d (X).
-    pub heading_filter: FilterParams,
-    /// Command filter on r_d (Y).
-    pub yaw_rate_filter: FilterParams,
-    /// Command filter on u_d (Z).
-    pub speed_filter: FilterParams,
     /// RBF layout shared by both networks (§9.3).
     pub network: RbfLayout,
     /// Input of both networks (A10). Default `error`.
@@ -225,9 +217,6 @@ pub struct ProposedParams {
     pub use_estimates: Option<bool>,
     /// \[OPT\] add −e_ψ to τ_d, cancelling the cross-term of the proof (A22). Default false.
     pub backstep_cross_term: bool,
-    /// Limits of the vehicle on r_d and u_d, with anti-windup of d̂_ψ (none by default;
-    /// a fixed-wing plant supplies its own, docs/architecture.md "6-DOF plant").
-    pub envelope: Envelope,
 }
 
 impl ProposedParams {
@@ -253,9 +242,9 @@ impl ProposedParams {
         }
     }
 
-    /// Checks every block's parameters for step `h`.
+    /// Checks the law's own parameters for step `h` (the cascade block is checked on its own,
+    /// [`CascadeParams`]).
     pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
-        self.guidance.validate().map_err(|e| e.within("guidance"))?;
         require_positive("heading.k1", self.heading.k1)?;
         require_positive("heading.k2", self.heading.k2)?;
         require_positive("heading.k3", self.heading.k3)?;
@@ -274,16 +263,7 @@ impl ProposedParams {
         self.speed_gains()
             .validate(h)
             .map_err(|e| e.within("speed"))?;
-        crate::cascade::validate_filters(
-            [
-                &self.heading_filter,
-                &self.yaw_rate_filter,
-                &self.speed_filter,
-            ],
-            h,
-        )?;
-        self.network.validate().map_err(|e| e.within("network"))?;
-        self.envelope.validate().map_err(|e| e.within("envelope"))
+        self.network.validate().map_err(|e| e.within("network"))
     }
 }
 
@@ -360,6 +340,7 @@ impl InnerLoop {
 #[derive(Debug, Clone)]
 pub struct ProposedController {
     params: Arc<ProposedParams>,
+    cascade: CascadeParams,
     chain: CommandChain,
     heading_estimate: SigmaModEstimator,
     yaw: InnerLoop,
@@ -368,25 +349,18 @@ pub struct ProposedController {
 
 impl ProposedController {
     /// A controller at rest; filters start on the first step's references (A11).
-    /// `params` must have passed `validate`.
-    pub fn new(params: &ProposedParams) -> Self {
+    /// `params` and `cascade` must have passed `validate`.
+    pub fn new(cascade: &CascadeParams, params: &ProposedParams) -> Self {
         // Both networks have the same layout: one basis serves them.
         let basis = Arc::new(RbfBasis::new(params.network));
         Self {
             params: Arc::new(*params),
+            cascade: *cascade,
             chain: CommandChain::default(),
             heading_estimate: SigmaModEstimator::default(),
             yaw: InnerLoop::new(params.yaw_gains(), Arc::clone(&basis)),
             speed: InnerLoop::new(params.speed_gains(), basis),
         }
-    }
-
-    /// A hint that [`FormationController::step`] is about to run: asks the processor to bring
-    /// the networks' working weights into cache (see [`RbfNetwork::prefetch`]). Changes nothing.
-    #[inline]
-    pub fn prefetch(&self) {
-        self.yaw.network.prefetch();
-        self.speed.network.prefetch();
     }
 
     /// The parameters this controller runs with.
@@ -406,6 +380,7 @@ impl ProposedController {
 impl FormationController for ProposedController {
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
         let p = &self.params;
+        let c = &self.cascade;
         let use_network = p.use_network.unwrap_or(true);
         let use_estimates = p.use_estimates.unwrap_or(true);
         let heading_estimate = if use_estimates {
@@ -417,7 +392,7 @@ impl FormationController for ProposedController {
         // Heading loop (§8.4): r_d = −k₃e_ψ − d̂_ψ + X₂.
         let refs = self
             .chain
-            .references(&p.guidance, &p.envelope, input, |hr| {
+            .references(&c.guidance, &c.envelope, input, |hr| {
                 -p.heading.k3 * hr.heading_error - heading_estimate + hr.heading_rate
             });
         let heading_error = refs.heading.heading_error;
@@ -462,23 +437,203 @@ impl FormationController for ProposedController {
                 self.heading_estimate.step(&gains, heading_error, h);
             }
         }
-        self.chain.advance(
-            [&p.heading_filter, &p.yaw_rate_filter, &p.speed_filter],
-            &refs,
-            h,
-        );
+        self.chain.advance(c.filters(), &refs, h);
 
         refs.output(heading_estimate, yaw, speed)
     }
 
-    fn label(&self) -> &'static str {
-        "proposed"
+    /// Asks the processor to bring the networks' working weights into cache (see
+    /// [`RbfNetwork::prefetch`]). Changes nothing.
+    #[inline]
+    fn prefetch(&self) {
+        self.yaw.network.prefetch();
+        self.speed.network.prefetch();
+    }
+}
+
+/// The proposed law's description under each of its labels.
+fn proposed_description(params: &ProposedParams) -> &'static str {
+    match proposed_label(params) {
+        "proposed_no_nn" => "ablation: proposed law without the RBF networks",
+        "proposed_no_estimates" => {
+            "ablation: proposed law without the adaptive estimates d̂_ψ, d̂_r, d̂_u"
+        }
+        "proposed_no_adaptation" => {
+            "ablation: proposed law without RBF networks and adaptive estimates"
+        }
+        _ => "proposed law (§8–10), event-triggered",
+    }
+}
+
+/// `proposed`, or the label of the ablation its `use_network` / `use_estimates` flags make.
+fn proposed_label(params: &ProposedParams) -> &'static str {
+    match (
+        params.use_network.unwrap_or(true),
+        params.use_estimates.unwrap_or(true),
+    ) {
+        (true, true) => "proposed",
+        (false, true) => "proposed_no_nn",
+        (true, false) => "proposed_no_estimates",
+        (false, false) => "proposed_no_adaptation",
+    }
+}
+
+fn robust_terms_of(params: &ProposedParams) -> RobustTerms {
+    let (yaw, speed) = (params.yaw_gains(), params.speed_gains());
+    RobustTerms {
+        yaw: RobustTerm {
+            gain: yaw.robust_gain,
+            xi: yaw.robust_xi,
+        },
+        thrust: RobustTerm {
+            gain: speed.robust_gain,
+            xi: speed.robust_xi,
+        },
+    }
+}
+
+fn with_robust_terms_of(params: &ProposedParams, terms: RobustTerms) -> ProposedParams {
+    let mut p = *params;
+    p.yaw_rate.robust_gain = Some(terms.yaw.gain);
+    p.yaw_rate.robust_xi = Some(terms.yaw.xi);
+    p.speed.robust_gain = Some(terms.thrust.gain);
+    p.speed.robust_xi = Some(terms.thrust.xi);
+    p
+}
+
+/// The ablations of the proposed law: its `use_network` / `use_estimates` flags switched off.
+const ABLATIONS: &[LawVariant<ProposedParams>] = &[
+    LawVariant {
+        name: "proposed_no_nn",
+        apply: |p| {
+            p.use_network = Some(false);
+            p.use_estimates = Some(true);
+        },
+    },
+    LawVariant {
+        name: "proposed_no_estimates",
+        apply: |p| {
+            p.use_network = Some(true);
+            p.use_estimates = Some(false);
+        },
+    },
+    LawVariant {
+        name: "proposed_no_adaptation",
+        apply: |p| {
+            p.use_network = Some(false);
+            p.use_estimates = Some(false);
+        },
+    },
+];
+
+impl Law for ProposedController {
+    const NAME: &'static str = "proposed";
+    type Params = ProposedParams;
+
+    fn new(cascade: &CascadeParams, params: &ProposedParams) -> Self {
+        ProposedController::new(cascade, params)
+    }
+
+    fn validate(params: &ProposedParams, h: f64) -> Result<(), ConfigError> {
+        params.validate(h)
+    }
+
+    fn label(params: &ProposedParams) -> &'static str {
+        proposed_label(params)
+    }
+
+    fn description(params: &ProposedParams) -> &'static str {
+        proposed_description(params)
+    }
+
+    fn explicit(params: &ProposedParams) -> ProposedParams {
+        params.explicit()
+    }
+
+    fn robust_terms(params: &ProposedParams) -> RobustTerms {
+        robust_terms_of(params)
+    }
+
+    fn with_robust_terms(params: &ProposedParams, terms: RobustTerms) -> ProposedParams {
+        with_robust_terms_of(params, terms)
+    }
+
+    fn base(params: &ProposedParams) -> ProposedParams {
+        full_law(params)
+    }
+
+    fn variants() -> &'static [LawVariant<ProposedParams>] {
+        ABLATIONS
+    }
+}
+
+/// `params` with the networks and the adaptive estimates on.
+fn full_law(params: &ProposedParams) -> ProposedParams {
+    ProposedParams {
+        use_network: Some(true),
+        use_estimates: Some(true),
+        ..*params
+    }
+}
+
+/// The proposed law with both actuators updated every step: the time-triggered reference of
+/// Fig. 15 (`type = "time_triggered"`). The law is [`ProposedController`]'s; the engine runs both
+/// trigger channels with `policy = every_step` ([`Law::forced_update_policy`]).
+#[derive(Debug, Clone)]
+pub struct TimeTriggeredController(ProposedController);
+
+impl FormationController for TimeTriggeredController {
+    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+        self.0.step(input, h)
+    }
+
+    #[inline]
+    fn prefetch(&self) {
+        self.0.prefetch();
+    }
+}
+
+impl Law for TimeTriggeredController {
+    const NAME: &'static str = "time_triggered";
+    type Params = ProposedParams;
+
+    fn new(cascade: &CascadeParams, params: &ProposedParams) -> Self {
+        TimeTriggeredController(ProposedController::new(cascade, params))
+    }
+
+    fn validate(params: &ProposedParams, h: f64) -> Result<(), ConfigError> {
+        params.validate(h)
+    }
+
+    fn description(_: &ProposedParams) -> &'static str {
+        "proposed law with both actuators updated every step (time-triggered reference, Fig. 15)"
+    }
+
+    fn explicit(params: &ProposedParams) -> ProposedParams {
+        params.explicit()
+    }
+
+    fn robust_terms(params: &ProposedParams) -> RobustTerms {
+        robust_terms_of(params)
+    }
+
+    fn with_robust_terms(params: &ProposedParams, terms: RobustTerms) -> ProposedParams {
+        with_robust_terms_of(params, terms)
+    }
+
+    fn base(params: &ProposedParams) -> ProposedParams {
+        full_law(params)
+    }
+
+    fn forced_update_policy() -> Option<UpdatePolicy> {
+        Some(UpdatePolicy::EveryStep)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::envelope::Envelope;
     use crate::guidance::{GuidanceMode, PlanarPose, TargetPoint};
 
     /// Result of [`turn_limited_run`]: largest |d̂_ψ|, final |e_ψ|, final |e_x|, |e_y|.
@@ -498,13 +653,16 @@ mod tests {
     /// [`turn_limited_run`] from initial heading `psi0` for `seconds`.
     fn turn_limited_run_from(envelope: Envelope, psi0: f64, seconds: f64) -> TurnLimitedRun {
         let a_max = 9.81 * 30f64.to_radians().tan();
-        let mut p = ProposedParams {
+        let p = ProposedParams {
             gain_map: GainMap::B,
-            envelope,
             ..ProposedParams::default()
         };
-        p.guidance.mode = GuidanceMode::Recover;
-        let mut c = ProposedController::new(&p);
+        let mut cascade = CascadeParams {
+            envelope,
+            ..CascadeParams::default()
+        };
+        cascade.guidance.mode = GuidanceMode::Recover;
+        let mut c = ProposedController::new(&cascade, &p);
         let h = 0.01;
         let (mut x, mut y, mut psi, mut u, mut r) = (-30.0, 0.0, psi0, 20.0, 0.0);
         let mut out = TurnLimitedRun {
@@ -608,11 +766,11 @@ mod tests {
             wind: None,
         };
         let run = |envelope: Envelope| {
-            let p = ProposedParams {
+            let cascade = CascadeParams {
                 envelope,
-                ..ProposedParams::default()
+                ..CascadeParams::default()
             };
-            let mut c = ProposedController::new(&p);
+            let mut c = ProposedController::new(&cascade, &ProposedParams::default());
             let mut outs = Vec::new();
             for k in 0..300 {
                 let t = k as f64 * 0.01;

@@ -28,12 +28,12 @@
 //! value is a parse error of the scenario located at `plant.airframe`; its message names the
 //! file, the parameter (`mass.mass`) with its line and column in the airframe file, and what is
 //! allowed. Inline parameters are checked with the rest of the scenario
-//! ([`echelon_model::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
+//! ([`echelon_model::plant::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
 //! the scenario file).
 
 use crate::diagnostics::{config_error, parse_error, suggest, Diagnostic};
 use crate::ConfigError;
-use echelon_model::fixed_wing::AirframeChoice;
+use echelon_model::plant::fixed_wing::AirframeChoice;
 use echelon_sixdof::Airframe;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -146,6 +146,15 @@ pub fn parse_file(text: &str, name: &str) -> Result<Airframe, ConfigError> {
         .validate()
         .map_err(|e| explain(config_error(Some(text), &e)))?;
     Ok(airframe)
+}
+
+/// Loads the named airframe of fixed-wing options (the registry's resolver of the
+/// `fixed_wing` plant): [`load_choice`] on `params.airframe`.
+pub fn load_fixed_wing(
+    params: &mut echelon_model::plant::fixed_wing::FixedWingParams,
+    base_dir: Option<&Path>,
+) -> Result<(), ConfigError> {
+    load_choice(&mut params.airframe, base_dir)
 }
 
 /// Loads a named airframe of a fixed-wing plant ([`AirframeChoice::Named`]) with [`load`],

@@ -1,9 +1,11 @@
-//! Named comparison entries: every controller the harness can run on one scenario (§16.4
-//! claim 4, Fig. 4, Fig. 15, and ablations of the proposed law).
+//! Comparison entries: every controller the harness can run on one scenario (§16.4 claim 4,
+//! Fig. 4, Fig. 15, and ablations of the proposed law), read from the registry: each
+//! registered law, then each law's variants ([`echelon_control::Law::variants`]).
 //!
 //! An entry derives its controller from the scenario's own, so every entry runs the identical
 //! scenario (formation, reference, triggers, faults, disturbances, metrics) and shares the
-//! scenario's guidance, command filters and robust-term gains; only the inner law differs:
+//! scenario's cascade block (guidance, command filters, envelope) and robust-term gains; only
+//! the inner law differs. With the standard laws:
 //!
 //! | entry | controller |
 //! |---|---|
@@ -14,100 +16,77 @@
 //! | `proposed_no_estimates` | proposed, `use_estimates = false` |
 //! | `proposed_no_adaptation` | proposed, both off |
 //!
-//! The ablations are entries rather than scenario `type`s because they are exactly the
-//! proposed law's `use_network` / `use_estimates` flags: a separate `type` would be a second
-//! spelling of the same configuration (and could contradict the flags).
+//! The ablations are variants rather than laws because they are exactly the proposed law's
+//! `use_network` / `use_estimates` flags: a separate `type` would be a second spelling of the
+//! same configuration (and could contradict the flags).
 
+use crate::registry::{self, ErasedLaw};
 use crate::scenario::{ControllerSpec, Scenario};
 use crate::ConfigError;
-use echelon_control::baseline::FixedTimeSmcParams;
-use echelon_control::proposed::ProposedParams;
 
-/// Every comparison entry, in report order (descriptions: [`ControllerSpec::description`]).
-pub const CONTROLLERS: &[&str] = &[
-    "proposed",
-    "time_triggered",
-    "fixed_time_smc",
-    "proposed_no_nn",
-    "proposed_no_estimates",
-    "proposed_no_adaptation",
-];
-
-/// The proposed-law parameters implied by `spec`: its own when it runs the proposed law,
-/// otherwise the defaults with the baseline's guidance, filters and robust-term gains.
-fn proposed_basis(spec: &ControllerSpec) -> ProposedParams {
-    match spec {
-        ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => *p,
-        ControllerSpec::FixedTimeSmc(b) => {
-            let mut p = ProposedParams {
-                guidance: b.guidance,
-                heading_filter: b.heading_filter,
-                yaw_rate_filter: b.yaw_rate_filter,
-                speed_filter: b.speed_filter,
-                envelope: b.envelope,
-                ..ProposedParams::default()
-            };
-            p.yaw_rate.robust_gain = Some(b.yaw_rate.robust_gain);
-            p.yaw_rate.robust_xi = Some(b.yaw_rate.robust_xi);
-            p.speed.robust_gain = Some(b.speed.robust_gain);
-            p.speed.robust_xi = Some(b.speed.robust_xi);
-            p
-        }
+/// Every comparison entry, in report order: the registered laws, then their variants.
+pub fn entries() -> Vec<&'static str> {
+    let laws = registry::laws();
+    let mut names: Vec<&'static str> = laws.iter().map(|l| l.name).collect();
+    for l in &laws {
+        names.extend(l.default_params().variant_names());
     }
+    names
 }
 
-/// The baseline parameters implied by `spec`: its own when it is the baseline, otherwise the
-/// §17.2 defaults with the proposed law's guidance, filters and robust-term gains.
-fn baseline_basis(spec: &ControllerSpec) -> FixedTimeSmcParams {
-    match spec {
-        ControllerSpec::FixedTimeSmc(b) => *b,
-        ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => {
-            let mut b = FixedTimeSmcParams {
-                guidance: p.guidance,
-                heading_filter: p.heading_filter,
-                yaw_rate_filter: p.yaw_rate_filter,
-                speed_filter: p.speed_filter,
-                envelope: p.envelope,
-                ..FixedTimeSmcParams::default()
-            };
-            let (yaw, speed) = (p.yaw_gains(), p.speed_gains());
-            b.yaw_rate.robust_gain = yaw.robust_gain;
-            b.yaw_rate.robust_xi = yaw.robust_xi;
-            b.speed.robust_gain = speed.robust_gain;
-            b.speed.robust_xi = speed.robust_xi;
-            b
+/// The law of entry `name` with its parameters, derived from `base`'s: a law (or a variant of
+/// a law) whose parameters are of `base`'s type starts from `base`'s parameters; another starts
+/// from its defaults and takes `base`'s robust terms. `None` for an unknown name.
+fn law_of(base: &ControllerSpec, name: &str) -> Option<Box<dyn ErasedLaw>> {
+    for entry in registry::laws() {
+        let defaults = entry.default_params();
+        let is_law = entry.name == name;
+        if !is_law && !defaults.variant_names().contains(&name) {
+            continue;
         }
+        let same_params = defaults.as_any().type_id() == base.law().as_any().type_id();
+        let mut start = if same_params {
+            // The entry's own law over `base`'s parameters (downcast-free: the same params
+            // type read through the law's entry).
+            let table = base.law().to_table().ok()?;
+            entry.parse(table).ok()?
+        } else {
+            let mut d = defaults;
+            d.set_robust_terms(base.robust_terms());
+            d
+        };
+        start = if is_law {
+            start.base()
+        } else {
+            start.variant(name)?
+        };
+        return Some(start);
     }
+    None
 }
 
 /// The controller of entry `name` derived from `base`; an unknown name is an error listing
-/// the known ones.
+/// the known ones (with a "did you mean").
 pub fn controller_variant(
     base: &ControllerSpec,
     name: &str,
 ) -> Result<ControllerSpec, ConfigError> {
-    let with_flags = |network: bool, estimates: bool| ProposedParams {
-        use_network: Some(network),
-        use_estimates: Some(estimates),
-        ..proposed_basis(base)
-    };
-    Ok(match name {
-        "proposed" => ControllerSpec::Proposed(with_flags(true, true)),
-        "time_triggered" => ControllerSpec::TimeTriggered(with_flags(true, true)),
-        "fixed_time_smc" => ControllerSpec::FixedTimeSmc(baseline_basis(base)),
-        "proposed_no_nn" => ControllerSpec::Proposed(with_flags(false, true)),
-        "proposed_no_estimates" => ControllerSpec::Proposed(with_flags(true, false)),
-        "proposed_no_adaptation" => ControllerSpec::Proposed(with_flags(false, false)),
-        other => {
-            return Err(ConfigError::new(
+    match law_of(base, name) {
+        Some(law) => Ok(ControllerSpec::from_parts(base.cascade, law)),
+        None => {
+            let known = entries();
+            let hint = crate::diagnostics::suggest(name, &known)
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            Err(ConfigError::new(
                 "controllers",
                 format!(
-                    "unknown controller `{other}`; known controllers: {}",
-                    CONTROLLERS.join(", ")
+                    "unknown controller `{name}`{hint}; known controllers: {}",
+                    known.join(", ")
                 ),
             ))
         }
-    })
+    }
 }
 
 /// `base` with the controller of entry `name`, validated.
@@ -123,14 +102,32 @@ pub fn scenario_variant(base: &Scenario, name: &str) -> Result<Scenario, ConfigE
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_control::baseline::FixedTimeSmcParams;
     use echelon_control::guidance::GuidanceMode;
+    use echelon_control::ProposedParams;
+
+    /// The standard entries, in report order.
+    #[test]
+    fn entries_are_the_laws_then_their_variants() {
+        assert_eq!(
+            entries(),
+            [
+                "proposed",
+                "time_triggered",
+                "fixed_time_smc",
+                "proposed_no_nn",
+                "proposed_no_estimates",
+                "proposed_no_adaptation"
+            ]
+        );
+    }
 
     #[test]
     fn every_entry_is_labelled_by_its_name() {
         let base = Scenario::paper();
-        for name in CONTROLLERS {
+        for name in entries() {
             let s = scenario_variant(&base, name).unwrap();
-            assert_eq!(s.controller.label(), *name);
+            assert_eq!(s.controller.label(), name);
             // Everything but the controller is the base scenario's.
             assert_eq!(
                 Scenario {
@@ -143,45 +140,42 @@ mod tests {
         let err = scenario_variant(&base, "pid").unwrap_err();
         assert_eq!(err.field, "controllers");
         assert!(err.reason.contains("fixed_time_smc"));
+        let err = scenario_variant(&base, "propsed").unwrap_err();
+        assert!(err.reason.contains("did you mean `proposed`?"), "{err}");
     }
 
     #[test]
     fn entries_share_guidance_filters_and_robust_gains() {
         let mut base = Scenario::paper();
-        let ControllerSpec::Proposed(p) = &mut base.controller else {
-            unreachable!("the paper scenario runs the proposed law")
-        };
-        p.guidance.mode = GuidanceMode::Robust;
-        p.speed_filter.omega_n = 15.0;
+        base.controller.cascade.guidance.mode = GuidanceMode::Robust;
+        base.controller.cascade.speed_filter.omega_n = 15.0;
+        let p = base
+            .controller
+            .params_mut::<ProposedParams>()
+            .expect("the paper scenario runs the proposed law");
         p.yaw_rate.robust_gain = Some(0.2);
         p.speed.robust_xi = Some(0.3);
         let smc = controller_variant(&base.controller, "fixed_time_smc").unwrap();
-        let ControllerSpec::FixedTimeSmc(b) = &smc else {
-            panic!("{smc:?}")
-        };
-        assert_eq!(b.guidance.mode, GuidanceMode::Robust);
-        assert_eq!(b.speed_filter.omega_n, 15.0);
+        let b = smc.params::<FixedTimeSmcParams>().unwrap();
+        assert_eq!(smc.guidance().mode, GuidanceMode::Robust);
+        assert_eq!(smc.cascade.speed_filter.omega_n, 15.0);
         assert_eq!(b.yaw_rate.robust_gain, 0.2);
         assert_eq!(b.speed.robust_xi, 0.3);
         assert_eq!(b.a1, 0.5, "the baseline's own gains stay at §17.2");
         // And back: the proposed entry derived from the baseline keeps them too.
         let back = controller_variant(&smc, "proposed").unwrap();
-        let ControllerSpec::Proposed(q) = &back else {
-            panic!("{back:?}")
-        };
-        assert_eq!(q.guidance, b.guidance);
+        let q = back.params::<ProposedParams>().unwrap();
+        assert_eq!(back.guidance(), smc.guidance());
         assert_eq!(q.yaw_gains().robust_gain, 0.2);
         assert_eq!(q.speed_gains().robust_xi, 0.3);
         // Ablation flags of the base never leak into the full law.
         let mut ablated = base.clone();
-        if let Some(p) = ablated.controller.proposed_mut() {
+        if let Some(p) = ablated.controller.params_mut::<ProposedParams>() {
             p.use_network = Some(false);
         }
         let full = controller_variant(&ablated.controller, "time_triggered").unwrap();
         assert_eq!(full.label(), "time_triggered");
-        let ControllerSpec::TimeTriggered(t) = &full else {
-            panic!("{full:?}")
-        };
+        let t = full.params::<ProposedParams>().unwrap();
         assert_eq!((t.use_network, t.use_estimates), (Some(true), Some(true)));
     }
 }

@@ -16,10 +16,9 @@
 //!
 //! Nothing here panics on any input: spans are clamped and cut at character boundaries.
 
-use crate::scenario::{ControllerSpec, FormationSpec, Table1Mode, Table1Preset};
+use crate::scenario::{FormationSpec, Table1Mode, Table1Preset};
 use crate::ConfigError;
-use echelon_control::baseline::FixedTimeSmcParams;
-use echelon_control::proposed::ProposedParams;
+use echelon_control::CascadeParams;
 use echelon_model::formation::FollowerSpec;
 use serde::de::{DeserializeOwned, IntoDeserializer};
 use serde::Deserialize;
@@ -391,11 +390,6 @@ const TAGGED: &[(&str, &str)] = &[
     ("plant", "type"),
 ];
 
-/// `plant` with `type = "point_mass"`: no options.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PointMassProbe {}
-
 /// `formation` with `source = "table1"`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -429,6 +423,54 @@ struct StraightProbe {
     y0: f64,
     heading: f64,
     speed: f64,
+}
+
+/// A list of registered names (laws or plants) and serde's message for one not in it.
+trait NameList {
+    fn contains(name: &str) -> bool;
+    fn unknown(name: &str) -> String;
+}
+
+struct LawNames;
+impl NameList for LawNames {
+    fn contains(name: &str) -> bool {
+        crate::registry::law(name).is_some()
+    }
+    fn unknown(name: &str) -> String {
+        crate::controller::unknown_law(name)
+    }
+}
+
+struct PlantNames;
+impl NameList for PlantNames {
+    fn contains(name: &str) -> bool {
+        crate::registry::plant(name).is_some()
+    }
+    fn unknown(name: &str) -> String {
+        crate::plant::unknown_variant(name)
+    }
+}
+
+/// A `type` value that must name a registered law or plant: deserialising it on its own
+/// locates an unknown name at its value, with the message the section's reader gives.
+struct RegisteredName<N>(std::marker::PhantomData<N>);
+
+impl<'de, N: NameList> Deserialize<'de> for RegisteredName<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        if N::contains(&name) {
+            Ok(Self(std::marker::PhantomData))
+        } else {
+            Err(serde::de::Error::custom(N::unknown(&name)))
+        }
+    }
+}
+
+/// Deserialises the tag of `section` on its own (its value's span kept).
+fn probe_tag<T: DeserializeOwned>(item: &Item, section: &str, tag: &str) -> Option<Probe> {
+    let value = item.get(tag)?;
+    let span = value.span();
+    probe::<T>(to_value(value)?, format!("{section}.{tag}"), span)
 }
 
 /// An error found by deserialising one part of the document on its own.
@@ -476,13 +518,40 @@ fn probe_section(map: &SourceMap<'_>, section: &str, tag: &str) -> Option<Probe>
     }
     let base = section.to_string();
     match (section, variant.as_str()) {
-        ("controller", "proposed" | "time_triggered") => probe::<ProposedParams>(value, base, span),
-        ("controller", "fixed_time_smc") => probe::<FixedTimeSmcParams>(value, base, span),
-        ("formation", "table1") => probe::<Table1Probe>(value, base, span),
-        ("plant", "point_mass") => probe::<PointMassProbe>(value, base, span),
-        ("plant", "fixed_wing") => {
-            probe::<echelon_model::fixed_wing::FixedWingParams>(value, base, span)
+        ("controller", law) => {
+            // The shared cascade block first, then the law's own keys (as
+            // `ControllerSpec::from_table` reads them).
+            let Some(entry) = crate::registry::law(law) else {
+                return probe_tag::<RegisteredName<LawNames>>(item, "controller", tag);
+            };
+            let Value::InlineTable(mut own) = value else {
+                return None;
+            };
+            let mut cascade = toml_edit::InlineTable::new();
+            for key in CascadeParams::KEYS {
+                if let Some((k, v)) = own.remove_entry(key) {
+                    cascade.insert_formatted(&k, v);
+                }
+            }
+            probe::<CascadeParams>(Value::InlineTable(cascade), base.clone(), span.clone()).or_else(
+                || {
+                    entry.probe(Value::InlineTable(own)).map(|error| Probe {
+                        base,
+                        base_span: span,
+                        error,
+                    })
+                },
+            )
         }
+        ("formation", "table1") => probe::<Table1Probe>(value, base, span),
+        ("plant", kind) => match crate::registry::plant(kind) {
+            Some(entry) => entry.probe(value).map(|error| Probe {
+                base,
+                base_span: span,
+                error,
+            }),
+            None => probe_tag::<RegisteredName<PlantNames>>(item, "plant", tag),
+        },
         ("formation", "generated") => {
             probe::<echelon_model::formation::GeneratedFormation>(value, base, span)
         }
@@ -532,7 +601,18 @@ fn probe_keys(error: &toml_edit::de::Error) -> Option<String> {
 fn tag_values(section: &str, tag: &str) -> Vec<String> {
     let text = format!("{tag} = \"?\"");
     let message = match section {
-        "controller" => toml::from_str::<ControllerSpec>(&text).err(),
+        "controller" => {
+            return crate::registry::law_names()
+                .iter()
+                .map(|n| n.to_string())
+                .collect()
+        }
+        "plant" => {
+            return crate::registry::plant_names()
+                .iter()
+                .map(|n| n.to_string())
+                .collect()
+        }
         "formation" => toml::from_str::<FormationSpec>(&text).err(),
         "leader.trajectory" => toml::from_str::<echelon_model::reference::Trajectory>(&text).err(),
         _ => None,

@@ -8,9 +8,11 @@
 pub use echelon_control::config::ConfigError;
 pub mod airframe;
 pub mod comparison;
+pub mod controller;
 pub mod diagnostics;
 pub mod paper;
 pub mod plant;
 pub mod presets;
+pub mod registry;
 pub mod scale;
 pub mod scenario;

@@ -3,7 +3,8 @@
 use crate::scenario::{FormationSpec, Scenario, Table1Mode, Table1Preset};
 use crate::ConfigError;
 use echelon_control::guidance::GuidanceMode;
-use echelon_control::proposed::{GainMap, ResolvedLoopGains};
+use echelon_control::law::{RobustTerm, RobustTerms};
+use echelon_control::proposed::{GainMap, ProposedParams, ResolvedLoopGains};
 
 /// Every preset: (name, what it does).
 pub const PRESETS: &[(&str, &str)] = &[
@@ -92,7 +93,7 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
             let g = scenario.controller.guidance_mut();
             g.mode = GuidanceMode::Paper;
             g.frame_rotation = false;
-            if let Some(p) = scenario.controller.proposed_mut() {
+            if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
                 p.backstep_cross_term = false;
                 set_gain_map(p, GainMap::A);
             }
@@ -103,7 +104,7 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
             } else {
                 GuidanceMode::Recover
             };
-            if let Some(p) = scenario.controller.proposed_mut() {
+            if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
                 set_gain_map(p, GainMap::B);
             }
         }
@@ -129,18 +130,16 @@ pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigErr
             scenario.trigger.yaw.phi = yaw.phi;
             scenario.trigger.thrust.gamma = thrust.gamma;
             scenario.trigger.thrust.phi = thrust.phi;
-            if let Some(p) = scenario.controller.proposed_mut() {
-                p.yaw_rate.robust_gain = Some(yaw.robust_gain);
-                p.speed.robust_gain = Some(thrust.robust_gain);
-                p.yaw_rate.robust_xi = Some(yaw.robust_xi);
-                p.speed.robust_xi = Some(thrust.robust_xi);
-            }
-            if let crate::scenario::ControllerSpec::FixedTimeSmc(b) = &mut scenario.controller {
-                b.yaw_rate.robust_gain = yaw.robust_gain;
-                b.speed.robust_gain = thrust.robust_gain;
-                b.yaw_rate.robust_xi = yaw.robust_xi;
-                b.speed.robust_xi = thrust.robust_xi;
-            }
+            scenario.controller.set_robust_terms(RobustTerms {
+                yaw: RobustTerm {
+                    gain: yaw.robust_gain,
+                    xi: yaw.robust_xi,
+                },
+                thrust: RobustTerm {
+                    gain: thrust.robust_gain,
+                    xi: thrust.robust_xi,
+                },
+            });
         }
         other => {
             let known: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();

@@ -1,14 +1,11 @@
 //! Scenario files: every parameter of a run, with the spec's defaults (§15, §18), read from
 //! TOML, checked field by field, and written back fully resolved so a run can be repeated.
 
+pub use crate::controller::ControllerSpec;
 use crate::plant::PlantSpec;
 use crate::ConfigError;
-use echelon_control::baseline::{FixedTimeSmcParams, FIXED_TIME_SMC_DESCRIPTION};
 use echelon_control::config::{require_finite, require_non_negative, require_positive, show};
-use echelon_control::envelope::Envelope;
-use echelon_control::guidance::GuidanceParams;
-use echelon_control::proposed::ProposedParams;
-use echelon_control::trigger::{TriggerParams, UpdatePolicy};
+use echelon_control::trigger::TriggerParams;
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
 use echelon_model::formation::{FollowerSpec, GeneratedFormation, TrackingParams};
@@ -249,137 +246,6 @@ pub fn table1_followers(preset: Table1Preset, mode: Table1Mode) -> Vec<FollowerS
         .collect()
 }
 
-/// The formation controller and its parameters, chosen by `type`.
-///
-/// The ablations of the proposed law are not variants: they are `type = "proposed"` with
-/// `use_network = false` and/or `use_estimates = false` (labels `proposed_no_nn`,
-/// `proposed_no_estimates`, `proposed_no_adaptation`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
-pub enum ControllerSpec {
-    /// The paper's controller (§8–10).
-    Proposed(ProposedParams),
-    /// The proposed law with both actuators updated every step: the time-triggered reference
-    /// of Fig. 15. The engine runs both trigger channels with `policy = every_step`.
-    TimeTriggered(ProposedParams),
-    /// The reconstructed \[48\]-type baseline: fixed-time sliding mode, event-triggered (§17.2).
-    FixedTimeSmc(FixedTimeSmcParams),
-}
-
-impl Default for ControllerSpec {
-    fn default() -> Self {
-        ControllerSpec::Proposed(ProposedParams::default())
-    }
-}
-
-impl ControllerSpec {
-    /// Short label used in reports; the proposed law's ablations get their own labels.
-    pub fn label(&self) -> &'static str {
-        match self {
-            ControllerSpec::Proposed(p) => {
-                match (
-                    p.use_network.unwrap_or(true),
-                    p.use_estimates.unwrap_or(true),
-                ) {
-                    (true, true) => "proposed",
-                    (false, true) => "proposed_no_nn",
-                    (true, false) => "proposed_no_estimates",
-                    (false, false) => "proposed_no_adaptation",
-                }
-            }
-            ControllerSpec::TimeTriggered(_) => "time_triggered",
-            ControllerSpec::FixedTimeSmc(_) => "fixed_time_smc",
-        }
-    }
-
-    /// One line for people: what this controller is.
-    pub fn description(&self) -> &'static str {
-        match self {
-            ControllerSpec::FixedTimeSmc(_) => FIXED_TIME_SMC_DESCRIPTION,
-            ControllerSpec::TimeTriggered(_) => {
-                "proposed law with both actuators updated every step (time-triggered reference, Fig. 15)"
-            }
-            ControllerSpec::Proposed(_) => match self.label() {
-                "proposed_no_nn" => "ablation: proposed law without the RBF networks",
-                "proposed_no_estimates" => {
-                    "ablation: proposed law without the adaptive estimates d̂_ψ, d̂_r, d̂_u"
-                }
-                "proposed_no_adaptation" => {
-                    "ablation: proposed law without RBF networks and adaptive estimates"
-                }
-                _ => "proposed law (§8–10), event-triggered",
-            },
-        }
-    }
-
-    /// Robust-term gains γ̄ of the yaw and thrust channels (for the γ̄ > γ + φ rule, §11.1).
-    fn robust_gains(&self) -> (f64, f64) {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => {
-                (p.yaw_gains().robust_gain, p.speed_gains().robust_gain)
-            }
-            ControllerSpec::FixedTimeSmc(b) => (b.yaw_rate.robust_gain, b.speed.robust_gain),
-        }
-    }
-
-    /// The update policy this controller imposes on both actuator channels, if any.
-    pub fn forced_update_policy(&self) -> Option<UpdatePolicy> {
-        match self {
-            ControllerSpec::TimeTriggered(_) => Some(UpdatePolicy::EveryStep),
-            ControllerSpec::Proposed(_) | ControllerSpec::FixedTimeSmc(_) => None,
-        }
-    }
-
-    /// The guidance parameters (every controller has them, §7).
-    pub fn guidance(&self) -> &GuidanceParams {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.guidance,
-            ControllerSpec::FixedTimeSmc(b) => &b.guidance,
-        }
-    }
-
-    /// The envelope limits of the law's virtual commands (`[controller.envelope]`; on a
-    /// fixed-wing plant see [`Scenario::flown_controller`]).
-    pub fn envelope(&self) -> &Envelope {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &p.envelope,
-            ControllerSpec::FixedTimeSmc(b) => &b.envelope,
-        }
-    }
-
-    /// Mutable envelope limits.
-    pub fn envelope_mut(&mut self) -> &mut Envelope {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &mut p.envelope,
-            ControllerSpec::FixedTimeSmc(b) => &mut b.envelope,
-        }
-    }
-
-    /// Mutable guidance parameters (for presets that change the guidance of any controller).
-    pub fn guidance_mut(&mut self) -> &mut GuidanceParams {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => &mut p.guidance,
-            ControllerSpec::FixedTimeSmc(b) => &mut b.guidance,
-        }
-    }
-
-    /// The proposed law's parameters, when this controller runs the proposed law.
-    pub fn proposed_mut(&mut self) -> Option<&mut ProposedParams> {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => Some(p),
-            ControllerSpec::FixedTimeSmc(_) => None,
-        }
-    }
-
-    /// Checks the parameters of whichever controller this is, for step `h`.
-    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
-        match self {
-            ControllerSpec::Proposed(p) | ControllerSpec::TimeTriggered(p) => p.validate(h),
-            ControllerSpec::FixedTimeSmc(b) => b.validate(h),
-        }
-    }
-}
-
 /// Event-trigger parameters of the two actuator channels (§11.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -523,18 +389,25 @@ impl Scenario {
     /// Limits that cross once combined are an error naming `controller.envelope`.
     pub fn flown_controller(&self) -> Result<ControllerSpec, ConfigError> {
         let mut controller = self.controller.clone();
-        if let PlantSpec::FixedWing(p) = &self.plant {
-            if p.command_envelope {
-                let aircraft = p.airframe_envelope()?;
-                let merged = controller.envelope().within(&aircraft);
-                merged.validate().map_err(|e| {
-                    ConfigError::new(
-                        format!("controller.envelope.{}", e.field),
-                        format!("{} once the aircraft's own limits apply ([plant] speed_min = {}, speed_max = {})", e.reason, p.speed_min, p.speed_max),
-                    )
-                })?;
-                *controller.envelope_mut() = merged;
-            }
+        if let Some(vehicle) = self
+            .plant
+            .command_envelope()
+            .map_err(|e| e.within("plant"))?
+        {
+            let merged = controller.envelope().within(&vehicle);
+            merged.validate().map_err(|e| {
+                let limits = match (vehicle.speed_min, vehicle.speed_max) {
+                    (Some(lo), Some(hi)) => {
+                        format!(" ([plant] speed_min = {lo}, speed_max = {hi})")
+                    }
+                    _ => String::new(),
+                };
+                ConfigError::new(
+                    format!("controller.envelope.{}", e.field),
+                    format!("{} once the vehicle's own limits apply{limits}", e.reason),
+                )
+            })?;
+            *controller.envelope_mut() = merged;
         }
         Ok(controller)
     }
@@ -569,13 +442,11 @@ impl Scenario {
         let mut scenario: Self = toml::from_str(text).map_err(|e| {
             ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
         })?;
-        if let PlantSpec::FixedWing(p) = &mut scenario.plant {
-            crate::airframe::load_choice(&mut p.airframe, dir).map_err(|e| {
-                ScenarioError::Parse(
-                    crate::diagnostics::config_error(Some(text), &e.within("plant")).to_string(),
-                )
-            })?;
-        }
+        scenario.plant.resolve(dir).map_err(|e| {
+            ScenarioError::Parse(
+                crate::diagnostics::config_error(Some(text), &e.within("plant")).to_string(),
+            )
+        })?;
         Ok(scenario)
     }
 
@@ -593,11 +464,7 @@ impl Scenario {
         out.formation = FormationSpec::Explicit {
             followers: self.followers(),
         };
-        out.controller = match &self.controller {
-            ControllerSpec::Proposed(p) => ControllerSpec::Proposed(p.explicit()),
-            ControllerSpec::TimeTriggered(p) => ControllerSpec::TimeTriggered(p.explicit()),
-            ControllerSpec::FixedTimeSmc(b) => ControllerSpec::FixedTimeSmc(*b),
-        };
+        out.controller = self.controller.explicit();
         out.trigger = self.effective_trigger();
         out
     }
@@ -759,7 +626,8 @@ impl Scenario {
             .thrust
             .validate()
             .map_err(|e| e.within("trigger.thrust"))?;
-        let (yaw_robust, thrust_robust) = self.controller.robust_gains();
+        let robust = self.controller.robust_terms();
+        let (yaw_robust, thrust_robust) = (robust.yaw.gain, robust.thrust.gain);
         for (field, robust, trig, trigger) in [
             (
                 "controller.yaw_rate.robust_gain",

@@ -15,7 +15,7 @@ use echelon_control::proposed::ProposedController;
 use echelon_control::rbf::{RbfGains, RbfLayout, RbfNetwork};
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_model::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
-use echelon_scenario::scenario::{ControllerSpec, FormationSpec, Scenario};
+use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{AgentFrame, Frame, Observer, Parallelism, Simulation};
 use echelon_sim::metrics::MetricsObserver;
 use echelon_sim::record::{CsvRecorder, RecordFilter};
@@ -145,10 +145,11 @@ fn paper_run(c: &mut Criterion) {
 
 fn parts(c: &mut Criterion) {
     let scenario = Scenario::paper();
-    let params = match &scenario.controller {
-        ControllerSpec::Proposed(p) => *p,
-        _ => unreachable!("the paper scenario uses the proposed controller"),
-    };
+    let params = *scenario
+        .controller
+        .params::<echelon_control::ProposedParams>()
+        .expect("the paper scenario uses the proposed controller");
+    let cascade = scenario.controller.cascade;
     let mut g = c.benchmark_group("parts");
     g.throughput(Throughput::Elements(1000));
     // Baseline: the plant alone, 1000 RK4 steps.
@@ -174,7 +175,7 @@ fn parts(c: &mut Criterion) {
     });
     g.bench_function("proposed_controller_x1000", |b| {
         b.iter(|| {
-            let mut ctl = ProposedController::new(&params);
+            let mut ctl = ProposedController::new(&cascade, &params);
             let mut acc = 0.0;
             for k in 0..1000 {
                 let t = k as f64 * 0.01;

@@ -1,7 +1,7 @@
 //! `\[plant\] airframe`: the built-in name, an airframe file (relative to the scenario's
 //! directory) or an inline table; what it loads is flown, and the saved scenario repeats it.
 
-use echelon_scenario::plant::PlantSpec;
+use echelon_model::plant::fixed_wing::FixedWingParams;
 use echelon_scenario::presets::apply_preset;
 use echelon_scenario::scenario::{Scenario, ScenarioError};
 use echelon_sim::engine::{Parallelism, RunStatus};
@@ -38,9 +38,9 @@ fn load(text: &str, dir: &Path) -> Scenario {
 }
 
 fn airframe_of(s: &Scenario) -> Airframe {
-    match &s.plant {
-        PlantSpec::FixedWing(p) => *p.airframe.loaded().unwrap(),
-        PlantSpec::PointMass {} => panic!("not a fixed-wing scenario"),
+    match s.plant.params::<FixedWingParams>() {
+        Some(p) => *p.airframe.loaded().unwrap(),
+        None => panic!("not a fixed-wing scenario"),
     }
 }
 

@@ -2,10 +2,11 @@
 //! shared guidance, scenario validation of the new controller types, and the fault-late
 //! ablation comparison.
 
+use echelon_control::baseline::FixedTimeSmcParams;
 use echelon_control::trigger::UpdatePolicy;
-use echelon_scenario::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::comparison::{entries, scenario_variant};
 use echelon_scenario::presets::apply_preset;
-use echelon_scenario::scenario::{ControllerSpec, Scenario, TimeParams};
+use echelon_scenario::scenario::{Scenario, TimeParams};
 use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{Frame, Observer, Simulation};
 use echelon_sim::metrics::Summary;
@@ -92,7 +93,8 @@ fn time_triggered_updates_both_channels_every_step() {
 #[test]
 fn every_controller_is_deterministic_and_distinct() {
     let base = paper(20.0);
-    let scenarios: Vec<Scenario> = CONTROLLERS
+    let names = entries();
+    let scenarios: Vec<Scenario> = names
         .iter()
         .map(|n| scenario_variant(&base, n).unwrap())
         .collect();
@@ -111,7 +113,7 @@ fn every_controller_is_deterministic_and_distinct() {
             })
             .collect()
     });
-    for (name, (summary, _)) in CONTROLLERS.iter().zip(&results) {
+    for (name, (summary, _)) in names.iter().zip(&results) {
         assert_eq!(summary.controller, *name);
         assert_eq!(summary.status, "completed", "{name}");
     }
@@ -121,8 +123,8 @@ fn every_controller_is_deterministic_and_distinct() {
             assert!(
                 results[i].1 != results[j].1,
                 "{} and {} produced the same run",
-                CONTROLLERS[i],
-                CONTROLLERS[j]
+                names[i],
+                names[j]
             );
         }
     }
@@ -151,7 +153,7 @@ impl Observer for FirstFrame {
 fn every_controller_shares_the_guidance_and_fires_first() {
     let base = paper(0.01);
     let mut reference: Option<Vec<[u64; 6]>> = None;
-    for name in CONTROLLERS {
+    for name in entries() {
         let scenario = scenario_variant(&base, name).unwrap();
         let mut sim = Simulation::new(&scenario).unwrap();
         let mut first = FirstFrame::default();
@@ -177,9 +179,10 @@ fn scenario_files_select_the_new_controllers() {
         k1 = 2.0
     "#;
     let s = Scenario::from_toml(text).unwrap();
-    let ControllerSpec::FixedTimeSmc(b) = &s.controller else {
-        panic!("{:?}", s.controller)
-    };
+    let b = s
+        .controller
+        .params::<FixedTimeSmcParams>()
+        .unwrap_or_else(|| panic!("{:?}", s.controller));
     assert_eq!(b.a1, 0.6);
     assert_eq!(b.speed.k1, 2.0);
     // Missing speed fields take the speed loop's §17.2 defaults, not the yaw loop's.
@@ -200,11 +203,11 @@ fn scenario_files_select_the_new_controllers() {
     assert_eq!(s.controller.label(), "proposed_no_nn");
 
     // Every entry survives the resolved round trip unchanged.
-    for name in CONTROLLERS {
+    for name in entries() {
         let s = scenario_variant(&Scenario::paper(), name).unwrap();
         let back = Scenario::from_toml(&s.to_toml()).unwrap();
         assert_eq!(back, s.resolved(), "{name}");
-        assert_eq!(back.controller.label(), *name);
+        assert_eq!(back.controller.label(), name);
     }
 }
 
@@ -242,7 +245,7 @@ fn validation_covers_the_new_controllers() {
 #[test]
 fn presets_reach_every_controller() {
     use echelon_control::guidance::GuidanceMode;
-    for name in CONTROLLERS {
+    for name in entries() {
         let mut s = scenario_variant(&Scenario::paper(), name).unwrap();
         apply_preset(&mut s, "robust").unwrap();
         apply_preset(&mut s, "fault_late").unwrap();
@@ -250,7 +253,7 @@ fn presets_reach_every_controller() {
         assert_eq!(s.controller.guidance().mode, GuidanceMode::Robust, "{name}");
         assert_eq!(s.metrics.iae_from, 30.0);
         assert_eq!(s.fault.thrust.onset, 30.0);
-        assert_eq!(s.controller.label(), *name, "presets keep the controller");
+        assert_eq!(s.controller.label(), name, "presets keep the controller");
     }
 }
 

@@ -2,8 +2,8 @@
 //! settles with the robust preset, the run is deterministic for any thread count, and the
 //! plant choice round-trips through scenario files.
 
-use echelon_model::fixed_wing::{FixedWingParams, RateFeedback};
 use echelon_model::formation::{GeneratedFormation, GraphPattern};
+use echelon_model::plant::fixed_wing::{FixedWingModel, FixedWingParams, RateFeedback};
 use echelon_scenario::plant::PlantSpec;
 use echelon_scenario::presets::apply_preset;
 use echelon_scenario::scenario::{FormationSpec, Scenario};
@@ -21,7 +21,7 @@ fn fixed_wing_scenario(count: usize, horizon: f64) -> Scenario {
         ..GeneratedFormation::default()
     });
     s.time.horizon = horizon;
-    s.plant = PlantSpec::FixedWing(FixedWingParams::default());
+    s.plant = PlantSpec::of::<FixedWingModel>(FixedWingParams::default());
     s.validate().unwrap();
     s
 }
@@ -135,7 +135,7 @@ fn a_fixed_wing_run_is_deterministic_for_any_thread_count() {
 fn the_fixed_wing_plant_differs_from_the_point_mass_and_round_trips() {
     let fw = fixed_wing_scenario(3, 2.0);
     let mut pm = fw.clone();
-    pm.plant = PlantSpec::PointMass {};
+    pm.plant = PlantSpec::default();
     // The point-mass scenario file is unchanged by the plant field; the fixed-wing one names it.
     assert!(!pm.to_toml().contains("[plant]"));
     let text = fw.to_toml();
@@ -169,7 +169,7 @@ fn the_fixed_wing_plant_differs_from_the_point_mass_and_round_trips() {
 fn table1_on_fixed_wing(command_envelope: bool) -> Summary {
     let mut s = Scenario::paper();
     apply_preset(&mut s, "recover").unwrap();
-    s.plant = PlantSpec::FixedWing(FixedWingParams {
+    s.plant = PlantSpec::of::<FixedWingModel>(FixedWingParams {
         command_envelope,
         ..FixedWingParams::default()
     });
@@ -214,11 +214,15 @@ fn the_table1_start_flies_on_the_aircraft_only_with_its_envelope_held() {
 fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
     let run_with = |k1: f64| {
         let mut s = fixed_wing_scenario(3, 100.0);
-        s.plant = PlantSpec::FixedWing(FixedWingParams {
+        s.plant = PlantSpec::of::<FixedWingModel>(FixedWingParams {
             rate_feedback: RateFeedback::Measured,
             ..FixedWingParams::default()
         });
-        s.controller.proposed_mut().unwrap().heading.k1 = k1;
+        s.controller
+            .params_mut::<echelon_control::ProposedParams>()
+            .unwrap()
+            .heading
+            .k1 = k1;
         let (status, summary, _) = run(&s, Parallelism::Serial);
         assert_eq!(status, RunStatus::Completed);
         summary
@@ -243,7 +247,7 @@ fn closing_every_loop_on_the_aircraft_needs_a_slower_heading_estimator() {
 fn the_formation_holds_its_bounds_in_a_steady_wind() {
     for wind in [[0.0, 10.0, 0.0], [-8.0, 0.0, 0.0]] {
         let mut s = fixed_wing_scenario(3, 100.0);
-        s.plant = PlantSpec::FixedWing(FixedWingParams {
+        s.plant = PlantSpec::of::<FixedWingModel>(FixedWingParams {
             wind,
             ..FixedWingParams::default()
         });
@@ -264,7 +268,7 @@ fn the_formation_holds_its_bounds_in_a_steady_wind() {
 /// The V formation in light Dryden turbulence (σ_u = σ_v = 1.06, σ_w = 0.7 m/s, low altitude).
 fn turbulent_scenario(count: usize, horizon: f64, seed: u64, feedback: RateFeedback) -> Scenario {
     let mut s = fixed_wing_scenario(count, horizon);
-    s.plant = PlantSpec::FixedWing(FixedWingParams {
+    s.plant = PlantSpec::of::<FixedWingModel>(FixedWingParams {
         turbulence: Some(DrydenParams::LIGHT_LOW_ALTITUDE),
         turbulence_seed: seed,
         rate_feedback: feedback,
@@ -320,7 +324,7 @@ fn turbulence_is_deterministic_for_any_thread_count_and_follows_its_seed() {
         "the seed changes nothing"
     );
     let mut calm = s.clone();
-    if let PlantSpec::FixedWing(p) = &mut calm.plant {
+    if let Some(p) = calm.plant.params_mut::<FixedWingParams>() {
         p.turbulence = None;
     }
     assert!(

@@ -147,11 +147,12 @@ prop_compose! {
         s.trigger.thrust = triggers.1;
         let yaw_gain = margins.0 * (triggers.0.gamma + triggers.0.phi);
         let thrust_gain = margins.1 * (triggers.1.gamma + triggers.1.phi);
+        let mut cascade = echelon_control::CascadeParams::default();
+        cascade.guidance.k_y = k_y;
+        cascade.guidance.k_v = k_v;
         s.controller = match kind {
             0 | 1 => {
                 let mut p = ProposedParams::default();
-                p.guidance.k_y = k_y;
-                p.guidance.k_v = k_v;
                 (p.heading.k1, p.heading.k2, p.heading.k3) = heading;
                 p.yaw_rate = InnerLoopGains { robust_gain: Some(yaw_gain), ..yaw_loop };
                 p.speed = InnerLoopGains { robust_gain: Some(thrust_gain), ..speed_loop };
@@ -160,20 +161,22 @@ prop_compose! {
                 p.network.center_min = -network.2;
                 p.network.center_max = network.2;
                 if kind == 0 {
-                    ControllerSpec::Proposed(p)
+                    ControllerSpec::with_cascade::<echelon_control::ProposedController>(cascade, p)
                 } else {
-                    ControllerSpec::TimeTriggered(p)
+                    ControllerSpec::with_cascade::<echelon_control::TimeTriggeredController>(
+                        cascade, p,
+                    )
                 }
             }
             _ => {
                 let mut b = FixedTimeSmcParams::default();
-                b.guidance.k_y = k_y;
-                b.guidance.k_v = k_v;
                 (b.a1, b.a2) = (smc.0, smc.1);
                 b.speed.k1 = smc.2;
                 b.yaw_rate.robust_gain = yaw_gain;
                 b.speed.robust_gain = thrust_gain;
-                ControllerSpec::FixedTimeSmc(b)
+                ControllerSpec::with_cascade::<echelon_control::baseline::FixedTimeSmcController>(
+                    cascade, b,
+                )
             }
         };
         s.fault = fault;

@@ -115,7 +115,7 @@ pub fn with_choice(base: &Scenario, yaw: ChannelChoice, thrust: ChannelChoice) -
     s.trigger.yaw.phi = yaw.phi;
     s.trigger.thrust.gamma = thrust.gamma;
     s.trigger.thrust.phi = thrust.phi;
-    if let Some(p) = s.controller.proposed_mut() {
+    if let Some(p) = s.controller.params_mut::<echelon_control::ProposedParams>() {
         p.yaw_rate.robust_gain = Some(yaw.robust_gain);
         p.speed.robust_gain = Some(thrust.robust_gain);
         p.yaw_rate.robust_xi = Some(yaw.robust_xi);

@@ -13,7 +13,7 @@ use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::comparison::{comparison_figures, num, Overlay};
 use echelon_report::plot::{self, Figure};
-use echelon_scenario::comparison::{scenario_variant, CONTROLLERS};
+use echelon_scenario::comparison::{entries, scenario_variant};
 use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
@@ -252,7 +252,7 @@ fn markdown(base: &Scenario, runs: &[(&str, Summary)], descriptions: &[&str]) ->
 /// Resolves the controller names: all entries when none are given; duplicates are an error.
 fn controller_list(requested: &[String]) -> Result<Vec<String>, String> {
     if requested.is_empty() {
-        return Ok(CONTROLLERS.iter().map(|s| s.to_string()).collect());
+        return Ok(entries().iter().map(|s| s.to_string()).collect());
     }
     let mut out: Vec<String> = Vec::new();
     for name in requested {
@@ -431,7 +431,7 @@ mod tests {
 
     #[test]
     fn controller_list_defaults_to_every_entry_and_rejects_duplicates() {
-        assert_eq!(controller_list(&[]).unwrap().len(), CONTROLLERS.len());
+        assert_eq!(controller_list(&[]).unwrap().len(), entries().len());
         let two = vec!["proposed".to_string(), " fixed_time_smc".to_string()];
         assert_eq!(
             controller_list(&two).unwrap(),

@@ -22,7 +22,6 @@ use echelon_report::fidelity::{
     speed_and_yaw_rate, EnvelopeLimits, FlownRange, FlownRangeObserver, MetricRow, PlantRun,
     PLANTS,
 };
-use echelon_scenario::plant::PlantSpec;
 use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{DivergenceSummary, Summary};
@@ -125,15 +124,12 @@ struct PlantOutcome {
 
 /// The aircraft's speed range and turn-rate limit at its lowest speed.
 fn aircraft_limits(fw: &Scenario) -> EnvelopeLimits {
-    match &fw.plant {
-        PlantSpec::FixedWing(p) => EnvelopeLimits {
-            speed: Some((p.speed_min, p.speed_max)),
-            yaw_rate: p
-                .airframe_envelope()
-                .ok()
-                .map(|e| e.yaw_rate_limit(p.speed_min)),
+    match fw.plant.flight_envelope().ok().flatten() {
+        Some(e) => EnvelopeLimits {
+            speed: e.speed_min.zip(e.speed_max),
+            yaw_rate: e.speed_min.map(|lo| e.yaw_rate_limit(lo)),
         },
-        PlantSpec::PointMass {} => EnvelopeLimits::default(),
+        None => EnvelopeLimits::default(),
     }
 }
 

@@ -193,7 +193,7 @@ fn scenario_of(c: &Config, plant: &str) -> Result<Scenario, String> {
     let mut s = load_scenario(None, &presets)?;
     set_plant(&mut s, plant)?;
     if c.no_adaptation {
-        if let Some(p) = s.controller.proposed_mut() {
+        if let Some(p) = s.controller.params_mut::<echelon_control::ProposedParams>() {
             p.use_network = Some(false);
             p.use_estimates = Some(false);
         }

@@ -2,9 +2,7 @@
 //! `--graph`, `--seed`), the worker-thread count, and the fleet summary printed for swarms.
 
 use clap::Args;
-use echelon_model::fixed_wing::RateFeedback;
 use echelon_model::formation::{DesiredMotion, FormationPattern, GraphPattern};
-use echelon_scenario::plant::PlantSpec;
 use echelon_scenario::scale::ScaleOverrides;
 use echelon_scenario::scenario::Scenario;
 use echelon_sim::metrics::Summary;
@@ -200,71 +198,16 @@ pub fn deep_graph_warning(scenario: &Scenario) -> Option<String> {
     })
 }
 
-/// A warning when the aircraft fly in turbulence while the speed loop measures the reference
-/// model (`rate_feedback = "reference_model"` or `"commanded"`): gusts then move the ground
-/// speed unseen and push the followers out of their bounds (docs/results.md, "6-DOF
-/// fixed-wing plant").
-pub fn turbulence_warning(scenario: &Scenario) -> Option<String> {
-    match &scenario.plant {
-        PlantSpec::FixedWing(p)
-            if p.turbulence.is_some()
-                && matches!(
-                    p.rate_feedback,
-                    RateFeedback::ReferenceModel | RateFeedback::Commanded
-                ) =>
-        {
-            Some(
-                "warning: [plant.turbulence] is set but the speed loop measures the reference \
-                 model's speed (rate_feedback = \"reference_model\" or \"commanded\"); gusts \
-                 change the ground speed unseen and push followers out of their bounds. \
-                 rate_feedback = \"measured_speed\" rejects light turbulence (docs/results.md)"
-                    .to_string(),
-            )
-        }
-        _ => None,
-    }
-}
-
-/// A warning when, in the scenario's steady wind, the aircraft cannot fly the reference's
-/// ground speed along its course at some time (sampled every second): with airspeeds of
-/// [speed_min, speed_max] a tailwind above V_0 − speed_min leaves no way to fly as slowly as the
-/// slots move, a headwind above speed_max − V_0 none to fly as fast.
-pub fn wind_feasibility_warning(scenario: &Scenario) -> Option<String> {
-    let PlantSpec::FixedWing(p) = &scenario.plant else {
-        return None;
-    };
-    if p.wind[0] == 0.0 && p.wind[1] == 0.0 {
-        return None;
-    }
-    let envelope = p.airframe_envelope().ok()?;
-    let seconds = scenario.time.horizon.floor() as usize;
-    (0..=seconds).find_map(|k| {
-        let r = scenario.leader.trajectory.at(k as f64);
-        let speed = r.speed;
-        let (lo, hi) = envelope.ground_speed_range(r.course);
-        (speed < lo || speed > hi).then(|| {
-            format!(
-                "warning: in the [plant] wind the aircraft cannot fly the reference's ground \
-                 speed: at t = {k} s the reference flies {speed:.2} m/s along its course, where \
-                 airspeeds of [{}, {}] m/s give {lo:.2}–{hi:.2} m/s over ground; the followers \
-                 cannot hold their slots",
-                p.speed_min, p.speed_max
-            )
-        })
-    })
-}
-
 /// Every warning `run`, `compare` and `fidelity` print about a valid scenario that is
 /// unlikely to do what is meant.
 pub fn scenario_warnings(scenario: &Scenario) -> Vec<String> {
-    [
-        deep_graph_warning(scenario),
-        turbulence_warning(scenario),
-        wind_feasibility_warning(scenario),
-    ]
-    .into_iter()
-    .flatten()
-    .collect()
+    let mut warnings: Vec<String> = deep_graph_warning(scenario).into_iter().collect();
+    warnings.extend(
+        scenario
+            .plant
+            .warnings(&scenario.leader.trajectory, scenario.time.horizon),
+    );
+    warnings
 }
 
 /// Above this many followers the report shows fleet figures instead of one row per follower.
@@ -339,13 +282,15 @@ mod tests {
     /// wind in which the aircraft cannot fly the reference's ground speed.
     #[test]
     fn fixed_wing_warnings_name_turbulence_and_infeasible_winds() {
-        use echelon_model::fixed_wing::{DrydenParams, FixedWingParams, RateFeedback};
+        use echelon_model::plant::fixed_wing::{
+            DrydenParams, FixedWingModel, FixedWingParams, RateFeedback,
+        };
         use echelon_scenario::plant::PlantSpec;
         let mut s = Scenario::paper();
         assert!(scenario_warnings(&s).is_empty());
         let with = |params: FixedWingParams| {
             let mut t = s.clone();
-            t.plant = PlantSpec::FixedWing(params);
+            t.plant = PlantSpec::of::<FixedWingModel>(params);
             scenario_warnings(&t)
         };
         assert!(with(FixedWingParams::default()).is_empty());
@@ -383,7 +328,7 @@ mod tests {
 
     #[test]
     fn plant_is_chosen_by_name_and_validated() {
-        use echelon_model::fixed_wing::FixedWingParams;
+        use echelon_model::plant::fixed_wing::{FixedWingModel, FixedWingParams};
         use echelon_scenario::plant::PlantSpec;
         let fw = ScaleArgs {
             plant: Some("fixed_wing".into()),
@@ -391,14 +336,17 @@ mod tests {
         };
         let mut s = Scenario::paper();
         fw.apply(&mut s).unwrap();
-        assert_eq!(s.plant, PlantSpec::FixedWing(FixedWingParams::default()));
+        assert_eq!(
+            s.plant,
+            PlantSpec::of::<FixedWingModel>(FixedWingParams::default())
+        );
         // Back to the point mass.
         let pm = ScaleArgs {
             plant: Some("point_mass".into()),
             ..ScaleArgs::default()
         };
         pm.apply(&mut s).unwrap();
-        assert_eq!(s.plant, PlantSpec::PointMass {});
+        assert_eq!(s.plant, PlantSpec::default());
         let bad = ScaleArgs {
             plant: Some("helicopter".into()),
             ..ScaleArgs::default()

@@ -199,10 +199,12 @@ fn a_diverging_run_exits_3_and_keeps_its_data() {
 #[test]
 fn the_example_scenarios_run() {
     use echelon_control::guidance::GuidanceMode;
-    use echelon_control::proposed::GainMap;
-    use echelon_model::fixed_wing::{DrydenParams, FixedWingParams, RateFeedback};
+    use echelon_control::proposed::{GainMap, ProposedParams};
+    use echelon_model::plant::fixed_wing::{
+        DrydenParams, FixedWingModel, FixedWingParams, RateFeedback,
+    };
     use echelon_scenario::plant::PlantSpec;
-    use echelon_scenario::scenario::{ControllerSpec, FormationSpec, Scenario};
+    use echelon_scenario::scenario::{FormationSpec, Scenario};
     use echelon_sim::engine::Parallelism;
     use echelon_sim::session::run_in_memory;
 
@@ -247,10 +249,10 @@ fn the_example_scenarios_run() {
             String::from_utf8_lossy(&o.stdout).contains("6-DOF Aerosonde"),
             "{name}"
         );
-        let PlantSpec::FixedWing(plant) = scenario.plant.clone() else {
+        let Some(plant) = scenario.plant.params::<FixedWingParams>().cloned() else {
             panic!("{name}: {:?}", scenario.plant)
         };
-        let ControllerSpec::Proposed(law) = &scenario.controller else {
+        let Some(law) = scenario.controller.params::<ProposedParams>() else {
             panic!("{name}: {:?}", scenario.controller)
         };
         assert_eq!(law.gain_map, GainMap::B, "{name}: gain map B");
@@ -259,7 +261,7 @@ fn the_example_scenarios_run() {
             let mut p = plant.clone();
             change(&mut p);
             csv_of(&Scenario {
-                plant: PlantSpec::FixedWing(p),
+                plant: PlantSpec::of::<FixedWingModel>(p),
                 ..scenario.clone()
             })
         };
@@ -268,7 +270,11 @@ fn the_example_scenarios_run() {
                 assert_eq!(plant.wind, [-8.0, 0.0, 0.0], "{name}: 8 m/s from the north");
                 assert_eq!(plant.turbulence, None, "{name}");
                 assert_eq!(plant.rate_feedback, RateFeedback::ReferenceModel, "{name}");
-                assert_eq!(law.guidance.mode, GuidanceMode::Robust, "{name}");
+                assert_eq!(
+                    scenario.controller.guidance().mode,
+                    GuidanceMode::Robust,
+                    "{name}"
+                );
                 let followers = match &scenario.formation {
                     FormationSpec::Explicit { followers } => followers.len(),
                     other => panic!("{name}: not resolved: {other:?}"),
@@ -289,7 +295,11 @@ fn the_example_scenarios_run() {
                 assert_eq!(plant.turbulence_seed, 0, "{name}");
                 assert_eq!(plant.rate_feedback, RateFeedback::MeasuredSpeed, "{name}");
                 assert_eq!(plant.wind, [0.0; 3], "{name}");
-                assert_eq!(law.guidance.mode, GuidanceMode::Robust, "{name}");
+                assert_eq!(
+                    scenario.controller.guidance().mode,
+                    GuidanceMode::Robust,
+                    "{name}"
+                );
                 assert!(
                     variant(&|p| p.turbulence = None) != ran,
                     "{name}: the turbulence changes nothing"
@@ -307,7 +317,11 @@ fn the_example_scenarios_run() {
                 assert_eq!(plant.wind, [0.0; 3], "{name}");
                 assert_eq!(plant.turbulence, None, "{name}");
                 assert_eq!(plant.rate_feedback, RateFeedback::ReferenceModel, "{name}");
-                assert_eq!(law.guidance.mode, GuidanceMode::Recover, "{name}");
+                assert_eq!(
+                    scenario.controller.guidance().mode,
+                    GuidanceMode::Recover,
+                    "{name}"
+                );
             }
             _ => panic!("{name}: an aircraft example whose comments this test does not check"),
         }

@@ -16,12 +16,10 @@
 //! before T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) (4 s with the defaults), see
 //! [`fixed_time_bound`].
 
-use crate::cascade::{robust_term, CommandChain};
+use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
-use crate::envelope::Envelope;
-use crate::filter::FilterParams;
-use crate::guidance::GuidanceParams;
+use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -152,13 +150,12 @@ impl SlidingLoopGains {
     }
 }
 
-/// Parameters of the reconstructed \[48\]-type baseline (§17.2); defaults are the §17.2
-/// suggested values, with guidance and filters as the proposed law's defaults.
+/// Parameters of the reconstructed \[48\]-type baseline (§17.2), beside the shared
+/// [`CascadeParams`] (guidance, command filters, envelope); defaults are the §17.2 suggested
+/// values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FixedTimeSmcParams {
-    /// Guidance law (§7), shared with the proposed controller.
-    pub guidance: GuidanceParams,
     /// Exponent a₁ of the finite-time terms, 0 < a₁ < 1. Default 0.5.
     pub a1: f64,
     /// Exponent a₂ of the fixed-time terms, a₂ > 1. Default 1.5.
@@ -171,30 +168,16 @@ pub struct FixedTimeSmcParams {
     /// Speed loop (T_d). Default [`SlidingLoopGains::speed_default`].
     #[serde(deserialize_with = "deserialize_speed_loop")]
     pub speed: SlidingLoopGains,
-    /// Command filter on ψ_d (X).
-    pub heading_filter: FilterParams,
-    /// Command filter on r_d (Y).
-    pub yaw_rate_filter: FilterParams,
-    /// Command filter on u_d (Z).
-    pub speed_filter: FilterParams,
-    /// Limits of the vehicle on r_d and u_d (none by default; the law has no heading
-    /// integrator to wind up).
-    pub envelope: Envelope,
 }
 
 impl Default for FixedTimeSmcParams {
     fn default() -> Self {
         Self {
-            guidance: GuidanceParams::default(),
             a1: 0.5,
             a2: 1.5,
             heading: HeadingSmcGains::default(),
             yaw_rate: SlidingLoopGains::yaw_default(),
             speed: SlidingLoopGains::speed_default(),
-            heading_filter: FilterParams::default(),
-            yaw_rate_filter: FilterParams::default(),
-            speed_filter: FilterParams::default(),
-            envelope: Envelope::UNLIMITED,
         }
     }
 }
@@ -211,9 +194,9 @@ impl FixedTimeSmcParams {
         ]
     }
 
-    /// Checks 0 < a₁ < 1 < a₂, every gain, and the blocks' parameters for step `h`.
-    pub fn validate(&self, h: f64) -> Result<(), ConfigError> {
-        self.guidance.validate().map_err(|e| e.within("guidance"))?;
+    /// Checks 0 < a₁ < 1 < a₂ and every gain (the cascade block is checked on its own,
+    /// [`CascadeParams`]).
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.a1.is_finite() && self.a1 > 0.0 && self.a1 < 1.0) {
             return Err(ConfigError::new(
                 "a1",
@@ -228,16 +211,7 @@ impl FixedTimeSmcParams {
         }
         self.heading.validate().map_err(|e| e.within("heading"))?;
         self.yaw_rate.validate().map_err(|e| e.within("yaw_rate"))?;
-        self.speed.validate().map_err(|e| e.within("speed"))?;
-        crate::cascade::validate_filters(
-            [
-                &self.heading_filter,
-                &self.yaw_rate_filter,
-                &self.speed_filter,
-            ],
-            h,
-        )?;
-        self.envelope.validate().map_err(|e| e.within("envelope"))
+        self.speed.validate().map_err(|e| e.within("speed"))
     }
 }
 
@@ -278,15 +252,17 @@ fn deserialize_speed_loop<'de, D: Deserializer<'de>>(d: D) -> Result<SlidingLoop
 #[derive(Debug, Clone)]
 pub struct FixedTimeSmcController {
     params: FixedTimeSmcParams,
+    cascade: CascadeParams,
     chain: CommandChain,
 }
 
 impl FixedTimeSmcController {
     /// A controller at rest; filters start on the first step's references (A11).
-    /// `params` must have passed `validate`.
-    pub fn new(params: &FixedTimeSmcParams) -> Self {
+    /// `params` and `cascade` must have passed `validate`.
+    pub fn new(cascade: &CascadeParams, params: &FixedTimeSmcParams) -> Self {
         Self {
             params: *params,
+            cascade: *cascade,
             chain: CommandChain::default(),
         }
     }
@@ -300,10 +276,11 @@ impl FixedTimeSmcController {
 impl FormationController for FixedTimeSmcController {
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
         let p = &self.params;
+        let c = &self.cascade;
         let (a1, a2) = (p.a1, p.a2);
         let refs = self
             .chain
-            .references(&p.guidance, &p.envelope, input, |hr| {
+            .references(&c.guidance, &c.envelope, input, |hr| {
                 p.heading
                     .yaw_rate_demand(a1, a2, hr.heading_error, hr.heading_rate)
             });
@@ -321,16 +298,47 @@ impl FormationController for FixedTimeSmcController {
             refs.heading.guidance.u_d,
             refs.speed_rate,
         );
-        self.chain.advance(
-            [&p.heading_filter, &p.yaw_rate_filter, &p.speed_filter],
-            &refs,
-            h,
-        );
+        self.chain.advance(c.filters(), &refs, h);
         refs.output(0.0, yaw, speed)
     }
+}
 
-    fn label(&self) -> &'static str {
-        "fixed_time_smc"
+impl Law for FixedTimeSmcController {
+    const NAME: &'static str = "fixed_time_smc";
+    type Params = FixedTimeSmcParams;
+
+    fn new(cascade: &CascadeParams, params: &FixedTimeSmcParams) -> Self {
+        FixedTimeSmcController::new(cascade, params)
+    }
+
+    fn validate(params: &FixedTimeSmcParams, _h: f64) -> Result<(), ConfigError> {
+        params.validate()
+    }
+
+    fn description(_: &FixedTimeSmcParams) -> &'static str {
+        super::FIXED_TIME_SMC_DESCRIPTION
+    }
+
+    fn robust_terms(params: &FixedTimeSmcParams) -> RobustTerms {
+        RobustTerms {
+            yaw: RobustTerm {
+                gain: params.yaw_rate.robust_gain,
+                xi: params.yaw_rate.robust_xi,
+            },
+            thrust: RobustTerm {
+                gain: params.speed.robust_gain,
+                xi: params.speed.robust_xi,
+            },
+        }
+    }
+
+    fn with_robust_terms(params: &FixedTimeSmcParams, terms: RobustTerms) -> FixedTimeSmcParams {
+        let mut p = *params;
+        p.yaw_rate.robust_gain = terms.yaw.gain;
+        p.yaw_rate.robust_xi = terms.yaw.xi;
+        p.speed.robust_gain = terms.thrust.gain;
+        p.speed.robust_xi = terms.thrust.xi;
+        p
     }
 }
 
@@ -466,7 +474,7 @@ mod tests {
     #[test]
     fn commands_vanish_on_the_slot_and_oppose_errors() {
         let params = FixedTimeSmcParams::default();
-        let mut c = FixedTimeSmcController::new(&params);
+        let mut c = FixedTimeSmcController::new(&CascadeParams::default(), &params);
         let course = 1.2;
         let speed = 20.0;
         let on_slot = ControlInput {
@@ -492,10 +500,13 @@ mod tests {
         assert!(out.yaw.command.abs() < 1e-12 && out.speed.command.abs() < 1e-12);
         assert_eq!(out.yaw.disturbance_estimate, 0.0);
         assert_eq!(out.speed.network_output, 0.0);
-        assert_eq!(c.label(), "fixed_time_smc");
+        assert_eq!(
+            <FixedTimeSmcController as Law>::label(&params),
+            "fixed_time_smc"
+        );
 
         // Too fast and turning left too fast: both commands push back.
-        let mut c = FixedTimeSmcController::new(&params);
+        let mut c = FixedTimeSmcController::new(&CascadeParams::default(), &params);
         let mut off = on_slot;
         off.pose.u = speed + 2.0;
         off.yaw_rate = 0.5;
@@ -514,8 +525,8 @@ mod tests {
     #[test]
     fn validation_names_the_field() {
         let ok = FixedTimeSmcParams::default();
-        assert!(ok.validate(0.01).is_ok());
-        let field = |p: FixedTimeSmcParams| p.validate(0.01).unwrap_err().field;
+        assert!(ok.validate().is_ok());
+        let field = |p: FixedTimeSmcParams| p.validate().unwrap_err().field;
         assert_eq!(field(FixedTimeSmcParams { a1: 1.0, ..ok }), "a1");
         assert_eq!(field(FixedTimeSmcParams { a1: 0.0, ..ok }), "a1");
         assert_eq!(field(FixedTimeSmcParams { a2: 1.0, ..ok }), "a2");
@@ -531,12 +542,18 @@ mod tests {
         assert_eq!(field(p), "speed.switching_gain");
         let mut p = ok;
         p.speed.switching_gain = 0.0;
-        assert!(p.validate(0.01).is_ok(), "η = 0 switches the term off");
+        assert!(p.validate().is_ok(), "η = 0 switches the term off");
         let mut p = ok;
         p.speed.boundary_layer = 0.0;
         assert_eq!(field(p), "speed.boundary_layer");
-        let mut p = ok;
-        p.speed_filter.omega_n = 500.0;
-        assert_eq!(field(p), "speed_filter.omega_n");
+        let mut cascade = CascadeParams::default();
+        cascade.speed_filter.omega_n = 500.0;
+        assert_eq!(
+            cascade
+                .validate_filters_and_envelope(0.01)
+                .unwrap_err()
+                .field,
+            "speed_filter.omega_n"
+        );
     }
 }

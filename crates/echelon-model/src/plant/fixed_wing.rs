@@ -38,8 +38,9 @@
 //! aircraft; in turbulence `measured_speed` closes the speed loop on the aircraft's ground
 //! speed as well (docs/deviations.md, "6-DOF plant").
 
-use crate::plant::{ChannelDisturbance, PlantInput, PointMassState};
+use crate::plant::{ChannelDisturbance, Plant, PlantFleet, PlantInput, PlantModel, PointMassState};
 use crate::random::{SplitMix64, STREAM_TURBULENCE};
+use crate::reference::Trajectory;
 use echelon_control::config::require_positive;
 use echelon_control::config::ConfigError;
 use echelon_control::envelope::Envelope;
@@ -617,6 +618,158 @@ impl FixedWing {
         }
         self.planar
     }
+}
+
+impl Plant for FixedWing {
+    #[inline]
+    fn measure(&self, _planar: &PointMassState) -> PointMassState {
+        self.measurement()
+    }
+
+    #[inline]
+    fn step(
+        &mut self,
+        _planar: &PointMassState,
+        _sin_cos_psi: (f64, f64),
+        applied: &PlantInput,
+        disturbance: &[ChannelDisturbance; 3],
+        h: f64,
+    ) -> PointMassState {
+        FixedWing::step(self, applied, disturbance, h)
+    }
+
+    fn first_non_finite(&self) -> Option<&'static str> {
+        FixedWing::first_non_finite(self)
+    }
+}
+
+/// What the aircraft of one run share: the airframe's model, the options and the step.
+struct FixedWingFleet {
+    aircraft: Aircraft,
+    params: FixedWingParams,
+    h: f64,
+}
+
+impl PlantFleet for FixedWingFleet {
+    fn agent(
+        &self,
+        initial: &PointMassState,
+        id: usize,
+    ) -> Result<(Box<dyn Plant>, PointMassState), ConfigError> {
+        let fw = FixedWing::new(&self.aircraft, &self.params, initial, self.h)?.for_agent(id);
+        let planar = fw.planar();
+        Ok((Box::new(fw), planar))
+    }
+}
+
+/// The fixed-wing plant kind (`\[plant\] type = "fixed_wing"`): every agent flies the
+/// scenario's airframe behind its autopilot ([`FixedWing`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FixedWingModel;
+
+impl PlantModel for FixedWingModel {
+    const NAME: &'static str = "fixed_wing";
+    type Params = FixedWingParams;
+
+    /// The 6-DOF aircraft, named when it is the built-in Aerosonde, behind its autopilot.
+    fn description(params: &FixedWingParams) -> String {
+        let aircraft = if params.airframe == AirframeChoice::Loaded(Airframe::aerosonde()) {
+            "Aerosonde"
+        } else {
+            "aircraft of the scenario's airframe parameters"
+        };
+        format!("the 6-DOF {aircraft} behind its autopilot (docs/architecture.md, \"6-DOF plant\")")
+    }
+
+    /// The options, and a step short enough for the autopilot (h ≤ [`MAX_STEP`], named
+    /// `type`).
+    fn validate(params: &FixedWingParams, h: f64) -> Result<(), ConfigError> {
+        params.validate()?;
+        if h > MAX_STEP {
+            return Err(ConfigError::new(
+                "type",
+                format!(
+                    "the fixed-wing plant needs time.h ≤ {MAX_STEP} s (the autopilot runs once per step; got h = {h})"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn flight_envelope(params: &FixedWingParams) -> Result<Option<Envelope>, ConfigError> {
+        params.airframe_envelope().map(Some)
+    }
+
+    fn holds_commands(params: &FixedWingParams) -> bool {
+        params.command_envelope
+    }
+
+    fn warnings(params: &FixedWingParams, reference: &Trajectory, horizon: f64) -> Vec<String> {
+        [
+            turbulence_warning(params),
+            wind_feasibility_warning(params, reference, horizon),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+
+    fn fleet(params: &FixedWingParams, h: f64) -> Result<Box<dyn PlantFleet>, ConfigError> {
+        Ok(Box::new(FixedWingFleet {
+            aircraft: aircraft(params)?,
+            params: params.clone(),
+            h,
+        }))
+    }
+}
+
+/// A warning when the aircraft fly in turbulence while the speed loop measures the reference
+/// model (`rate_feedback = "reference_model"` or `"commanded"`): gusts then move the ground
+/// speed unseen and push the followers out of their bounds (docs/results.md, "6-DOF
+/// fixed-wing plant").
+fn turbulence_warning(p: &FixedWingParams) -> Option<String> {
+    (p.turbulence.is_some()
+        && matches!(
+            p.rate_feedback,
+            RateFeedback::ReferenceModel | RateFeedback::Commanded
+        ))
+    .then(|| {
+        "warning: [plant.turbulence] is set but the speed loop measures the reference \
+         model's speed (rate_feedback = \"reference_model\" or \"commanded\"); gusts \
+         change the ground speed unseen and push followers out of their bounds. \
+         rate_feedback = \"measured_speed\" rejects light turbulence (docs/results.md)"
+            .to_string()
+    })
+}
+
+/// A warning when, in the steady wind, the aircraft cannot fly the reference's ground speed
+/// along its course at some time (sampled every second up to `horizon`): with airspeeds of
+/// \[speed_min, speed_max\] a tailwind above V_0 − speed_min leaves no way to fly as slowly as
+/// the slots move, a headwind above speed_max − V_0 none to fly as fast.
+fn wind_feasibility_warning(
+    p: &FixedWingParams,
+    reference: &Trajectory,
+    horizon: f64,
+) -> Option<String> {
+    if p.wind[0] == 0.0 && p.wind[1] == 0.0 {
+        return None;
+    }
+    let envelope = p.airframe_envelope().ok()?;
+    let seconds = horizon.floor() as usize;
+    (0..=seconds).find_map(|k| {
+        let r = reference.at(k as f64);
+        let speed = r.speed;
+        let (lo, hi) = envelope.ground_speed_range(r.course);
+        (speed < lo || speed > hi).then(|| {
+            format!(
+                "warning: in the [plant] wind the aircraft cannot fly the reference's ground \
+                 speed: at t = {k} s the reference flies {speed:.2} m/s along its course, where \
+                 airspeeds of [{}, {}] m/s give {lo:.2}–{hi:.2} m/s over ground; the followers \
+                 cannot hold their slots",
+                p.speed_min, p.speed_max
+            )
+        })
+    })
 }
 
 /// The built-in Aerosonde of `echelon-sixdof` (`airframe = "aerosonde"`, the default).

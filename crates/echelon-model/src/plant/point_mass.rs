@@ -10,77 +10,9 @@
 //! held constant over a step (zero-order hold, A27). The disturbances `d_*` are the
 //! external terms of §12.3, evaluated at the RK4 sub-step times (§12.4).
 
+use super::{ChannelDisturbance, Plant, PlantFleet, PlantInput, PlantModel, PointMassState};
+use crate::ConfigError;
 use serde::{Deserialize, Serialize};
-
-/// The 5-component state of one UAV (§4.1): position \[m\], heading \[rad\], speed \[m/s\], yaw rate \[rad/s\].
-///
-/// Also used to hold a time derivative (see [`derivative`]). All fields default to 0.
-/// When deserialised, every field must be given and unknown fields are rejected.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PointMassState {
-    /// Inertial x position \[m\].
-    pub x: f64,
-    /// Inertial y position \[m\].
-    pub y: f64,
-    /// Heading ψ from the +x axis, counter-clockwise positive \[rad\] (§2.1). Not wrapped.
-    pub psi: f64,
-    /// Airspeed u along the heading \[m/s\].
-    pub u: f64,
-    /// Yaw rate r \[rad/s\].
-    pub r: f64,
-}
-
-impl PointMassState {
-    /// Names of the components, in the order reported by [`PointMassState::first_non_finite`].
-    const NAMES: [&'static str; 5] = ["x", "y", "psi", "u", "r"];
-
-    /// True if every component is finite (no NaN or ±∞).
-    pub fn is_finite(&self) -> bool {
-        self.first_non_finite().is_none()
-    }
-
-    /// Name (`"x"`, `"y"`, `"psi"`, `"u"` or `"r"`) of the first non-finite component, if any.
-    pub fn first_non_finite(&self) -> Option<&'static str> {
-        let values = [self.x, self.y, self.psi, self.u, self.r];
-        values
-            .iter()
-            .zip(Self::NAMES)
-            .find(|(v, _)| !v.is_finite())
-            .map(|(_, name)| name)
-    }
-
-    /// `self + a·k`, component-wise (RK4 stage helper).
-    fn add_scaled(&self, k: &Self, a: f64) -> Self {
-        Self {
-            x: self.x + a * k.x,
-            y: self.y + a * k.y,
-            psi: self.psi + a * k.psi,
-            u: self.u + a * k.u,
-            r: self.r + a * k.r,
-        }
-    }
-}
-
-/// Applied plant inputs of §4.1, held over one step: already include the fault deviation (§12.1).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct PlantInput {
-    /// Applied normalised thrust T \[m/s²\] (enters as u̇ = T, A21).
-    pub thrust: f64,
-    /// Applied normalised yaw moment τ \[rad/s²\] (enters as ṙ = τ, A21).
-    pub torque: f64,
-}
-
-/// Additive external disturbances at one instant (§12.3): terms in u̇, ṙ and ψ̇. Default zeros.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ChannelDisturbance {
-    /// Term added to u̇ \[m/s²\] (d_u, plus v_id for followers).
-    pub u: f64,
-    /// Term added to ṙ \[rad/s²\] (d_r, plus ψ_id for followers when `psi_id_channel = yaw_rate`).
-    pub r: f64,
-    /// Term added to ψ̇ \[rad/s\] (ψ_id for followers when `psi_id_channel = heading`).
-    pub psi: f64,
-}
 
 /// Time derivative of the §4.1 model, packed in a [`PointMassState`]:
 /// ẋ = u cos ψ, ẏ = u sin ψ, ψ̇ = r + d.psi, u̇ = T + d.u, ṙ = τ + d.r.
@@ -145,6 +77,66 @@ pub fn rk4_step_with(
         psi: s.psi + w * (k1.psi + 2.0 * k2.psi + 2.0 * k3.psi + k4.psi),
         u: s.u + w * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u),
         r: s.r + w * (k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r),
+    }
+}
+
+/// The §4.1 point mass as an agent's plant: no state of its own beyond the planar state the
+/// engine holds, integrated by [`rk4_step_with`]; the controller measures that state.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointMass;
+
+impl Plant for PointMass {
+    #[inline]
+    fn measure(&self, planar: &PointMassState) -> PointMassState {
+        *planar
+    }
+
+    #[inline]
+    fn step(
+        &mut self,
+        planar: &PointMassState,
+        sin_cos_psi: (f64, f64),
+        applied: &PlantInput,
+        disturbance: &[ChannelDisturbance; 3],
+        h: f64,
+    ) -> PointMassState {
+        rk4_step_with(planar, sin_cos_psi, applied, disturbance, h)
+    }
+}
+
+/// Options of the point-mass plant: none (`\[plant\] type = "point_mass"` takes no other key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMassParams {}
+
+/// The point-mass plant kind (`\[plant\] type = "point_mass"`, the default).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointMassModel;
+
+impl PlantFleet for PointMassModel {
+    fn agent(
+        &self,
+        initial: &PointMassState,
+        _id: usize,
+    ) -> Result<(Box<dyn Plant>, PointMassState), ConfigError> {
+        Ok((Box::new(PointMass), *initial))
+    }
+}
+
+impl PlantModel for PointMassModel {
+    const NAME: &'static str = "point_mass";
+    type Params = PointMassParams;
+
+    fn description(_: &PointMassParams) -> String {
+        "the planar point mass of §4.1 (the paper's model)".into()
+    }
+
+    fn validate(_: &PointMassParams, _h: f64) -> Result<(), ConfigError> {
+        Ok(())
+    }
+
+    fn fleet(_: &PointMassParams, _h: f64) -> Result<Box<dyn PlantFleet>, ConfigError> {
+        Ok(Box::new(PointMassModel))
     }
 }
 

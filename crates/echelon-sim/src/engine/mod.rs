@@ -1,0 +1,413 @@
+//! The fixed-step engine (§15.5): reference → controllers → triggers → faults → plants, with
+//! observers watching every step. It knows nothing about files.
+//!
+//! Every agent reads the swarm's states at t_k (a read-only snapshot) and writes only its own
+//! controller, triggers, frame and state at t_k+1, so the result does not depend on the order
+//! in which agents are stepped: with the `parallel` feature they are stepped on rayon's thread
+//! pool ([`Parallelism`]), bit-identically to the serial loop for any number of threads.
+//! Values shared by every agent (reference, disturbances, the scenario fault's onset profile)
+//! are evaluated once per step.
+
+mod issue;
+mod step;
+
+use crate::ConfigError;
+use echelon_control::controller::ControlOutput;
+use echelon_control::guidance::{GuidanceParams, StepHints, TargetPoint};
+use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, TriggerStats};
+use echelon_model::disturbance::DisturbanceParams;
+use echelon_model::fault::FaultParams;
+use echelon_model::formation::DesiredMotion;
+use echelon_model::plant::{ChannelDisturbance, PlantInput, PointMassState};
+use echelon_model::reference::{ReferenceState, Trajectory};
+use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, Scenario};
+use issue::Issue;
+use serde::Serialize;
+use step::{Agent, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
+
+/// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LumpedDisturbance {
+    /// ϑ_T = ΔT + d_u (+ v_id) \[m/s²\].
+    pub thrust: f64,
+    /// ϑ_τ = Δτ + d_r (+ ψ_id) \[rad/s²\].
+    pub torque: f64,
+}
+
+/// What one agent did at one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AgentFrame {
+    /// Vertex id: 0 is the leader, 1..=n the followers.
+    pub id: usize,
+    /// State at t_k.
+    pub state: PointMassState,
+    /// Desired point at t_k.
+    pub target: TargetPoint,
+    /// Everything the controller computed.
+    pub control: ControlOutput,
+    /// Yaw-moment channel trigger (held τ̄ and whether it fired).
+    pub yaw: TriggerDecision,
+    /// Thrust channel trigger (held T̄ and whether it fired).
+    pub thrust: TriggerDecision,
+    /// Inputs applied to the plant over [t_k, t_k+1) after fault and saturation.
+    pub applied: PlantInput,
+    /// External disturbance at t_k.
+    pub disturbance: ChannelDisturbance,
+    /// True lumped disturbance at t_k.
+    pub lumped: LumpedDisturbance,
+}
+
+/// The swarm at one step, as observers see it.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// Step index k.
+    pub step: u64,
+    /// Time t_k = k·h \[s\].
+    pub t: f64,
+    /// Step length h \[s\].
+    pub h: f64,
+    /// Whether this is the final step k = N (recorded, not integrated).
+    pub is_final: bool,
+    /// The reference at t_k.
+    pub reference: ReferenceState,
+    /// Every simulated agent, leader first when it is simulated, then followers by id.
+    pub agents: &'a [AgentFrame],
+}
+
+/// Something that watches the run: a recorder, metrics, a progress bar. It changes nothing.
+pub trait Observer {
+    /// Called once per step, after all agents have computed their inputs and before the
+    /// plants are integrated.
+    fn observe(&mut self, frame: &Frame<'_>);
+}
+
+/// Where and why a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Divergence {
+    /// Time of the offending value \[s\].
+    pub t: f64,
+    /// Step index of the offending value.
+    pub step: u64,
+    /// Vertex id of the agent.
+    pub agent: usize,
+    /// Name of the signal (e.g. `u`, `tau_d`, `position_error`).
+    pub signal: String,
+    /// Its value.
+    pub value: f64,
+    /// A sentence for people.
+    pub reason: String,
+}
+
+/// How a run ended. A numerical outcome, not an error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum RunStatus {
+    /// All N steps were taken.
+    Completed,
+    /// A state or command became non-finite or ran away.
+    Diverged(Divergence),
+}
+
+/// How the agents of a step are distributed over threads. Every choice gives bit-identical
+/// results; only the speed differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Parallelism {
+    /// Parallel on rayon's current thread pool when the pool has more than one thread and the
+    /// swarm has at least [`PARALLEL_MIN_AGENTS`] agents; serial otherwise (default).
+    #[default]
+    Auto,
+    /// One thread, the agents in order.
+    Serial,
+    /// Always on rayon's current thread pool (serial without the `parallel` feature).
+    Parallel,
+}
+
+/// Below this many agents [`Parallelism::Auto`] steps serially: the per-step cost of handing
+/// work to other threads (a few µs) exceeds the work itself.
+pub const PARALLEL_MIN_AGENTS: usize = 64;
+
+/// One run of a scenario.
+pub struct Simulation {
+    h: f64,
+    n_steps: u64,
+    trajectory: Trajectory,
+    yaw_params: TriggerParams,
+    thrust_params: TriggerParams,
+    disturbance: DisturbanceParams,
+    fault: FaultParams,
+    actuator: ActuatorLimits,
+    limits: DivergenceLimits,
+    parallelism: Parallelism,
+    agents: Vec<Agent>,
+    /// States at t_k, in frame order.
+    states: Vec<PointMassState>,
+    /// States at t_k+1 being written during a step; swapped with `states` after it.
+    next: Vec<PointMassState>,
+    /// (sin ψ, cos ψ) of `states` and of `next` (computed once per agent and step, used by the
+    /// agent's RK4 and by the guidance of whoever tracks it).
+    trig: Vec<(f64, f64)>,
+    next_trig: Vec<(f64, f64)>,
+    /// Guidance parameters shared by every controller (for the bounds b(t) of each step).
+    guidance: GuidanceParams,
+    desired_motion: DesiredMotion,
+    frames: Vec<AgentFrame>,
+}
+
+impl Simulation {
+    /// Builds the agents of a scenario; the scenario is validated first.
+    pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
+        scenario.validate()?;
+        let followers = scenario.followers();
+        let controlled_leader = scenario.leader.mode == LeaderMode::Controlled;
+        // One controller built, then cloned: every agent has its own state and all share the
+        // parameters (and the proposed law's RBF basis). A plant that limits what its vehicle
+        // can fly holds the law's virtual commands inside that envelope.
+        let prototype = scenario.flown_controller()?.build();
+        let fleet = scenario
+            .plant
+            .fleet(scenario.time.h)
+            .map_err(|e| e.within("plant"))?;
+        // Every simulated agent flies the scenario's plant; its initial planar state is the
+        // plant's (an aircraft starts at a speed it can fly).
+        let plant_for = |initial: &PointMassState, id: usize| {
+            fleet.agent(initial, id).map_err(|e| e.within("plant"))
+        };
+        let mut agents = Vec::with_capacity(followers.len() + 1);
+        let mut states = Vec::with_capacity(followers.len() + 1);
+        if controlled_leader {
+            let r0 = scenario.leader.trajectory.at(0.0);
+            let start = PointMassState {
+                x: r0.x,
+                y: r0.y,
+                psi: r0.course,
+                u: r0.speed,
+                r: 0.0,
+            };
+            let (plant, start) = plant_for(&start, 0)?;
+            states.push(start);
+            agents.push(Agent {
+                id: 0,
+                is_follower: false,
+                plant,
+                controller: prototype.clone_box(),
+                yaw_trigger: EventTrigger::default(),
+                thrust_trigger: EventTrigger::default(),
+                fault: FaultSlot::None,
+                source: TargetSource::Reference,
+                offset: [0.0, 0.0],
+            });
+        }
+        let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
+        for (k, f) in followers.into_iter().enumerate() {
+            let source = if f.neighbour == 0 && !controlled_leader {
+                TargetSource::Reference
+            } else {
+                TargetSource::Agent(index_of_vertex(f.neighbour))
+            };
+            let fault = match f.fault {
+                Some(own) if own != scenario.fault => FaultSlot::Own(Box::new(own)),
+                _ => FaultSlot::Shared,
+            };
+            let (plant, start) = plant_for(&f.initial, k + 1)?;
+            states.push(start);
+            agents.push(Agent {
+                id: k + 1,
+                is_follower: true,
+                plant,
+                controller: prototype.clone_box(),
+                yaw_trigger: EventTrigger::default(),
+                thrust_trigger: EventTrigger::default(),
+                fault,
+                source,
+                offset: f.offset,
+            });
+        }
+        let frames = vec![AgentFrame::default(); agents.len()];
+        let next = states.clone();
+        let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
+        let next_trig = trig.clone();
+        let trigger = scenario.effective_trigger();
+        Ok(Self {
+            h: scenario.time.h,
+            n_steps: scenario.time.steps(),
+            trajectory: scenario.leader.trajectory.clone(),
+            yaw_params: trigger.yaw,
+            thrust_params: trigger.thrust,
+            disturbance: scenario.disturbance.clone(),
+            fault: scenario.fault.clone(),
+            actuator: scenario.actuator,
+            limits: scenario.divergence,
+            parallelism: Parallelism::Auto,
+            agents,
+            states,
+            next,
+            trig,
+            next_trig,
+            guidance: *scenario.controller.guidance(),
+            desired_motion: scenario.tracking.desired_motion,
+            frames,
+        })
+    }
+
+    /// Chooses how agents are distributed over threads (default [`Parallelism::Auto`]). Results
+    /// are bit-identical whatever the choice.
+    pub fn set_parallelism(&mut self, parallelism: Parallelism) {
+        self.parallelism = parallelism;
+    }
+
+    /// [`Simulation::set_parallelism`], by value.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// Number of steps N.
+    pub fn steps(&self) -> u64 {
+        self.n_steps
+    }
+
+    /// Step length h \[s\].
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Number of simulated agents (followers, plus the leader when it is controlled).
+    pub fn agent_count(&self) -> usize {
+        self.agents.len()
+    }
+
+    /// Vertex ids of the simulated agents, in frame order.
+    pub fn agent_ids(&self) -> Vec<usize> {
+        self.agents.iter().map(|a| a.id).collect()
+    }
+
+    /// Trigger statistics (yaw, thrust) of each simulated agent, in frame order.
+    pub fn trigger_stats(&self) -> Vec<(usize, TriggerStats, TriggerStats)> {
+        self.agents
+            .iter()
+            .map(|a| (a.id, *a.yaw_trigger.stats(), *a.thrust_trigger.stats()))
+            .collect()
+    }
+
+    /// Disturbances at t, t + h/2 and t + h: the same for every follower (and for every
+    /// leader), so they are evaluated once per step rather than once per agent.
+    fn step_disturbances(&self, t: f64) -> StepDisturbances {
+        let has_leader = self.agents.first().is_some_and(|a| !a.is_follower);
+        StepDisturbances {
+            follower: self.disturbance.rk4_samples(t, self.h, true),
+            leader: if has_leader {
+                self.disturbance.rk4_samples(t, self.h, false)
+            } else {
+                [ChannelDisturbance::default(); 3]
+            },
+        }
+    }
+
+    /// Whether this step runs on the thread pool.
+    fn parallel_now(&self) -> bool {
+        #[cfg(feature = "parallel")]
+        {
+            match self.parallelism {
+                Parallelism::Serial => false,
+                Parallelism::Parallel => true,
+                Parallelism::Auto => {
+                    self.agents.len() >= PARALLEL_MIN_AGENTS && rayon::current_num_threads() > 1
+                }
+            }
+        }
+        #[cfg(not(feature = "parallel"))]
+        {
+            false
+        }
+    }
+
+    /// Steps every agent at t_k (commands, triggers, faults into `frames`; states at t_k+1
+    /// into `next`). Returns the first issue in (kind, frame index) order, so the outcome is
+    /// the serial loop's whatever the thread count.
+    fn step_all(&mut self, k: u64, t: f64, reference: ReferenceState) -> Option<(usize, Issue)> {
+        let disturbances = self.step_disturbances(t);
+        let parallel = self.parallel_now();
+        let fault = SharedFault {
+            params: &self.fault,
+            thrust: self.fault.thrust.onset_profile(t),
+            torque: self.fault.torque.onset_profile(t),
+        };
+        let ctx = StepContext {
+            k,
+            t,
+            h: self.h,
+            is_final: k == self.n_steps,
+            reference,
+            disturbances,
+            fault,
+            states: &self.states,
+            trig: &self.trig,
+            desired_motion: self.desired_motion,
+            reference_hints: StepHints {
+                course_sin_cos: Some(reference.course.sin_cos()),
+                bounds: Some(StepHints::bounds_of(&self.guidance, t)),
+            },
+            yaw_params: &self.yaw_params,
+            thrust_params: &self.thrust_params,
+            actuator: &self.actuator,
+            limits: &self.limits,
+        };
+        let agents = &mut self.agents;
+        let frames = &mut self.frames;
+        let next = &mut self.next;
+        let next_trig = &mut self.next_trig;
+        if parallel {
+            #[cfg(feature = "parallel")]
+            {
+                use rayon::prelude::*;
+                let chunk = (agents.len() / (4 * rayon::current_num_threads())).max(16);
+                return agents
+                    .par_chunks_mut(chunk)
+                    .zip(frames.par_chunks_mut(chunk))
+                    .zip(next.par_chunks_mut(chunk))
+                    .zip(next_trig.par_chunks_mut(chunk))
+                    .enumerate()
+                    .filter_map(|(c, (((a, f), n), nt))| {
+                        step::step_chunk(&ctx, c * chunk, a, f, n, nt)
+                    })
+                    .min_by_key(|(i, x)| (x.kind, *i));
+            }
+        }
+        step::step_chunk(&ctx, 0, agents, frames, next, next_trig)
+    }
+
+    /// The divergence report of an issue found at step k.
+    fn divergence(&self, k: u64, idx: usize, issue: Issue) -> Divergence {
+        issue.report(k, self.h, self.agents[idx].id, &self.limits)
+    }
+
+    /// Runs the scenario to the horizon (or to divergence), calling every observer each step.
+    pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> RunStatus {
+        for k in 0..=self.n_steps {
+            let t = k as f64 * self.h;
+            let reference = self.trajectory.at(t);
+            let issue = self.step_all(k, t, reference);
+            let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
+            let frame = Frame {
+                step: k,
+                t,
+                h: self.h,
+                is_final: k == self.n_steps || bad_command.is_some(),
+                reference,
+                agents: &self.frames,
+            };
+            for o in observers.iter_mut() {
+                o.observe(&frame);
+            }
+            if let Some((idx, x)) = issue {
+                return RunStatus::Diverged(self.divergence(k, idx, x));
+            }
+            if k == self.n_steps {
+                break;
+            }
+            std::mem::swap(&mut self.states, &mut self.next);
+            std::mem::swap(&mut self.trig, &mut self.next_trig);
+        }
+        RunStatus::Completed
+    }
+}

@@ -1,0 +1,383 @@
+//! One step of one agent, in the phases of §15.5: desired point → controller → event triggers
+//! → fault and saturation → the frame observers see → plant integration → divergence checks.
+//! Each phase reads the step's shared [`StepContext`] and writes only the agent's own data.
+
+use super::issue::{Issue, IssueKind, Signal};
+use super::{AgentFrame, LumpedDisturbance};
+use echelon_control::controller::{ControlInput, ControlOutput};
+use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
+use echelon_control::law::AgentController;
+use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
+use echelon_model::fault::{ChannelFault, FaultParams};
+use echelon_model::formation::DesiredMotion;
+use echelon_model::plant::{ChannelDisturbance, Plant, PlantInput, PointMassState};
+use echelon_model::reference::ReferenceState;
+use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits};
+
+/// Whose state gives an agent's desired point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum TargetSource {
+    /// The reference trajectory itself (virtual leader, or the controlled leader's own target).
+    Reference,
+    /// Another simulated agent, by index into the agents.
+    Agent(usize),
+}
+
+/// Which actuator fault acts on an agent.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum FaultSlot {
+    /// None (the controlled leader).
+    None,
+    /// The scenario's `fault`, whose onset profiles are evaluated once per step.
+    Shared,
+    /// The follower's own fault.
+    Own(Box<FaultParams>),
+}
+
+/// Everything of one agent that changes during a run, except its planar state (which the
+/// engine holds, so that every agent reads the swarm's states at t_k).
+pub(super) struct Agent {
+    pub(super) id: usize,
+    pub(super) is_follower: bool,
+    pub(super) plant: Box<dyn Plant>,
+    pub(super) controller: Box<dyn AgentController>,
+    pub(super) yaw_trigger: EventTrigger,
+    pub(super) thrust_trigger: EventTrigger,
+    pub(super) fault: FaultSlot,
+    pub(super) source: TargetSource,
+    pub(super) offset: [f64; 2],
+}
+
+/// Disturbance samples of one step for the RK4 stages (t, t + h/2, t + h).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StepDisturbances {
+    pub(super) follower: [ChannelDisturbance; 3],
+    pub(super) leader: [ChannelDisturbance; 3],
+}
+
+impl StepDisturbances {
+    fn for_agent(&self, is_follower: bool) -> &[ChannelDisturbance; 3] {
+        if is_follower {
+            &self.follower
+        } else {
+            &self.leader
+        }
+    }
+}
+
+/// The scenario's fault onset profiles p(t − t_f) at t_k, shared by every follower using it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SharedFault<'a> {
+    pub(super) params: &'a FaultParams,
+    pub(super) thrust: f64,
+    pub(super) torque: f64,
+}
+
+/// What every agent reads in one step. Shared by reference between threads: nothing in it is
+/// written while agents are stepped.
+pub(super) struct StepContext<'a> {
+    pub(super) k: u64,
+    pub(super) t: f64,
+    pub(super) h: f64,
+    pub(super) is_final: bool,
+    pub(super) reference: ReferenceState,
+    pub(super) disturbances: StepDisturbances,
+    pub(super) fault: SharedFault<'a>,
+    /// States of every agent at t_k.
+    pub(super) states: &'a [PointMassState],
+    /// (sin ψ, cos ψ) of every agent at t_k.
+    pub(super) trig: &'a [(f64, f64)],
+    /// How the desired point of a follower tracking another agent moves.
+    pub(super) desired_motion: DesiredMotion,
+    /// Guidance values shared by every agent tracking the reference: its course's sin and cos
+    /// and the bounds; agents tracking another agent take that agent's `trig` instead.
+    pub(super) reference_hints: StepHints,
+    pub(super) yaw_params: &'a TriggerParams,
+    pub(super) thrust_params: &'a TriggerParams,
+    pub(super) actuator: &'a ActuatorLimits,
+    pub(super) limits: &'a DivergenceLimits,
+}
+
+/// Desired point from the tracked vertex's motion and the offset (§7.1).
+fn target_from_reference(r: &ReferenceState, offset: [f64; 2]) -> TargetPoint {
+    TargetPoint {
+        x: r.x + offset[0],
+        y: r.y + offset[1],
+        course: r.course,
+        course_rate: r.course_rate,
+        speed: r.speed,
+    }
+}
+
+/// Desired point of a follower tracking another simulated agent: that agent's position plus
+/// the offset, moving with its heading, yaw rate and speed (docs/architecture.md,
+/// "Multi-hop formations").
+fn target_from_agent(s: &PointMassState, offset: [f64; 2]) -> TargetPoint {
+    TargetPoint {
+        x: s.x + offset[0],
+        y: s.y + offset[1],
+        course: s.psi,
+        course_rate: s.r,
+        speed: s.u,
+    }
+}
+
+/// Phase 1: the agent's desired point at t_k and the guidance hints that go with it.
+fn desired_point(ctx: &StepContext<'_>, agent: &Agent) -> (TargetPoint, StepHints) {
+    match agent.source {
+        TargetSource::Reference => (
+            target_from_reference(&ctx.reference, agent.offset),
+            ctx.reference_hints,
+        ),
+        TargetSource::Agent(j) => match ctx.desired_motion {
+            DesiredMotion::Neighbour => (
+                target_from_agent(&ctx.states[j], agent.offset),
+                StepHints {
+                    course_sin_cos: Some(ctx.trig[j]),
+                    ..ctx.reference_hints
+                },
+            ),
+            // Every desired point relays its tracked vertex's motion, so down a tree rooted at
+            // the reference they all move with the reference.
+            DesiredMotion::Relayed => {
+                let s = &ctx.states[j];
+                let relayed = ReferenceState {
+                    x: s.x,
+                    y: s.y,
+                    ..ctx.reference
+                };
+                (
+                    target_from_reference(&relayed, agent.offset),
+                    ctx.reference_hints,
+                )
+            }
+        },
+    }
+}
+
+/// Phase 2: the controller on what the plant measures (its speed and yaw rate may be a
+/// reference model's, e.g. the fixed wing's `rate_feedback`).
+fn control(
+    ctx: &StepContext<'_>,
+    agent: &mut Agent,
+    planar: &PointMassState,
+    target: TargetPoint,
+    hints: StepHints,
+) -> ControlOutput {
+    let m = agent.plant.measure(planar);
+    let input = ControlInput {
+        t: ctx.t,
+        pose: PlanarPose {
+            x: m.x,
+            y: m.y,
+            psi: m.psi,
+            u: m.u,
+        },
+        yaw_rate: m.r,
+        target,
+        hints,
+    };
+    agent.controller.step(&input, ctx.h)
+}
+
+/// The first non-finite signal along the chain, so the report names the root cause (a
+/// desired point, a guidance output, a demand, a command) rather than what it spoiled.
+fn command_issue(target: &TargetPoint, control: &ControlOutput) -> Option<Issue> {
+    Issue::first_non_finite(&[
+        (Signal::DesiredX, target.x),
+        (Signal::DesiredY, target.y),
+        (Signal::DesiredHeading, control.psi_d),
+        (Signal::DesiredSpeed, control.guidance.u_d),
+        (Signal::DesiredYawRate, control.yaw_rate_demand),
+        (Signal::TorqueCommand, control.yaw.command),
+        (Signal::ThrustCommand, control.speed.command),
+    ])
+}
+
+/// Phase 3: the event triggers (yaw, thrust) sample the commands. The final step is recorded
+/// but drives nothing: no trigger sample (§11.5, N samples).
+fn trigger(
+    ctx: &StepContext<'_>,
+    agent: &mut Agent,
+    control: &ControlOutput,
+) -> (TriggerDecision, TriggerDecision) {
+    if ctx.is_final {
+        let hold = |trig: &EventTrigger| TriggerDecision {
+            held: trig.held(),
+            fired: false,
+            threshold: f64::NAN,
+        };
+        (hold(&agent.yaw_trigger), hold(&agent.thrust_trigger))
+    } else {
+        (
+            agent
+                .yaw_trigger
+                .sample(ctx.yaw_params, ctx.k, control.yaw.command),
+            agent
+                .thrust_trigger
+                .sample(ctx.thrust_params, ctx.k, control.speed.command),
+        )
+    }
+}
+
+fn saturate(v: f64, limit: Option<f64>) -> f64 {
+    match limit {
+        Some(m) => v.clamp(-m, m),
+        None => v,
+    }
+}
+
+/// Applied output of one channel under an agent's fault.
+fn faulted(
+    slot: &FaultSlot,
+    shared: &SharedFault<'_>,
+    channel: fn(&FaultParams) -> &ChannelFault,
+    shared_profile: f64,
+    held: f64,
+    t: f64,
+) -> f64 {
+    match slot {
+        FaultSlot::None => held,
+        FaultSlot::Shared => channel(shared.params).apply_with_profile(held, shared_profile),
+        FaultSlot::Own(f) => channel(f).apply(held, t),
+    }
+}
+
+/// Phase 4: the held commands through the agent's actuator fault (§12.1) and the optional
+/// saturation (A26): the inputs applied over [t_k, t_k+1).
+fn actuate(ctx: &StepContext<'_>, agent: &Agent, torque_held: f64, thrust_held: f64) -> PlantInput {
+    let shared = &ctx.fault;
+    let thrust = faulted(
+        &agent.fault,
+        shared,
+        |f| &f.thrust,
+        shared.thrust,
+        thrust_held,
+        ctx.t,
+    );
+    let torque = faulted(
+        &agent.fault,
+        shared,
+        |f| &f.torque,
+        shared.torque,
+        torque_held,
+        ctx.t,
+    );
+    PlantInput {
+        thrust: saturate(thrust, ctx.actuator.thrust_max),
+        torque: saturate(torque, ctx.actuator.torque_max),
+    }
+}
+
+/// Phase 6 (after integration): the new state's problems, first the plant's own non-finite
+/// state, then the planar state, then the divergence limits.
+fn state_issue(
+    limits: &DivergenceLimits,
+    plant_state: Option<&'static str>,
+    next: &PointMassState,
+    control: &ControlOutput,
+) -> Option<Issue> {
+    let e = &control.guidance;
+    let position_error = e.e_x.abs().max(e.e_y.abs());
+    if let Some(name) = plant_state.or_else(|| next.first_non_finite()) {
+        Some((Signal::NonFiniteState(name), f64::NAN))
+    } else if next.u.abs() > limits.max_speed {
+        Some((Signal::Speed, next.u))
+    } else if next.r.abs() > limits.max_yaw_rate {
+        Some((Signal::YawRate, next.r))
+    } else if position_error > limits.max_position_error {
+        Some((Signal::PositionError, position_error))
+    } else {
+        None
+    }
+    .map(|(signal, value)| Issue {
+        kind: IssueKind::State,
+        signal,
+        value,
+    })
+}
+
+/// Steps one agent: its commands, triggers and fault at t_k into `frame`, and (unless this is
+/// the final step) its state at t_k+1 into `next`. Reads only `ctx`; writes only its arguments.
+pub(super) fn step_agent(
+    ctx: &StepContext<'_>,
+    idx: usize,
+    agent: &mut Agent,
+    frame: &mut AgentFrame,
+    next: &mut PointMassState,
+    next_trig: &mut (f64, f64),
+) -> Option<Issue> {
+    let s = ctx.states[idx];
+    let (target, hints) = desired_point(ctx, agent);
+    let control = control(ctx, agent, &s, target, hints);
+    let mut issue = command_issue(&target, &control);
+    let (yaw, thrust) = trigger(ctx, agent, &control);
+    let applied = actuate(ctx, agent, yaw.held, thrust.held);
+    if issue.is_none() {
+        issue = Issue::first_non_finite(&[
+            (Signal::AppliedTorque, applied.torque),
+            (Signal::AppliedThrust, applied.thrust),
+        ]);
+    }
+    // Phase 5: what the observers see at t_k.
+    let samples = ctx.disturbances.for_agent(agent.is_follower);
+    let disturbance = samples[0];
+    *frame = AgentFrame {
+        id: agent.id,
+        state: s,
+        target,
+        control,
+        yaw,
+        thrust,
+        applied,
+        disturbance,
+        lumped: LumpedDisturbance {
+            thrust: applied.thrust - thrust.held + disturbance.u,
+            torque: applied.torque - yaw.held + disturbance.r,
+        },
+    };
+    if ctx.is_final {
+        return issue;
+    }
+    // Phase 6: integrate over [t_k, t_k + h] (§15.5 step 5) and check for runaway.
+    *next = agent
+        .plant
+        .step(&s, ctx.trig[idx], &applied, samples, ctx.h);
+    *next_trig = next.psi.sin_cos();
+    issue.or_else(|| state_issue(ctx.limits, agent.plant.first_non_finite(), next, &control))
+}
+
+/// How many agents ahead the step loop asks for the controllers' working memory (a cache
+/// hint).
+const PREFETCH_AHEAD: usize = 8;
+
+/// Steps the agents of one chunk in order (agent `base + i` is `agents[i]`). Returns the first
+/// issue in (kind, index) order.
+pub(super) fn step_chunk(
+    ctx: &StepContext<'_>,
+    base: usize,
+    agents: &mut [Agent],
+    frames: &mut [AgentFrame],
+    next: &mut [PointMassState],
+    next_trig: &mut [(f64, f64)],
+) -> Option<(usize, Issue)> {
+    let mut first: Option<(usize, Issue)> = None;
+    for i in 0..agents.len() {
+        if let Some(ahead) = agents.get(i + PREFETCH_AHEAD) {
+            ahead.controller.prefetch();
+        }
+        if let Some(x) = step_agent(
+            ctx,
+            base + i,
+            &mut agents[i],
+            &mut frames[i],
+            &mut next[i],
+            &mut next_trig[i],
+        ) {
+            if first.is_none_or(|(_, y)| x.kind < y.kind) {
+                first = Some((base + i, x));
+            }
+        }
+    }
+    first
+}
