@@ -255,7 +255,7 @@ mod tests {
         let mut full = SeriesCollector::new(1);
         let mut thin = SeriesCollector::new(7);
         let mut metrics = MetricsObserver::new(&scenario);
-        let mut sim = Simulation::new(&scenario).unwrap();
+        let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
         let status = sim.run(&mut [&mut full, &mut thin, &mut metrics]);
         let summary = metrics.summary(&scenario, &status, &sim.trigger_stats());
         let (full, thin) = (full.into_data(), thin.into_data());
@@ -285,7 +285,7 @@ mod tests {
     fn estimates_are_the_sum_of_estimator_and_network() {
         let scenario = short_paper(2.0);
         let mut c = SeriesCollector::new(1);
-        Simulation::new(&scenario).unwrap().run(&mut [&mut c]);
+        Simulation::new(&scenario.clone().validated().unwrap()).unwrap().run(&mut [&mut c]);
         let d = c.into_data();
         let a = d.followers().next().unwrap();
         let est = a.torque_estimate();

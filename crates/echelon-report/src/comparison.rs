@@ -301,7 +301,7 @@ mod tests {
     use echelon_sim::engine::{Observer, Simulation};
 
     fn collect(s: &Scenario) -> Collected {
-        let mut sim = Simulation::new(s).unwrap();
+        let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
         let mut c = SeriesCollector::new(5);
         let mut obs: [&mut dyn Observer; 1] = [&mut c];
         sim.run(&mut obs);

@@ -524,7 +524,7 @@ mod tests {
 
     /// Collected series, envelopes and summary of `s`.
     fn fly(s: &Scenario) -> (Collected, Vec<FlownRange>, Summary) {
-        let mut sim = Simulation::new(s).unwrap();
+        let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
         let mut c = SeriesCollector::new(5);
         let mut env = FlownRangeObserver::new();
         let mut m = MetricsObserver::new(s);

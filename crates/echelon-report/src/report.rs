@@ -764,7 +764,7 @@ mod tests {
         use echelon_sim::metrics::{DivergenceSummary, MetricsObserver};
         let mut s = echelon_scenario::scenario::Scenario::paper();
         s.time.horizon = 1.0;
-        let mut sim = Simulation::new(&s).unwrap();
+        let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
         let mut m = MetricsObserver::new(&s);
         let status = sim.run(&mut [&mut m]);
         let mut summary = m.summary(&s, &status, &sim.trigger_stats());

@@ -265,7 +265,7 @@ mod tests {
     fn summary(horizon: f64) -> Summary {
         let mut s = Scenario::paper();
         s.time.horizon = horizon;
-        let mut sim = Simulation::new(&s).unwrap();
+        let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
         let mut m = MetricsObserver::new(&s);
         let status = sim.run(&mut [&mut m]);
         m.summary(&s, &status, &sim.trigger_stats())

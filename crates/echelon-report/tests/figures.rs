@@ -25,7 +25,7 @@ fn run() -> &'static Run {
         apply_preset(&mut scenario, "paper_faithful").unwrap();
         apply_preset(&mut scenario, "calibrated_triggers").unwrap();
         scenario.validate().unwrap();
-        let mut sim = Simulation::new(&scenario).unwrap();
+        let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
         let mut collector = SeriesCollector::new(1);
         let mut metrics = MetricsObserver::new(&scenario);
         let status = sim.run(&mut [&mut collector, &mut metrics]);

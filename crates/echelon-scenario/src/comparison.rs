@@ -21,7 +21,7 @@
 //! same configuration (and could contradict the flags).
 
 use crate::registry::{self, ErasedLaw};
-use crate::scenario::{ControllerSpec, Scenario};
+use crate::scenario::{ControllerSpec, Scenario, ValidatedScenario};
 use crate::ConfigError;
 
 /// Every comparison entry, in report order: the registered laws, then their variants.
@@ -90,13 +90,12 @@ pub fn controller_variant(
 }
 
 /// `base` with the controller of entry `name`, validated.
-pub fn scenario_variant(base: &Scenario, name: &str) -> Result<Scenario, ConfigError> {
-    let scenario = Scenario {
+pub fn scenario_variant(base: &Scenario, name: &str) -> Result<ValidatedScenario, ConfigError> {
+    Scenario {
         controller: controller_variant(&base.controller, name)?,
         ..base.clone()
-    };
-    scenario.validate()?;
-    Ok(scenario)
+    }
+    .validated()
 }
 
 #[cfg(test)]
@@ -132,7 +131,7 @@ mod tests {
             assert_eq!(
                 Scenario {
                     controller: base.controller.clone(),
-                    ..s.clone()
+                    ..s.clone().into_inner()
                 },
                 base
             );

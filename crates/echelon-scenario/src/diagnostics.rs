@@ -597,6 +597,14 @@ fn probe_keys(error: &toml_edit::de::Error) -> Option<String> {
     Some(line.strip_prefix("in `")?.strip_suffix('`')?.to_string())
 }
 
+/// The nearest valid name for the misspelt key or variant an "unknown field/variant" message
+/// names, if any.
+pub fn suggestion_for(message: &str) -> Option<String> {
+    let (bad, expected) = unknown_name(message)?;
+    let expected: Vec<&str> = expected.iter().map(String::as_str).collect();
+    suggest(&bad, &expected).map(str::to_string)
+}
+
 /// The names a tagged section's tag accepts, read from serde's own error for an unknown one.
 fn tag_values(section: &str, tag: &str) -> Vec<String> {
     let text = format!("{tag} = \"?\"");

@@ -1,4 +1,5 @@
-//! Named scenario presets (§15.3, §21.4), applied on top of a scenario.
+//! Named scenario presets (§15.3, §21.4), applied on top of a scenario ([`Preset`]), and the
+//! values `echelon calibrate` fitted for `calibrated_triggers`.
 
 use crate::scenario::{FormationSpec, Scenario, Table1Mode, Table1Preset};
 use crate::ConfigError;
@@ -6,42 +7,190 @@ use echelon_control::guidance::GuidanceMode;
 use echelon_control::law::{RobustTerm, RobustTerms};
 use echelon_control::proposed::{GainMap, ProposedParams, ResolvedLoopGains};
 
-/// Every preset: (name, what it does).
-pub const PRESETS: &[(&str, &str)] = &[
-    (
-        "paper_faithful",
-        "the paper's printed laws: paper guidance, gain map A, no optional terms",
-    ),
-    (
-        "robust",
-        "robust out-of-bound guidance (A7) and gain map B (A8)",
-    ),
-    (
-        "recover",
-        "as robust, plus a pull proportional to the distance beyond b/√2 (returns a vehicle thrown far outside a shrunk bound)",
-    ),
-    (
-        "fault_late",
-        "actuator faults start at t_f = 30 s instead of 0 (§12.2); IAE-after measured from 30 s",
-    ),
-    (
-        "table1_default",
-        "Table 1 with the minimal sign restoration (A19, the default)",
-    ),
-    (
-        "table1_printed_positions",
-        "Table 1 positions as printed; UAV2 starts outside b(0)",
-    ),
-    ("table1_diamond", "Table 1 as a symmetric diamond"),
-    (
-        "table1_uav2_furthest",
-        "Table 1 with UAV2 furthest from its slot",
-    ),
-    (
-        "calibrated_triggers",
-        "trigger γ, φ fitted once to the paper's Table 2 averages (`echelon calibrate`), γ̄ scaled with them",
-    ),
-];
+/// A named change applied on top of a scenario (`echelon run --preset NAME`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Preset {
+    /// The paper's printed laws: paper guidance, gain map A, no optional terms.
+    PaperFaithful,
+    /// Robust out-of-bound guidance (A7) and gain map B (A8).
+    Robust,
+    /// As robust, plus a pull proportional to the distance beyond b/√2.
+    Recover,
+    /// Actuator faults start at t_f = 30 s instead of 0 (§12.2); IAE-after measured from 30 s.
+    FaultLate,
+    /// Table 1 with the minimal sign restoration (A19, the default).
+    Table1Default,
+    /// Table 1 positions as printed; UAV2 starts outside b(0).
+    Table1PrintedPositions,
+    /// Table 1 as a symmetric diamond.
+    Table1Diamond,
+    /// Table 1 with UAV2 furthest from its slot.
+    Table1Uav2Furthest,
+    /// Trigger γ, φ fitted once to the paper's Table 2 averages, γ̄ scaled with them.
+    CalibratedTriggers,
+}
+
+impl Preset {
+    /// Every preset, in the order `echelon presets` lists them.
+    pub const ALL: [Preset; 9] = [
+        Preset::PaperFaithful,
+        Preset::Robust,
+        Preset::Recover,
+        Preset::FaultLate,
+        Preset::Table1Default,
+        Preset::Table1PrintedPositions,
+        Preset::Table1Diamond,
+        Preset::Table1Uav2Furthest,
+        Preset::CalibratedTriggers,
+    ];
+
+    /// Its name on the command line and in scenario names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::PaperFaithful => "paper_faithful",
+            Preset::Robust => "robust",
+            Preset::Recover => "recover",
+            Preset::FaultLate => "fault_late",
+            Preset::Table1Default => "table1_default",
+            Preset::Table1PrintedPositions => "table1_printed_positions",
+            Preset::Table1Diamond => "table1_diamond",
+            Preset::Table1Uav2Furthest => "table1_uav2_furthest",
+            Preset::CalibratedTriggers => "calibrated_triggers",
+        }
+    }
+
+    /// What it does, in one line.
+    pub fn description(self) -> &'static str {
+        match self {
+            Preset::PaperFaithful => {
+                "the paper's printed laws: paper guidance, gain map A, no optional terms"
+            }
+            Preset::Robust => "robust out-of-bound guidance (A7) and gain map B (A8)",
+            Preset::Recover => {
+                "as robust, plus a pull proportional to the distance beyond b/√2 (returns a vehicle thrown far outside a shrunk bound)"
+            }
+            Preset::FaultLate => {
+                "actuator faults start at t_f = 30 s instead of 0 (§12.2); IAE-after measured from 30 s"
+            }
+            Preset::Table1Default => "Table 1 with the minimal sign restoration (A19, the default)",
+            Preset::Table1PrintedPositions => {
+                "Table 1 positions as printed; UAV2 starts outside b(0)"
+            }
+            Preset::Table1Diamond => "Table 1 as a symmetric diamond",
+            Preset::Table1Uav2Furthest => "Table 1 with UAV2 furthest from its slot",
+            Preset::CalibratedTriggers => {
+                "trigger γ, φ fitted once to the paper's Table 2 averages (`echelon calibrate`), γ̄ scaled with them"
+            }
+        }
+    }
+
+    /// The preset called `name`; an unknown name is an error at `preset` listing the known
+    /// ones, with a "did you mean".
+    pub fn from_name(name: &str) -> Result<Self, ConfigError> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = Self::ALL.iter().map(|p| p.name()).collect();
+                let hint = crate::diagnostics::suggest(name, &known)
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                ConfigError::new(
+                    "preset",
+                    format!(
+                        "unknown preset `{name}`{hint}; known presets: {}",
+                        known.join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// Applies the preset to `scenario` (not validated here) and adds its name to the
+    /// scenario's name (`paper+robust`).
+    pub fn apply(self, scenario: &mut Scenario) {
+        let table1 = |preset| FormationSpec::Table1 {
+            preset,
+            mode: Table1Mode::Interpreted,
+        };
+        match self {
+            // Guidance settings apply to every controller; gain map and cross-term only to a
+            // law with the proposed law's parameters (the baseline has neither).
+            Preset::PaperFaithful => {
+                let g = scenario.controller.guidance_mut();
+                g.mode = GuidanceMode::Paper;
+                g.frame_rotation = false;
+                if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
+                    p.backstep_cross_term = false;
+                    set_gain_map(p, GainMap::A);
+                }
+            }
+            Preset::Robust | Preset::Recover => {
+                scenario.controller.guidance_mut().mode = if self == Preset::Robust {
+                    GuidanceMode::Robust
+                } else {
+                    GuidanceMode::Recover
+                };
+                if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
+                    set_gain_map(p, GainMap::B);
+                }
+            }
+            Preset::FaultLate => {
+                let mut faults = vec![&mut scenario.fault];
+                if let FormationSpec::Explicit { followers } = &mut scenario.formation {
+                    faults.extend(followers.iter_mut().filter_map(|f| f.fault.as_mut()));
+                }
+                for f in faults {
+                    f.thrust.onset = 30.0;
+                    f.torque.onset = 30.0;
+                }
+                // Measure the IAE after the fault (metrics `iae_*_after`).
+                scenario.metrics.iae_from = 30.0;
+            }
+            Preset::Table1Default => scenario.formation = table1(Table1Preset::Default),
+            Preset::Table1PrintedPositions => {
+                scenario.formation = table1(Table1Preset::PrintedPositions)
+            }
+            Preset::Table1Diamond => scenario.formation = table1(Table1Preset::Diamond),
+            Preset::Table1Uav2Furthest => {
+                scenario.formation = table1(Table1Preset::Uav2Furthest)
+            }
+            Preset::CalibratedTriggers => {
+                let (yaw, thrust) = calibrated_triggers();
+                scenario.trigger.yaw.gamma = yaw.gamma;
+                scenario.trigger.yaw.phi = yaw.phi;
+                scenario.trigger.thrust.gamma = thrust.gamma;
+                scenario.trigger.thrust.phi = thrust.phi;
+                scenario.controller.set_robust_terms(RobustTerms {
+                    yaw: RobustTerm {
+                        gain: yaw.robust_gain,
+                        xi: yaw.robust_xi,
+                    },
+                    thrust: RobustTerm {
+                        gain: thrust.robust_gain,
+                        xi: thrust.robust_xi,
+                    },
+                });
+            }
+        }
+        let name = self.name();
+        if !scenario.name.contains(name) {
+            scenario.name = format!("{}+{name}", scenario.name);
+        }
+    }
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Preset {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        Self::from_name(s)
+    }
+}
 
 /// Trigger thresholds of one channel and the robust gain γ̄ that goes with them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,84 +229,9 @@ pub fn calibrated_triggers() -> (CalibratedChannel, CalibratedChannel) {
     (CALIBRATED_YAW, CALIBRATED_THRUST)
 }
 
-/// Applies the preset `name` to `scenario`; an unknown name is an error listing the known ones.
+/// Applies the preset called `name` to `scenario` ([`Preset::from_name`], [`Preset::apply`]).
 pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigError> {
-    let table1 = |preset| FormationSpec::Table1 {
-        preset,
-        mode: Table1Mode::Interpreted,
-    };
-    match name {
-        // Guidance settings apply to every controller; gain map and cross-term only to the
-        // proposed law (the baseline has neither).
-        "paper_faithful" => {
-            let g = scenario.controller.guidance_mut();
-            g.mode = GuidanceMode::Paper;
-            g.frame_rotation = false;
-            if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
-                p.backstep_cross_term = false;
-                set_gain_map(p, GainMap::A);
-            }
-        }
-        "robust" | "recover" => {
-            scenario.controller.guidance_mut().mode = if name == "robust" {
-                GuidanceMode::Robust
-            } else {
-                GuidanceMode::Recover
-            };
-            if let Some(p) = scenario.controller.params_mut::<ProposedParams>() {
-                set_gain_map(p, GainMap::B);
-            }
-        }
-        "fault_late" => {
-            let mut faults = vec![&mut scenario.fault];
-            if let FormationSpec::Explicit { followers } = &mut scenario.formation {
-                faults.extend(followers.iter_mut().filter_map(|f| f.fault.as_mut()));
-            }
-            for f in faults {
-                f.thrust.onset = 30.0;
-                f.torque.onset = 30.0;
-            }
-            // Measure the IAE after the fault (metrics `iae_*_after`).
-            scenario.metrics.iae_from = 30.0;
-        }
-        "table1_default" => scenario.formation = table1(Table1Preset::Default),
-        "table1_printed_positions" => scenario.formation = table1(Table1Preset::PrintedPositions),
-        "table1_diamond" => scenario.formation = table1(Table1Preset::Diamond),
-        "table1_uav2_furthest" => scenario.formation = table1(Table1Preset::Uav2Furthest),
-        "calibrated_triggers" => {
-            let (yaw, thrust) = calibrated_triggers();
-            scenario.trigger.yaw.gamma = yaw.gamma;
-            scenario.trigger.yaw.phi = yaw.phi;
-            scenario.trigger.thrust.gamma = thrust.gamma;
-            scenario.trigger.thrust.phi = thrust.phi;
-            scenario.controller.set_robust_terms(RobustTerms {
-                yaw: RobustTerm {
-                    gain: yaw.robust_gain,
-                    xi: yaw.robust_xi,
-                },
-                thrust: RobustTerm {
-                    gain: thrust.robust_gain,
-                    xi: thrust.robust_xi,
-                },
-            });
-        }
-        other => {
-            let known: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-            let hint = crate::diagnostics::suggest(other, &known)
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            return Err(ConfigError::new(
-                "preset",
-                format!(
-                    "unknown preset `{other}`{hint}; known presets: {}",
-                    known.join(", ")
-                ),
-            ));
-        }
-    }
-    if !scenario.name.contains(name) {
-        scenario.name = format!("{}+{name}", scenario.name);
-    }
+    Preset::from_name(name)?.apply(scenario);
     Ok(())
 }
 

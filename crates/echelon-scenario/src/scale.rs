@@ -1,10 +1,13 @@
 //! Command-line scaling of a scenario (`echelon run --agents N --formation P --graph G
-//! --seed S --horizon T`): the typed overrides that turn any formation into a generated or
-//! re-wired one.
+//! --seed S --horizon T --desired-motion M --plant P`): the typed overrides that turn any
+//! formation into a generated or re-wired one, and choose the horizon, the tracking mode and
+//! the plant.
 
 use crate::scenario::{FormationSpec, Scenario};
 use crate::ConfigError;
-use echelon_model::formation::{rewire, FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_model::formation::{
+    rewire, DesiredMotion, FormationPattern, GeneratedFormation, GraphPattern,
+};
 
 /// Changes that scale a scenario from the command line (`echelon run --agents N …`). Every
 /// field left `None` keeps the scenario's value.
@@ -21,6 +24,11 @@ pub struct ScaleOverrides {
     pub seed: Option<u64>,
     /// Horizon T_end \[s\].
     pub horizon: Option<f64>,
+    /// How desired points move in multi-hop graphs (`\[tracking\] desired_motion`).
+    pub desired_motion: Option<DesiredMotion>,
+    /// The plant every agent flies, by registered name (its options kept when it already is
+    /// that plant, else its defaults; [`crate::plant::PlantSpec::named`]).
+    pub plant: Option<String>,
 }
 
 impl ScaleOverrides {
@@ -37,6 +45,12 @@ impl ScaleOverrides {
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), ConfigError> {
         if let Some(h) = self.horizon {
             scenario.time.horizon = h;
+        }
+        if let Some(m) = self.desired_motion {
+            scenario.tracking.desired_motion = m;
+        }
+        if let Some(name) = &self.plant {
+            scenario.plant = scenario.plant.named(name)?;
         }
         let generate = self.count.is_some() || self.pattern.is_some();
         match &mut scenario.formation {

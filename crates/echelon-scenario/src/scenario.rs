@@ -543,8 +543,21 @@ impl Scenario {
         Ok(())
     }
 
-    /// Checks every field and the rules between fields.
+    /// Checks every field and the rules between fields (counted on this thread, see
+    /// [`validations_on_this_thread`]). [`Scenario::validated`] keeps the proof.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        VALIDATIONS.with(|n| n.set(n.get() + 1));
+        self.check()
+    }
+
+    /// The scenario as a [`ValidatedScenario`], what the engine runs, if it is valid.
+    pub fn validated(self) -> Result<ValidatedScenario, ConfigError> {
+        self.validate()?;
+        Ok(ValidatedScenario(self))
+    }
+
+    /// The checks of [`Scenario::validate`].
+    fn check(&self) -> Result<(), ConfigError> {
         self.time.validate().map_err(|e| e.within("time"))?;
         let h = self.time.h;
         // The divergence limits first: the initial states are checked against them.
@@ -684,6 +697,48 @@ impl Scenario {
             ));
         }
         Ok(())
+    }
+}
+
+thread_local! {
+    /// Scenarios validated on this thread (a diagnostic for tests that count validations).
+    static VALIDATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times [`Scenario::validate`] ran on this thread: lets a test check that a command
+/// validates each scenario once.
+pub fn validations_on_this_thread() -> u64 {
+    VALIDATIONS.with(|n| n.get())
+}
+
+/// A scenario that passed [`Scenario::validate`]: what the engine runs. Read it as a
+/// [`Scenario`] (it dereferences to one); change it only by taking it apart
+/// ([`ValidatedScenario::into_inner`]) and validating the result again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidatedScenario(Scenario);
+
+impl ValidatedScenario {
+    /// The embedded paper scenario, validated.
+    pub fn paper() -> Self {
+        Self(Scenario::paper())
+    }
+
+    /// The scenario, to change it (validate the result again to run it).
+    pub fn into_inner(self) -> Scenario {
+        self.0
+    }
+}
+
+impl std::ops::Deref for ValidatedScenario {
+    type Target = Scenario;
+    fn deref(&self) -> &Scenario {
+        &self.0
+    }
+}
+
+impl AsRef<Scenario> for ValidatedScenario {
+    fn as_ref(&self) -> &Scenario {
+        &self.0
     }
 }
 

@@ -50,7 +50,7 @@ fn swarm(c: &mut Criterion) {
             g.bench_function(format!("{name}/{count}"), |b| {
                 b.iter_batched(
                     || {
-                        let sim = Simulation::new(&scenario).unwrap().with_parallelism(mode);
+                        let sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap().with_parallelism(mode);
                         (sim, MetricsObserver::new(&scenario))
                     },
                     |(mut sim, mut metrics)| {
@@ -81,7 +81,7 @@ fn record_csv(c: &mut Criterion) {
     let count = 1_000;
     let scenario = swarm_scenario(count, 20);
     let mut last = LastFrame::default();
-    Simulation::new(&scenario).unwrap().run(&mut [&mut last]);
+    Simulation::new(&scenario.clone().validated().unwrap()).unwrap().run(&mut [&mut last]);
     let reference = scenario.leader.trajectory.at(0.2);
     let repeats = 20u64;
     let mut g = c.benchmark_group("record_csv");
@@ -128,13 +128,13 @@ fn paper_run(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("engine_only", |b| {
         b.iter(|| {
-            let mut sim = Simulation::new(&scenario).unwrap();
+            let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
             black_box(sim.run(&mut []))
         })
     });
     g.bench_function("with_metrics", |b| {
         b.iter(|| {
-            let mut sim = Simulation::new(&scenario).unwrap();
+            let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
             let mut m = MetricsObserver::new(&scenario);
             let mut obs: [&mut dyn Observer; 1] = [&mut m];
             black_box(sim.run(&mut obs))

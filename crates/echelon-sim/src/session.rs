@@ -6,7 +6,7 @@ use crate::engine::{Observer, Parallelism, RunStatus, Simulation};
 use crate::metrics::{MetricsObserver, Summary};
 use crate::record::{CsvRecorder, RecordFilter};
 use crate::ConfigError;
-use echelon_scenario::scenario::Scenario;
+use echelon_scenario::scenario::ValidatedScenario;
 use std::io::Write;
 
 /// What a recorded run produced.
@@ -22,7 +22,7 @@ pub struct RecordedRun<W: Write> {
 /// Runs `scenario` with `parallelism`, recording the time series into `csv` (rows chosen by
 /// `filter`), the metrics, and `extra` observers watching the same steps.
 pub fn run_recorded<W: Write>(
-    scenario: &Scenario,
+    scenario: &ValidatedScenario,
     parallelism: Parallelism,
     csv: W,
     filter: RecordFilter,
@@ -46,7 +46,7 @@ pub fn run_recorded<W: Write>(
 
 /// [`run_recorded`] into memory with every row recorded: status, summary and CSV bytes.
 pub fn run_in_memory(
-    scenario: &Scenario,
+    scenario: &ValidatedScenario,
     parallelism: Parallelism,
 ) -> Result<(RunStatus, Summary, Vec<u8>), ConfigError> {
     let all = RecordFilter {

@@ -22,7 +22,7 @@ fn paper(horizon: f64) -> Scenario {
 /// Runs `scenario`, returning its summary and its full time series as CSV bytes.
 fn run(scenario: &Scenario) -> (Summary, Vec<u8>) {
     let (_, summary, csv) =
-        echelon_sim::session::run_in_memory(scenario, Parallelism::Auto).unwrap();
+        echelon_sim::session::run_in_memory(&scenario.clone().validated().unwrap(), Parallelism::Auto).unwrap();
     (summary, csv)
 }
 
@@ -59,9 +59,9 @@ impl Observer for HeldEqualsCommand {
 
 #[test]
 fn time_triggered_updates_both_channels_every_step() {
-    let scenario = scenario_variant(&paper(20.0), "time_triggered").unwrap();
+    let scenario = scenario_variant(&paper(20.0), "time_triggered").unwrap().into_inner();
     let n = scenario.time.steps();
-    let mut sim = Simulation::new(&scenario).unwrap();
+    let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
     let mut check = HeldEqualsCommand { checked: 0 };
     sim.run(&mut [&mut check]);
     let stats = sim.trigger_stats();
@@ -76,7 +76,7 @@ fn time_triggered_updates_both_channels_every_step() {
     }
     // One mechanism: the proposed law with `policy = every_step` on both channels is the
     // same run, step for step.
-    let mut manual = scenario_variant(&paper(20.0), "proposed").unwrap();
+    let mut manual = scenario_variant(&paper(20.0), "proposed").unwrap().into_inner();
     manual.trigger.yaw.policy = UpdatePolicy::EveryStep;
     manual.trigger.thrust.policy = UpdatePolicy::EveryStep;
     let (a, series_a) = run(&scenario);
@@ -96,7 +96,7 @@ fn every_controller_is_deterministic_and_distinct() {
     let names = entries();
     let scenarios: Vec<Scenario> = names
         .iter()
-        .map(|n| scenario_variant(&base, n).unwrap())
+        .map(|n| scenario_variant(&base, n).unwrap().into_inner())
         .collect();
     let results: Vec<(Summary, Vec<u8>)> = std::thread::scope(|s| {
         let handles: Vec<_> = scenarios
@@ -154,8 +154,8 @@ fn every_controller_shares_the_guidance_and_fires_first() {
     let base = paper(0.01);
     let mut reference: Option<Vec<[u64; 6]>> = None;
     for name in entries() {
-        let scenario = scenario_variant(&base, name).unwrap();
-        let mut sim = Simulation::new(&scenario).unwrap();
+        let scenario = scenario_variant(&base, name).unwrap().into_inner();
+        let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
         let mut first = FirstFrame::default();
         sim.run(&mut [&mut first]);
         assert_eq!(first.0.len(), 3);
@@ -204,7 +204,7 @@ fn scenario_files_select_the_new_controllers() {
 
     // Every entry survives the resolved round trip unchanged.
     for name in entries() {
-        let s = scenario_variant(&Scenario::paper(), name).unwrap();
+        let s = scenario_variant(&Scenario::paper(), name).unwrap().into_inner();
         let back = Scenario::from_toml(&s.to_toml()).unwrap();
         assert_eq!(back, s.resolved(), "{name}");
         assert_eq!(back.controller.label(), name);
@@ -246,7 +246,7 @@ fn validation_covers_the_new_controllers() {
 fn presets_reach_every_controller() {
     use echelon_control::guidance::GuidanceMode;
     for name in entries() {
-        let mut s = scenario_variant(&Scenario::paper(), name).unwrap();
+        let mut s = scenario_variant(&Scenario::paper(), name).unwrap().into_inner();
         apply_preset(&mut s, "robust").unwrap();
         apply_preset(&mut s, "fault_late").unwrap();
         s.validate().unwrap();
@@ -298,12 +298,12 @@ fn fault_late_proposed_beats_the_ablations_after_the_fault() {
     ];
     let mut scenarios: Vec<Scenario> = paper_names
         .iter()
-        .map(|n| scenario_variant(&paper_late, n).unwrap())
+        .map(|n| scenario_variant(&paper_late, n).unwrap().into_inner())
         .collect();
     scenarios.extend(
         robust_names
             .iter()
-            .map(|n| scenario_variant(&robust_late, n).unwrap()),
+            .map(|n| scenario_variant(&robust_late, n).unwrap().into_inner()),
     );
     let summaries = run_all(&scenarios);
     let (paper_runs, robust_runs) = summaries.split_at(paper_names.len());

@@ -67,7 +67,7 @@ fn fleet_means_of(extra: &[&str]) -> [f64; 2] {
     }
     s.validate().unwrap();
     assert_eq!(s.time.horizon, 100.0, "the calibration runs 100 s");
-    let mut sim = Simulation::new(&s).unwrap();
+    let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
     let mut metrics = MetricsObserver::new(&s);
     let status = sim.run(&mut [&mut metrics]);
     let summary = metrics.summary(&s, &status, &sim.trigger_stats());

@@ -27,7 +27,7 @@ fn fixed_wing_scenario(count: usize, horizon: f64) -> Scenario {
 }
 
 fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
-    run_in_memory(scenario, mode).unwrap()
+    run_in_memory(&scenario.clone().validated().unwrap(), mode).unwrap()
 }
 
 use echelon_sim::session::run_in_memory;

@@ -47,7 +47,7 @@ fn run_footprint(horizon: f64) -> (usize, usize) {
         ..GeneratedFormation::default()
     });
     s.time.horizon = horizon;
-    let mut sim = Simulation::new(&s)
+    let mut sim = Simulation::new(&s.clone().validated().unwrap())
         .unwrap()
         .with_parallelism(Parallelism::Serial);
     let mut metrics = MetricsObserver::new(&s);

@@ -24,7 +24,7 @@ use std::f64::consts::PI;
 /// the summary as JSON.
 fn run(s: &Scenario) -> (RunStatus, Vec<u8>, String) {
     let (status, summary, csv) =
-        run_in_memory(s, Parallelism::Auto).expect("a valid scenario builds");
+        run_in_memory(&s.clone().validated().unwrap(), Parallelism::Auto).expect("a valid scenario builds");
     let json = serde_json::to_string(&summary).expect("a summary always serialises");
     (status, csv, json)
 }
@@ -493,7 +493,7 @@ proptest! {
             Ok(s) => match s.validate() {
                 // Whatever validates also builds and round-trips.
                 Ok(()) => {
-                    prop_assert!(Simulation::new(&s).is_ok());
+                    prop_assert!(Simulation::new(&s.clone().validated().unwrap()).is_ok());
                     prop_assert!(Scenario::from_toml(&s.to_toml()).is_ok());
                 }
                 Err(e) => check_error(&text, &ScenarioError::Invalid(e)),

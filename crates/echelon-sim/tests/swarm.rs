@@ -31,7 +31,7 @@ fn swarm(count: usize, pattern: FormationPattern, graph: GraphPattern, horizon: 
 /// Runs `scenario` with `mode` (inside whatever rayon pool is current): status, summary and
 /// the CSV bytes of every step.
 fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
-    run_in_memory(scenario, mode).unwrap()
+    run_in_memory(&scenario.clone().validated().unwrap(), mode).unwrap()
 }
 
 fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {

@@ -20,7 +20,7 @@ use echelon_model::fault::FaultParams;
 use echelon_model::formation::DesiredMotion;
 use echelon_model::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use echelon_model::reference::{ReferenceState, Trajectory};
-use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, Scenario};
+use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, ValidatedScenario};
 use issue::Issue;
 use serde::Serialize;
 use step::{Agent, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
@@ -154,9 +154,9 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Builds the agents of a scenario; the scenario is validated first.
-    pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
-        scenario.validate()?;
+    /// Builds the agents of a validated scenario. An error here is one only building can
+    /// find (an aircraft that cannot be trimmed), named like a validation error.
+    pub fn new(scenario: &ValidatedScenario) -> Result<Self, ConfigError> {
         let followers = scenario.followers();
         let controlled_leader = scenario.leader.mode == LeaderMode::Controlled;
         // One controller built, then cloned: every agent has its own state and all share the
