@@ -28,7 +28,7 @@ pub const TABLE2: [Table2Row; 3] = [
 /// Reported share of time-triggered updates used, UAV 1–3 (§16.2) \[fraction\].
 pub const TRIGGER_RATIO: [f64; 3] = [0.082, 0.086, 0.092];
 
-/// Reported convergence times \[s\] (§16.3): x error, y error, speed, heading.
+/// x-error convergence time \[s\] (§16.3; with the y error, speed and heading times below).
 pub const SETTLE_X: f64 = 28.0;
 /// y-error convergence time \[s\].
 pub const SETTLE_Y: f64 = 18.0;
@@ -36,3 +36,15 @@ pub const SETTLE_Y: f64 = 18.0;
 pub const SETTLE_SPEED: f64 = 8.0;
 /// Heading convergence time \[s\].
 pub const SETTLE_HEADING: f64 = 14.0;
+
+/// The actuator outputs (force and torque, Figs. 11–12) are claimed stable within this time
+/// \[s\] (§16.3).
+pub const ACTUATORS_STABLE: f64 = 10.0;
+
+/// The velocity-loop event density is claimed to drop after about this time \[s\] (§16.3,
+/// Fig. 14).
+pub const DENSITY_DROP_VELOCITY: f64 = 8.0;
+
+/// The heading-loop event density is claimed to drop after about this time \[s\] (§16.3,
+/// Fig. 13).
+pub const DENSITY_DROP_HEADING: f64 = 14.0;

@@ -79,6 +79,24 @@ pub fn calibrated_triggers() -> (CalibratedChannel, CalibratedChannel) {
     (CALIBRATED_YAW, CALIBRATED_THRUST)
 }
 
+/// The scenario `echelon calibrate` fits [`CALIBRATED_YAW`] and [`CALIBRATED_THRUST`] on: the
+/// embedded paper scenario (100 s, Table 1 default reading) with `paper_faithful`
+/// (docs/deviations.md, "Reproduction and calibration").
+pub fn calibration_scenario() -> Scenario {
+    let mut s = Scenario::paper();
+    apply_preset(&mut s, "paper_faithful").expect("paper_faithful is a known preset");
+    s
+}
+
+/// Whether `trigger` holds the γ and φ of `calibrated_triggers` in both channels (the values
+/// `echelon calibrate` fitted; γ̄ and ξ, which the preset scales with them, are not compared).
+pub fn has_calibrated_triggers(trigger: &crate::scenario::TriggerSection) -> bool {
+    let same = |t: &echelon_control::trigger::TriggerParams, c: &CalibratedChannel| {
+        t.gamma == c.gamma && t.phi == c.phi
+    };
+    same(&trigger.yaw, &CALIBRATED_YAW) && same(&trigger.thrust, &CALIBRATED_THRUST)
+}
+
 /// Applies the preset `name` to `scenario`; an unknown name is an error listing the known ones.
 pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigError> {
     let table1 = |preset| FormationSpec::Table1 {
@@ -245,6 +263,26 @@ mod tests {
         let summary = metrics.summary(&s, &status, &sim.trigger_stats());
         assert_eq!(summary.status, "completed");
         fleet_means(&per_uav_means(&summary))
+    }
+
+    /// `has_calibrated_triggers` recognises the preset by γ and φ of both channels: the
+    /// calibration's scenario has the §11.4 values, the preset makes it calibrated, and a change
+    /// of one φ in one channel undoes that.
+    #[test]
+    fn calibrated_triggers_are_recognised_by_gamma_and_phi_of_both_channels() {
+        let mut s = calibration_scenario();
+        assert!(!has_calibrated_triggers(&s.trigger));
+        apply_preset(&mut s, "calibrated_triggers").unwrap();
+        assert!(has_calibrated_triggers(&s.trigger));
+        for yaw in [true, false] {
+            let mut t = s.trigger;
+            if yaw {
+                t.yaw.phi *= 1.001;
+            } else {
+                t.thrust.gamma *= 1.001;
+            }
+            assert!(!has_calibrated_triggers(&t));
+        }
     }
 
     /// The values pasted into `CALIBRATED_YAW` / `CALIBRATED_THRUST` still give, on a 100 s run

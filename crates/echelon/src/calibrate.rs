@@ -31,7 +31,7 @@ use clap::Args;
 use echelon_sim::engine::Simulation;
 use echelon_sim::metrics::{MetricsObserver, Summary};
 use echelon_sim::paper;
-use echelon_sim::presets::{apply_preset, calibrated_triggers};
+use echelon_sim::presets::calibrated_triggers;
 use echelon_sim::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -103,9 +103,7 @@ pub struct Evaluation {
 
 /// The scenario the calibration runs on: the paper-faithful default.
 pub fn base_scenario() -> Scenario {
-    let mut s = Scenario::paper();
-    apply_preset(&mut s, "paper_faithful").expect("paper_faithful is a known preset");
-    s
+    echelon_sim::presets::calibration_scenario()
 }
 
 /// The scenario with the given trigger choice applied.
@@ -544,6 +542,7 @@ pub fn run(args: &CalibrateArgs) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_sim::presets::apply_preset;
 
     #[test]
     fn robust_gain_rule_keeps_the_design_condition() {
