@@ -3,8 +3,9 @@
 //! network access, no external scripts or fonts).
 
 use crate::base64;
-use crate::claims::{Claim, Verdict, RULES};
+use crate::claims::{Claim, Verdict};
 use echelon_sim::metrics::Summary;
+use echelon_sim::paper;
 use std::fmt::Write as _;
 
 /// A piece of the report.
@@ -53,6 +54,8 @@ pub struct ConfigReport<'a> {
     pub summary: &'a Summary,
     /// Whether it ran the printed (paper-mode) guidance, whose √2·b trap can hold a follower.
     pub trap_mode: bool,
+    /// The followers it ends with held at |e_y| = √2·b (`claims::trapped`).
+    pub trapped: Vec<usize>,
     /// Its claims.
     pub claims: Vec<Claim>,
     /// Figures to show for it.
@@ -87,25 +90,45 @@ pub struct ReportInput<'a> {
     pub table2_md: String,
 }
 
-/// Short names of the claims for the configuration matrix.
-fn claim_label(key: &str) -> &'static str {
+/// Short names of the claims for the configuration matrix, with the paper's numbers.
+fn claim_label(key: &str) -> String {
     match key {
-        "bounds" => "errors stay within ±b(t)",
-        "settle_x" => "x error settles ≈ 28 s",
-        "settle_y" => "y error settles ≈ 18 s",
-        "settle_speed" => "speed settles ≈ 8 s",
-        "uav2_fastest" => "UAV2 fastest at first (furthest)",
-        "settle_heading" => "heading settles ≈ 14 s",
-        "actuators_stable" => "actuators stable within 10 s",
-        "event_density" => "events thin out after 8 s / 14 s",
-        "table2_avg" => "Table 2 averages",
-        "trigger_ratio" => "trigger ratios 8.2/8.6/9.2 %",
-        "zeno" => "no Zeno behaviour",
-        "final_match" => "final speed and heading match",
-        "estimation" => "disturbance estimated (Figs. 9–10)",
-        "baseline" => "beats the [48] baseline",
-        _ => "claim",
+        "bounds" => "errors stay within ±b(t)".into(),
+        "settle_x" => format!("x error settles ≈ {} s", paper::SETTLE_X),
+        "settle_y" => format!("y error settles ≈ {} s", paper::SETTLE_Y),
+        "settle_speed" => format!("speed settles ≈ {} s", paper::SETTLE_SPEED),
+        "uav2_fastest" => "UAV2 fastest at first (furthest)".into(),
+        "settle_heading" => format!("heading settles ≈ {} s", paper::SETTLE_HEADING),
+        "actuators_stable" => format!("actuators stable within {} s", paper::ACTUATORS_STABLE),
+        "event_density" => format!(
+            "events thin out after {} s / {} s",
+            paper::DENSITY_DROP_VELOCITY,
+            paper::DENSITY_DROP_HEADING
+        ),
+        "table2_avg" => "Table 2 averages".into(),
+        "trigger_ratio" => format!(
+            "trigger ratios {} %",
+            paper::TRIGGER_RATIO
+                .iter()
+                .map(|r| format!("{:.1}", 100.0 * r))
+                .collect::<Vec<_>>()
+                .join("/")
+        ),
+        "zeno" => "no Zeno behaviour".into(),
+        "final_match" => "final speed and heading match".into(),
+        "estimation" => "disturbance estimated (Figs. 9–10)".into(),
+        "baseline" => "beats the [48] baseline".into(),
+        _ => "claim".into(),
     }
+}
+
+/// The paper's fleet averages of Table 2 (heading, velocity) \[s\].
+fn paper_fleet_means() -> [f64; 2] {
+    let n = paper::TABLE2.len() as f64;
+    [
+        paper::TABLE2.iter().map(|r| r.heading[2]).sum::<f64>() / n,
+        paper::TABLE2.iter().map(|r| r.velocity[2]).sum::<f64>() / n,
+    ]
 }
 
 fn count(claims: &[Claim], v: Verdict) -> usize {
@@ -240,7 +263,7 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
             .iter()
             .map(|c| {
                 vec![
-                    claim_label(c.key).to_string(),
+                    claim_label(c.key),
                     c.section.to_string(),
                     c.statement.to_string(),
                     c.measured.clone(),
@@ -282,35 +305,37 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
     // The √2·b trap (§7.6): which paper-mode runs end with a follower held there.
     let paper_mode: Vec<&ConfigReport<'_>> = input.configs.iter().filter(|c| c.trap_mode).collect();
     if !paper_mode.is_empty() {
-        let held = |c: &ConfigReport<'_>| {
-            c.claims
-                .iter()
-                .any(|x| x.key == "settle_y" && x.why.contains("√2·b(t_end)"))
-        };
-        let names = |v: Vec<&&ConfigReport<'_>>| {
-            v.iter()
-                .map(|c| format!("`{}`", c.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let trapped = names(paper_mode.iter().filter(|c| held(c)).collect());
-        let free = names(paper_mode.iter().filter(|c| !held(c)).collect());
+        let trapped = paper_mode
+            .iter()
+            .filter(|c| !c.trapped.is_empty())
+            .map(|c| {
+                format!(
+                    "`{}` ({})",
+                    c.name,
+                    c.trapped
+                        .iter()
+                        .map(|id| format!("UAV{id}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let free = paper_mode
+            .iter()
+            .filter(|c| c.trapped.is_empty())
+            .map(|c| format!("`{}`", c.name))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let trap_tolerance = format!("{:.0} %", 100.0 * crate::claims::TRAP_TOLERANCE);
+        let or_none = |s: String| if s.is_empty() { "none".to_string() } else { s };
         b.push(Block::Para(format!(
-            "The √2·b trap of the printed guidance law (§7.6, E2), which the feasibility check \
-             of §20 predicted: in paper mode a follower that leaves its bound at start-up ends \
-             held at |e_y| = √2·b in {}, and is not held there in {}. Which happens depends on \
-             small differences in the inner loops (here the trigger parameters), which the \
-             event-triggered closed loop amplifies; the robust guidance removes the trap.",
-            if trapped.is_empty() {
-                "no run".to_string()
-            } else {
-                trapped
-            },
-            if free.is_empty() {
-                "no run".to_string()
-            } else {
-                free
-            }
+            "The √2·b trap of the printed guidance law (§7.6, E2; the feasibility check of §20 \
+             predicted it). Paper-mode runs that end with a follower held there (never settled \
+             in y, |e_y| within ±{trap_tolerance} of √2·b_y at the end): {}. Paper-mode runs \
+             that do not: {}.",
+            or_none(trapped),
+            or_none(free)
         )));
     }
     let readings: Vec<&ConfigReport<'_>> = input
@@ -371,7 +396,7 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
         .claims
         .iter()
         .map(|pc| {
-            let mut row = vec![claim_label(pc.key).to_string()];
+            let mut row = vec![claim_label(pc.key)];
             for c in &input.configs {
                 let mark = c
                     .claims
@@ -445,15 +470,15 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
 
     b.push(Block::Heading(2, "Calibration of the triggers".into()));
     let (y, t) = (input.calibration.yaw, input.calibration.thrust);
-    b.push(Block::Para(
+    let [fleet_heading, fleet_velocity] = paper_fleet_means();
+    b.push(Block::Para(format!(
         "The paper gives no trigger parameters (A12). `echelon calibrate` picks γ and φ of each \
          channel once, on the paper-faithful default scenario, to match the paper's fleet \
-         averages of Table 2 (0.1217 s heading, 0.1093 s velocity); γ̄ = max(γ̄₀, c·(γ + φ)) \
-         keeps the design condition γ̄ > γ + φ and ξ = ξ₀·(γ̄/γ̄₀)² keeps the robust term's slope \
-         at e = 0. The values are the preset `calibrated_triggers`; nothing is tuned per figure \
-         or per configuration."
-            .into(),
-    ));
+         averages of Table 2 ({fleet_heading:.4} s heading, {fleet_velocity:.4} s velocity); \
+         γ̄ = max(γ̄₀, c·(γ + φ)) keeps the design condition γ̄ > γ + φ and ξ = ξ₀·(γ̄/γ̄₀)² keeps \
+         the robust term's slope at e = 0. The values are the preset `calibrated_triggers`; \
+         nothing is tuned per figure or per configuration."
+    )));
     b.push(Block::Table(
         ["channel", "γ", "φ", "γ̄", "ξ", "§11.4 default (γ, φ, γ̄, ξ)"]
             .map(String::from)
@@ -494,7 +519,13 @@ pub fn build(input: &ReportInput<'_>) -> Vec<Block> {
     }
 
     b.push(Block::Heading(2, "How the verdicts are decided".into()));
-    b.push(Block::List(RULES.iter().map(|r| r.to_string()).collect()));
+    b.push(Block::List(
+        primary
+            .claims
+            .iter()
+            .map(|c| format!("{} ({}): {}", claim_label(c.key), c.section, c.rule))
+            .collect(),
+    ));
     b.push(Block::Para(
         "Departures from the paper and the spec, and why, are listed in docs/deviations.md \
          (section \"Reproduction and calibration\" for this report)."
@@ -793,6 +824,7 @@ mod tests {
                 presets: vec![],
                 summary: &summary,
                 trap_mode: true,
+                trapped: vec![],
                 claims: vec![],
                 figures: vec![],
             }],
@@ -816,6 +848,48 @@ mod tests {
         assert!(md.starts_with("# Does it reproduce the paper? —"));
         assert!(md.contains("Plant: `point_mass`"));
         assert!(!title(&pm).contains("plant"));
+    }
+
+    /// The trap paragraph names the paper-mode runs that end with a follower held at √2·b, and
+    /// which followers, from `ConfigReport::trapped` (not from the wording of a claim).
+    #[test]
+    fn the_trap_paragraph_names_the_held_followers_of_each_paper_mode_run() {
+        let summary = diverged_summary();
+        let config = |name: &str, trap_mode: bool, trapped: Vec<usize>| ConfigReport {
+            name: name.into(),
+            description: "d".into(),
+            presets: vec![],
+            summary: &summary,
+            trap_mode,
+            trapped,
+            claims: vec![],
+            figures: vec![],
+        };
+        let input = ReportInput {
+            command: "echelon reproduce".into(),
+            version: "0".into(),
+            plant: "point_mass".into(),
+            plant_description: "the point mass".into(),
+            configs: vec![
+                config("paper", true, vec![]),
+                config("robust", false, vec![]),
+                config("uncalibrated", true, vec![1, 3]),
+            ],
+            calibration: CalibrationNote {
+                yaw: [0.0; 4],
+                thrust: [0.0; 4],
+            },
+            table2_md: String::new(),
+        };
+        let md = to_markdown(&build(&input));
+        assert!(
+            md.contains(
+                "Paper-mode runs that end with a follower held there (never settled in y, |e_y| \
+             within ±5 % of √2·b_y at the end): `uncalibrated` (UAV1, UAV3). Paper-mode runs \
+             that do not: `paper`."
+            ),
+            "{md}"
+        );
     }
 
     #[test]

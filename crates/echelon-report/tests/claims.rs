@@ -1,22 +1,27 @@
-//! The verdict rules of `claims::evaluate` (spec §16.1–16.4, `claims::RULES`), pinned through
-//! the public API only, on small synthetic summaries.
+//! The verdict rules of `claims::evaluate` (spec §16.1–16.4, each claim's `rule`), pinned
+//! through the public API only, on small synthetic summaries.
 //!
 //! Every test starts from a fixture in which every claim holds, perturbs one input, and checks
 //! the verdict and the key part of the reason (`why`) at the rule's threshold and on either side
 //! of it. The claimed values come from `echelon_sim::paper`; the thresholds below are the rules
-//! as stated in `RULES` and in the claims' own rule texts, not outputs of `evaluate`.
+//! as stated in the claims' own rule texts, not outputs of `evaluate`.
 
-use echelon_report::claims::{evaluate, Claim, FollowerSeriesMetrics, Verdict, ESTIMATE_FROM};
+use echelon_report::claims::{
+    evaluate, trapped, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext, TriggerOrigin,
+    Verdict, ESTIMATE_FROM,
+};
 use echelon_sim::metrics::{
     AgentSummary, BoundSummary, ChannelEvents, EffortSummary, EventsSummary, FinalErrors,
     SettleSummary, Summary, TailSummary, TrackingIntegrals,
 };
 use echelon_sim::paper;
+use echelon_sim::scenario::MetricsParams;
 use std::f64::consts::SQRT_2;
 
 /// Step of the fixtures \[s\] (the paper's).
 const H: f64 = 0.01;
-/// Convergence times may be late by 25 % (RULES[0]); also the margin on the 10 s actuator claim.
+/// Convergence times may be late by 25 % (the settle rules); also the margin on the 10 s
+/// actuator claim.
 const LATE: f64 = 1.25;
 /// The actuator outputs are claimed stable within this time \[s\] (§16.3, Figs. 11–12).
 const ACTUATORS_CLAIMED: f64 = 10.0;
@@ -24,11 +29,11 @@ const ACTUATORS_CLAIMED: f64 = 10.0;
 const DENSITY_VELOCITY_CLAIMED: f64 = 8.0;
 /// Claimed end of the dense start of the heading-loop events \[s\] (§16.3, Fig. 13).
 const DENSITY_HEADING_CLAIMED: f64 = 14.0;
-/// Table 2 cells and trigger ratios: ±20 % (RULES[4]).
+/// Table 2 cells and trigger ratios: ±20 % (their rules).
 const CELL_TOL: f64 = 0.2;
-/// Table 2 fleet averages: ±10 % (RULES[4]).
+/// Table 2 fleet averages: ±10 % (the table2_avg rule).
 const FLEET_TOL: f64 = 0.1;
-/// Minimum R² of the disturbance estimate (RULES[3]).
+/// Minimum R² of the disturbance estimate (the estimation rule).
 const R2_MIN: f64 = 0.5;
 /// Final speed tolerance \[m/s\] and heading tolerance \[rad\] (the `final_match` rule).
 const FINAL_SPEED_TOL: f64 = 0.5;
@@ -63,11 +68,14 @@ const SETTLES: [(&str, f64, SettleField); 4] = [
     ("settle_heading", paper::SETTLE_HEADING, |s| &mut s.heading),
 ];
 
-/// A run's summary and series metrics, followers 1–3 in the same order in both.
+/// A run's summary, series metrics (followers 1–3 in the same order in both) and context
+/// (trap mode aside, which each check chooses).
 #[derive(Clone)]
 struct Run {
     summary: Summary,
     metrics: Vec<FollowerSeriesMetrics>,
+    triggers: TriggerOrigin,
+    tolerances: MetricsParams,
 }
 
 fn channel(mean: f64, max: f64) -> ChannelEvents {
@@ -134,6 +142,10 @@ fn series(id: usize) -> FollowerSeriesMetrics {
     FollowerSeriesMetrics {
         id,
         initial_distance: [10.0, 30.0, 20.0][id - 1],
+        initial_speed: 20.0,
+        initial_target_speed: 20.0,
+        initial_course_offset: 0.0,
+        initial_bound_ratio: 0.5,
         peak_speed_first_10s: [22.0, 30.0, 25.0][id - 1],
         thrust_stable: 5.0,
         torque_stable: 6.0,
@@ -169,6 +181,8 @@ fn reproduced() -> Run {
             bounds_held: true,
         },
         metrics: (1..=3).map(series).collect(),
+        triggers: TriggerOrigin::FittedHere,
+        tolerances: MetricsParams::default(),
     }
 }
 
@@ -207,8 +221,24 @@ impl Run {
         a.final_errors.e_y = factor * SQRT_2 * b;
     }
 
+    fn inputs(&self, trap_mode: bool) -> ClaimInputs<'_> {
+        ClaimInputs {
+            summary: &self.summary,
+            metrics: &self.metrics,
+            context: RunContext {
+                trap_mode,
+                triggers: self.triggers,
+                tolerances: self.tolerances,
+            },
+        }
+    }
+
+    fn claims(&self, trap_mode: bool) -> Vec<Claim> {
+        evaluate(&self.inputs(trap_mode))
+    }
+
     fn claim(&self, key: &str, trap_mode: bool) -> Claim {
-        evaluate(&self.summary, &self.metrics, trap_mode)
+        self.claims(trap_mode)
             .into_iter()
             .find(|c| c.key == key)
             .unwrap_or_else(|| panic!("no claim `{key}`"))
@@ -255,7 +285,7 @@ fn lacks(c: &Claim, part: &str) {
 #[test]
 fn the_reproduced_fixture_reproduces_every_claim() {
     let run = reproduced();
-    let claims = evaluate(&run.summary, &run.metrics, false);
+    let claims = run.claims(false);
     let mut keys: Vec<&str> = claims.iter().map(|c| c.key).collect();
     keys.sort_unstable();
     let mut expected = KEYS.to_vec();
@@ -271,7 +301,7 @@ fn the_reproduced_fixture_reproduces_every_claim() {
         assert!(!c.why.is_empty() && !c.measured.is_empty(), "{c:#?}");
     }
     // Nothing is trapped, so paper mode changes nothing.
-    assert_eq!(claims, evaluate(&run.summary, &run.metrics, true));
+    assert_eq!(claims, run.claims(true));
 }
 
 /// `bounds` (§16.4 (1)): reproduced when no follower has a violation step; one violation step
@@ -321,7 +351,7 @@ fn bounds_why_names_the_trap_only_in_paper_mode() {
         Verdict::Partly,
         &[
             "UAV1 leave their bounds",
-            "in paper mode UAV1 then stays outside",
+            "in paper mode UAV1 ends at |e_y| = √2·b",
             "√2·b",
         ],
     );
@@ -381,7 +411,7 @@ fn trap_detection_is_within_five_percent_of_sqrt2_b() {
     }
 }
 
-/// Convergence times (RULES[0]): a follower settled exactly at claimed × 1.25 (or just before)
+/// Convergence times (the settle rules): a follower settled exactly at claimed × 1.25 (or just before)
 /// passes, for each of the four claims; the why states the claimed time and the +25 % margin.
 #[test]
 fn settle_times_up_to_the_late_limit_are_reproduced() {
@@ -407,7 +437,7 @@ fn settle_times_up_to_the_late_limit_are_reproduced() {
     }
 }
 
-/// Convergence times (RULES[0]): settled just after claimed × 1.25 fails; one late follower of
+/// Convergence times (the settle rules): settled just after claimed × 1.25 fails; one late follower of
 /// three makes the claim partly, all three not reproduced; the why names the late followers and
 /// the limit.
 #[test]
@@ -567,11 +597,11 @@ fn settle_y_explains_trapped_followers_only_in_paper_mode() {
     assert_eq!(run.claim("settle_x", true), run.claim("settle_x", false));
 }
 
-/// Convergence times: the note that the slow followers left their bounds at start-up needs both
-/// a late follower and a bound violation.
+/// Convergence times: the note that late followers left their bounds needs both a late
+/// follower and a bound violation.
 #[test]
 fn slow_follower_note_needs_a_late_follower_and_a_violation() {
-    const NOTE: &str = "left their bounds at start-up";
+    const NOTE: &str = "left their bounds";
     for (key, _, field) in SETTLES {
         let mut run = reproduced();
         *field(&mut run.agent(2).settle) = None;
@@ -641,7 +671,7 @@ fn uav2_fastest_needs_uav2_fastest_and_furthest() {
     );
 }
 
-/// actuators_stable (RULES[1]): the later of the thrust and torque stability times must be
+/// actuators_stable (its rule): the later of the thrust and torque stability times must be
 /// within 10 s + 25 % = 12.5 s for every follower; exactly at the limit passes, just after it
 /// fails (partly for one follower, not reproduced for all); the why states the limit.
 #[test]
@@ -671,7 +701,7 @@ fn actuators_stable_within_ten_seconds_plus_25_percent() {
     );
 }
 
-/// event_density (RULES[2]): each loop's drop time must lie in [0.5, 1.5] × its claimed time
+/// event_density (its rule): each loop's drop time must lie in [0.5, 1.5] × its claimed time
 /// (8 s velocity, 14 s heading) for every follower; the interval is closed; one follower outside
 /// makes it partly (its early events are still denser).
 #[test]
@@ -716,7 +746,7 @@ fn event_density_is_partly_when_events_are_more_than_twice_as_dense_at_first() {
         "event_density",
         None,
         Verdict::Partly,
-        &["at least twice as dense"],
+        &["more than 2× as dense"],
     );
     type RatioField = fn(&mut FollowerSeriesMetrics) -> &mut f64;
     let ratios: [RatioField; 2] = [
@@ -770,7 +800,7 @@ fn paper_mean(id: usize, velocity: bool) -> f64 {
     }
 }
 
-/// table2_avg (RULES[4]): every cell within ±20 % of the paper's average → reproduced; a cell at
+/// table2_avg (its rule): every cell within ±20 % of the paper's average → reproduced; a cell at
 /// ±20.1 % → not reproduced cell-wise (here partly, the fleet average staying within ±10 %).
 /// Checked for each loop and each side; the measured text carries the paper's fleet averages.
 #[test]
@@ -799,7 +829,7 @@ fn table2_cells_within_20_percent_are_reproduced() {
     assert_ne!(c.verdict, Verdict::Reproduced, "{c:#?}");
 }
 
-/// table2_avg (RULES[4]): with one cell outside ±20 % (UAV1 at +25 %), the claim is partly when
+/// table2_avg (its rule): with one cell outside ±20 % (UAV1 at +25 %), the claim is partly when
 /// the fleet average of each loop is within ±10 % of the paper's (±9.9 %) and not reproduced at
 /// ±10.1 %, in either loop, the other loop staying at the paper's values.
 #[test]
@@ -910,7 +940,7 @@ fn final_speed_and_heading_within_their_tolerances() {
     }
 }
 
-/// estimation (RULES[3]): R² ≥ 0.5 in both channels of every follower; exactly 0.5 passes,
+/// estimation (its rule): R² ≥ 0.5 in both channels of every follower; exactly 0.5 passes,
 /// just below (or NaN, no samples) fails (partly for one follower, not reproduced for all);
 /// the measured text states the window t ≥ 20 s.
 #[test]
@@ -987,12 +1017,11 @@ fn verdicts_serialise_in_snake_case() {
     }
 }
 
-// --- Known defects of the prose, for the planned rewrite (un-ignore when fixed). ---
+// --- Defects of the old prose, fixed with the rewrite of issue #11. ---
 
 /// settle_y in paper mode should quote the trapped follower's own √2·b; it quotes the first
 /// follower's (`metrics.first()`), so with UAV2 trapped at b = 2 m it says 1.41 m, not 2.83 m.
 #[test]
-#[ignore = "known defect: the trap note uses the first follower's b_y"]
 fn settle_y_trap_note_quotes_the_trapped_followers_own_bound() {
     let mut run = reproduced();
     run.series(2).final_b_y = 2.0;
@@ -1010,19 +1039,29 @@ fn settle_y_trap_note_quotes_the_trapped_followers_own_bound() {
 /// follower that left its bound; it is added when any follower left its bound, even one that
 /// settled in time.
 #[test]
-#[ignore = "known defect: the slow-follower note checks any follower's violations"]
 fn slow_follower_note_only_when_a_late_follower_left_its_bound() {
     let mut run = reproduced();
     run.violate(1, 40, 0.1);
     run.agent(3).settle.x = None;
     let c = check(&run, "settle_x", Some(false), Verdict::Partly, &["UAV3"]);
     lacks(&c, "the slow followers are the ones that left their bounds");
+    lacks(&c, "left their bounds");
+    lacks(&c, "UAV1");
+    // A second late follower that did leave its bound is named, the other is not.
+    run.agent(1).settle.x = None;
+    let c = check(
+        &run,
+        "settle_x",
+        Some(false),
+        Verdict::Partly,
+        &["late followers that left their bounds: UAV1 (first at t = 0.10 s)"],
+    );
+    lacks(&c, "exactly");
 }
 
 /// The reproduced why of settle_y should state the limit it applied, 18 s × 1.25 = 22.5 s; it
 /// formats it with no decimals and says 22 s.
 #[test]
-#[ignore = "known defect: the limit is printed rounded ({:.0}), 22.5 s shows as 22 s"]
 fn settle_y_reproduced_why_states_the_exact_limit() {
     let run = reproduced();
     check(
@@ -1038,7 +1077,6 @@ fn settle_y_reproduced_why_states_the_exact_limit() {
 /// per-follower claims; they come out reproduced (an empty `all`), not reproduced (a fleet
 /// average of 0) and not reproduced (no fastest follower).
 #[test]
-#[ignore = "known defect: zeno, table2_avg and uav2_fastest give verdicts on an empty run"]
 fn a_run_without_followers_assesses_no_claim() {
     let mut run = reproduced();
     run.summary.agents.clear();
@@ -1050,5 +1088,633 @@ fn a_run_without_followers_assesses_no_claim() {
     assert!(
         got.iter().all(|(_, v)| *v == Verdict::NotAssessed),
         "{got:?}"
+    );
+}
+
+// --- Text built from measured values (issue #11, review). ---
+
+/// bounds: the start of each violator is the run's own (speed, heading against the desired
+/// point's course, that point's speed, |e(0)|/b(0)), not a fixed "1 m/s, 84°, 20 m/s"; whether
+/// |e(0)| < b(0) held is computed.
+#[test]
+fn bounds_why_states_the_start_conditions_of_the_run() {
+    let mut run = reproduced();
+    run.violate(2, 30, 0.4);
+    {
+        let m = run.series(2);
+        m.initial_speed = 3.0;
+        m.initial_target_speed = 15.0;
+        m.initial_course_offset = -0.5;
+        m.initial_bound_ratio = 0.8;
+    }
+    let c = check(
+        &run,
+        "bounds",
+        None,
+        Verdict::Partly,
+        &[
+            "UAV2 at 3.0 m/s, 29° off its desired point's course, the point moving at 15.0 m/s",
+            "|e(0)| < b(0), which held (|e(0)|/b(0): UAV2 0.80)",
+            "(E2)",
+        ],
+    );
+    for stale in ["84°", "20 m/s", "1 m/s", "no inner loop can follow"] {
+        lacks(&c, stale);
+    }
+    // Only violators are described.
+    lacks(&c, "UAV1");
+    run.series(2).initial_bound_ratio = 1.2;
+    check(
+        &run,
+        "bounds",
+        None,
+        Verdict::Partly,
+        &["|e(0)| < b(0), which did not hold (|e(0)|/b(0): UAV2 1.20)"],
+    );
+}
+
+/// table2_avg and trigger_ratio: where the trigger values come from is an input and the text
+/// follows it; it never changes the verdict; the old fixed prose is gone.
+#[test]
+fn table2_claims_say_where_the_trigger_values_come_from() {
+    let mut run = reproduced();
+    // UAV1 off in both Table 2 loops and in its ratio.
+    *mean_mut(run.agent(1), false) = Some(0.5 * paper_mean(1, false));
+    run.agent(1).trigger_ratio_mean = 2.0 * paper::TRIGGER_RATIO[0];
+    let mut verdicts = Vec::new();
+    for (origin, phrase) in [
+        (
+            TriggerOrigin::FittedHere,
+            "fitted to the paper's Table 2 fleet averages on this very scenario",
+        ),
+        (
+            TriggerOrigin::Calibrated,
+            "not on this one, so these values are a prediction",
+        ),
+        (TriggerOrigin::Uncalibrated, "not the calibrated ones"),
+    ] {
+        run.triggers = origin;
+        for key in ["table2_avg", "trigger_ratio"] {
+            let c = run.claim(key, false);
+            assert!(c.why.contains(phrase), "{key} {origin:?}: {}", c.why);
+            for stale in [
+                "by construction",
+                "factor 3",
+                "a few per cent",
+                "the same calibration caveat",
+            ] {
+                lacks(&c, stale);
+            }
+            verdicts.push((key, c.verdict));
+        }
+    }
+    assert_eq!(verdicts[0..2], verdicts[2..4]);
+    assert_eq!(verdicts[0..2], verdicts[4..6]);
+}
+
+/// table2_avg: the cells outside ±20 % are named with their values and deviations, and the
+/// spread between UAVs is computed from the measured means and the paper's Table 2.
+#[test]
+fn table2_why_names_the_cells_outside_and_computes_the_spread() {
+    let mut run = reproduced();
+    *mean_mut(run.agent(1), false) = Some(0.09);
+    *mean_mut(run.agent(3), false) = Some(0.18);
+    let paper_spread = paper::TABLE2
+        .iter()
+        .map(|r| r.heading[2])
+        .fold(f64::NEG_INFINITY, f64::max)
+        / paper::TABLE2
+            .iter()
+            .map(|r| r.heading[2])
+            .fold(f64::INFINITY, f64::min);
+    let c = run.claim("table2_avg", false);
+    for part in [
+        "UAV1 heading 0.090 s (-27 % of 0.124 s)".to_string(),
+        "UAV3 heading 0.180 s (+49 % of 0.121 s)".to_string(),
+        format!("heading 2.00× (paper {paper_spread:.2}×)"),
+    ] {
+        assert!(c.why.contains(&part), "lacks {part:?}: {}", c.why);
+    }
+    lacks(&c, "UAV2 heading");
+    lacks(&c, "velocity 0.");
+}
+
+/// trigger_ratio: the followers outside ±20 % are named with their ratio, its deviation and
+/// the paper's; the ranges of ours and the paper's are computed.
+#[test]
+fn trigger_ratio_why_names_the_followers_outside_with_their_values() {
+    let mut run = reproduced();
+    run.agent(3).trigger_ratio_mean = 0.05;
+    let c = check(
+        &run,
+        "trigger_ratio",
+        None,
+        Verdict::Partly,
+        &[
+            "(2 N)",
+            "UAV3 5.0 % (-46 % of 9.2 %)",
+            "ours range over 5.0 %–8.6 %",
+            "the paper's over 8.2 %–9.2 % (1.12×)",
+        ],
+    );
+    lacks(&c, "UAV1 8.2 %");
+}
+
+/// uav2_fastest: the furthest follower is the computed one, with its margin; no fixed "UAV3
+/// marginally furthest".
+#[test]
+fn uav2_fastest_names_the_computed_furthest_follower() {
+    let mut run = reproduced();
+    let c = check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::Reproduced,
+        &[
+            "fastest at first: UAV2 (30.0 m/s, 5.00 m/s more than UAV3)",
+            "furthest at t = 0: UAV2 (30.0 m, 10.0 m more than UAV3)",
+        ],
+    );
+    lacks(&c, "UAV3 marginally");
+    lacks(&c, "default reading");
+    run.series(3).initial_distance = 30.005;
+    check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::Partly,
+        &["furthest at t = 0: UAV3 (30.0 m, 0.00500 m more than UAV2)"],
+    );
+}
+
+/// uav2_fastest: equal largest values give no single fastest follower, values that are not
+/// finite are left out and named, the input order does not matter, and without UAV2 or with a
+/// single follower the claim is not assessed.
+#[test]
+fn uav2_fastest_ties_and_nan_are_explicit_and_deterministic() {
+    let mut run = reproduced();
+    run.series(1).peak_speed_first_10s = 30.0;
+    let c = check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::Partly,
+        &["fastest at first: none (UAV1, UAV2 tie at 30.0 m/s)"],
+    );
+    let mut reversed = run.clone();
+    reversed.metrics.reverse();
+    assert_eq!(reversed.claim("uav2_fastest", false), c);
+    // A NaN is neither fastest nor in the way.
+    let mut run = reproduced();
+    run.series(3).peak_speed_first_10s = f64::NAN;
+    check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::Reproduced,
+        &["fastest at first: UAV2", "no finite peak speed: UAV3"],
+    );
+    run.series(2).peak_speed_first_10s = f64::NAN;
+    check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::Partly,
+        &["fastest at first: UAV1", "no finite peak speed: UAV2, UAV3"],
+    );
+    // No UAV2, or UAV2 alone: nothing to compare.
+    let mut run = reproduced();
+    run.metrics.retain(|m| m.id != 2);
+    check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::NotAssessed,
+        &["needs UAV2"],
+    );
+    let mut run = reproduced();
+    run.metrics.retain(|m| m.id == 2);
+    check(
+        &run,
+        "uav2_fastest",
+        None,
+        Verdict::NotAssessed,
+        &["the run has UAV2"],
+    );
+}
+
+/// zeno: what was measured — the shortest interval of each loop against h, and in how many
+/// loops it equals h — instead of "h by construction".
+#[test]
+fn zeno_states_the_measured_minimum_of_each_loop_against_h() {
+    let mut run = reproduced();
+    let c = check(
+        &run,
+        "zeno",
+        None,
+        Verdict::Reproduced,
+        &["(6 of 6)", "at least h = 0.01 s", "equals h in 6 of them"],
+    );
+    lacks(&c, "by construction");
+    assert!(
+        c.measured.contains("UAV3 velocity 0.010 s"),
+        "{}",
+        c.measured
+    );
+    run.agent(3).events.velocity.min = Some(2.0 * H);
+    let c = check(
+        &run,
+        "zeno",
+        None,
+        Verdict::Reproduced,
+        &["equals h in 5 of them"],
+    );
+    assert!(
+        c.measured.contains("UAV3 velocity 0.020 s"),
+        "{}",
+        c.measured
+    );
+    run.agent(1).events.heading.min = Some(0.5 * H);
+    check(
+        &run,
+        "zeno",
+        None,
+        Verdict::NotReproduced,
+        &["shorter than one step h = 0.01 s: UAV1 heading 0.005 s"],
+    );
+}
+
+/// zeno: a loop with fewer than two events has no interval and does not contradict the claim;
+/// with no interval at all the claim still holds (nothing fired twice in a step).
+#[test]
+fn zeno_loops_with_fewer_than_two_events_do_not_fail() {
+    let mut run = reproduced();
+    run.agent(2).events.heading.min = None;
+    let c = check(
+        &run,
+        "zeno",
+        None,
+        Verdict::Reproduced,
+        &["(5 of 6)", "UAV2 heading had fewer than two events"],
+    );
+    assert!(
+        c.measured.contains("fewer than two events: UAV2 heading"),
+        "{}",
+        c.measured
+    );
+    for a in &mut run.summary.agents {
+        a.events.heading.min = None;
+        a.events.velocity.min = None;
+    }
+    let c = check(
+        &run,
+        "zeno",
+        None,
+        Verdict::Reproduced,
+        &["no loop had two events"],
+    );
+    assert!(
+        c.measured.starts_with("no loop had two events"),
+        "{}",
+        c.measured
+    );
+}
+
+/// actuators, density, estimation, final match: the why names the failing followers with
+/// their measured values, and only them.
+#[test]
+fn whys_name_the_failing_followers_with_their_values() {
+    let mut run = reproduced();
+    run.series(2).thrust_stable = 14.0;
+    let c = check(
+        &run,
+        "actuators_stable",
+        None,
+        Verdict::Partly,
+        &["UAV2 from 14.0 s (T 14.0 s, τ 6.0 s)"],
+    );
+    lacks(&c, "UAV1");
+    lacks(&c, "UAV3");
+    let c = check(
+        &reproduced(),
+        "actuators_stable",
+        None,
+        Verdict::Reproduced,
+        &["every follower stable by 6.0 s"],
+    );
+    lacks(&c, "rule:");
+
+    let mut run = reproduced();
+    run.series(1).velocity_density_drop = 20.0;
+    let c = check(
+        &run,
+        "event_density",
+        None,
+        Verdict::Partly,
+        &["velocity 4–12 s, heading 7–21 s", "UAV1 velocity at 20 s"],
+    );
+    lacks(&c, "UAV2");
+    // The fallback names the least dense loop; its failure names the loops not dense enough.
+    for m in &mut run.metrics {
+        m.heading_density_drop = 60.0;
+    }
+    run.series(3).heading_early_late = 3.5;
+    check(
+        &run,
+        "event_density",
+        None,
+        Verdict::Partly,
+        &["(least: UAV3 heading, 3.5×)"],
+    );
+    run.series(3).heading_early_late = 1.5;
+    check(
+        &run,
+        "event_density",
+        None,
+        Verdict::NotReproduced,
+        &["not more than 2× as dense in the first 5 s as in the second half: UAV3 heading 1.5×"],
+    );
+
+    let mut run = reproduced();
+    run.series(3).thrust_estimate_r2 = 0.3;
+    run.series(1).torque_estimate_r2 = f64::NAN;
+    let c = check(
+        &run,
+        "estimation",
+        None,
+        Verdict::Partly,
+        &[
+            "UAV3 thrust channel 0.30",
+            "UAV1 yaw channel none (no samples over t ≥ 20 s)",
+        ],
+    );
+    lacks(&c, "UAV2");
+    check(
+        &reproduced(),
+        "estimation",
+        None,
+        Verdict::Reproduced,
+        &["(least: UAV1 thrust channel, 0.90)"],
+    );
+
+    let mut run = reproduced();
+    run.agent(2).final_errors.speed_error = 0.7;
+    let c = check(
+        &run,
+        "final_match",
+        None,
+        Verdict::Partly,
+        &["at t_end = 100 s: UAV2 Δu = +0.700 m/s, Δψ = +0.0000 rad"],
+    );
+    lacks(&c, "UAV1");
+}
+
+/// The statements carry the paper's numbers from `echelon_sim::paper`, formatted, not typed in.
+#[test]
+fn statements_format_the_papers_numbers() {
+    let run = reproduced();
+    let statement = |key: &str| run.claim(key, false).statement;
+    for (key, claimed, _) in SETTLES {
+        assert!(
+            statement(key).contains(&format!("around {claimed} s"))
+                || statement(key).contains(&format!("about {claimed} s")),
+            "{key}: {}",
+            statement(key)
+        );
+    }
+    assert!(
+        statement("actuators_stable").contains(&format!("within {} s", paper::ACTUATORS_STABLE))
+    );
+    assert!(statement("event_density").contains(&format!(
+        "after about {} s (velocity loop) and {} s (heading loop)",
+        paper::DENSITY_DROP_VELOCITY,
+        paper::DENSITY_DROP_HEADING
+    )));
+    let ratios: Vec<String> = paper::TRIGGER_RATIO
+        .iter()
+        .map(|r| format!("{:.1} %", 100.0 * r))
+        .collect();
+    assert!(statement("trigger_ratio")
+        .contains(&format!("{}, {} and {}", ratios[0], ratios[1], ratios[2])));
+    let range = |col: fn(&paper::Table2Row) -> f64| {
+        let v: Vec<f64> = paper::TABLE2.iter().map(col).collect();
+        format!(
+            "{:.3}–{:.3} s",
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        )
+    };
+    let t2 = statement("table2_avg");
+    assert!(
+        t2.contains(&format!("{} heading", range(|r| r.heading[2]))),
+        "{t2}"
+    );
+    assert!(
+        t2.contains(&format!("{} velocity", range(|r| r.velocity[2]))),
+        "{t2}"
+    );
+    assert!(statement("zeno").contains(&format!("{:.3} s", paper::TABLE2[0].heading[0])));
+}
+
+/// final_match and the settle claims take their tolerances from the run's `[metrics]`, and
+/// say so in the why and the rule.
+#[test]
+fn tolerances_come_from_the_run() {
+    let mut run = reproduced();
+    run.tolerances.speed_tolerance = 0.2;
+    run.tolerances.heading_tolerance = 0.01;
+    run.agent(1).final_errors.speed_error = 0.3;
+    let c = check(
+        &run,
+        "final_match",
+        None,
+        Verdict::Partly,
+        &["|Δu| ≤ 0.2 m/s and |Δψ| ≤ 0.01 rad", "UAV1 Δu = +0.300 m/s"],
+    );
+    assert!(
+        c.rule.contains("|Δu| ≤ 0.2 m/s and |Δψ| ≤ 0.01 rad"),
+        "{}",
+        c.rule
+    );
+    run.agent(1).final_errors.speed_error = 0.2;
+    run.agent(2).final_errors.heading_error = -0.01;
+    check(&run, "final_match", None, Verdict::Reproduced, &["0.2 m/s"]);
+    run.tolerances.position_tolerance = 0.25;
+    assert!(run.claim("settle_x", false).rule.contains("|e_x| ≤ 0.25 m"));
+    assert!(run.claim("settle_speed", false).rule.contains("≤ 0.2 m/s"));
+    assert!(run
+        .claim("settle_heading", false)
+        .rule
+        .contains("≤ 0.01 rad"));
+}
+
+/// Every claim carries the rule it applies, stated with the thresholds the code uses; the
+/// rules depend on the run only through its tolerances.
+#[test]
+fn every_claim_carries_the_rule_it_applies() {
+    let run = reproduced();
+    let claims = run.claims(false);
+    assert!(claims.iter().all(|c| !c.rule.is_empty()), "{claims:#?}");
+    let rule = |key: &str| claims.iter().find(|c| c.key == key).unwrap().rule.clone();
+    let has = |key: &str, parts: &[&str]| {
+        let r = rule(key);
+        for p in parts {
+            assert!(r.contains(p), "{key} rule lacks {p:?}: {r}");
+        }
+    };
+    has(
+        "bounds",
+        &["|e_x| ≥ b_x or |e_y| ≥ b_y", "±5 % of √2·b_y(t_end)"],
+    );
+    has(
+        "settle_y",
+        &["claimed 18 s +25 % = 22.5 s", "|e_y| ≤ 0.5 m", "√2·b"],
+    );
+    has(
+        "uav2_fastest",
+        &["first 10 s", "Equal largest values", "not finite"],
+    );
+    has("actuators_stable", &["2×", "10 s +25 % = 12.5 s"]);
+    has(
+        "event_density",
+        &[
+            "4 s window",
+            "0.5 s",
+            "at most 2×",
+            "±50 %",
+            "more than 2×",
+            "first 5 s",
+        ],
+    );
+    has(
+        "table2_avg",
+        &["±20 %", "±10 %", "UAV1–3", "fewer than two events"],
+    );
+    has(
+        "trigger_ratio",
+        &["within ±20 %", "partly when some are", "UAV1–3"],
+    );
+    has(
+        "zeno",
+        &["at least one step h", "fewer than two events", "no partly"],
+    );
+    has("final_match", &["|Δu| ≤ 0.5 m/s and |Δψ| ≤ 0.05 rad"]);
+    has("estimation", &["t ≥ 20 s", "R² ≥ 0.5"]);
+    assert!(!rule("event_density").contains("at least twice"));
+    assert!(!rule("trigger_ratio").contains("fleet"));
+    // A run where every claim fails has the same rules.
+    let mut bad = reproduced();
+    for id in 1..=3 {
+        bad.violate(id, 10, 0.0);
+        bad.agent(id).settle = SettleSummary {
+            x: None,
+            y: None,
+            speed: None,
+            heading: None,
+        };
+    }
+    for (a, b) in claims.iter().zip(bad.claims(true)) {
+        assert_eq!(a.rule, b.rule, "{}", a.key);
+    }
+}
+
+/// Followers are matched by id, not by position: reversing the series metrics changes no
+/// claim, and the trap of UAV2 is found with UAV2's own bound.
+#[test]
+fn followers_are_matched_by_id_not_by_position() {
+    let mut run = reproduced();
+    run.violate(2, 100, 0.2);
+    run.series(2).final_b_y = 2.0;
+    run.end_near_trap(2, 1.0);
+    run.series(3).initial_course_offset = 1.0;
+    let mut reversed = run.clone();
+    reversed.metrics.reverse();
+    for trap_mode in [false, true] {
+        assert_eq!(run.claims(trap_mode), reversed.claims(trap_mode));
+    }
+    assert_eq!(trapped(&reversed.inputs(true)), vec![2]);
+    assert!(trapped(&reversed.inputs(false)).is_empty());
+    check(
+        &reversed,
+        "settle_y",
+        Some(true),
+        Verdict::Partly,
+        &[&format!(
+            "UAV2 ends at |e_y| = √2·b(t_end) = {:.2} m",
+            SQRT_2 * 2.0
+        )],
+    );
+}
+
+/// Table 2 and the trigger ratios cover UAV1–3: a follower with a higher id is not assessed
+/// (and named), not failed; a run of such followers only is not assessed.
+#[test]
+fn followers_without_a_paper_row_are_not_assessed_for_table2_claims() {
+    let mut run = reproduced();
+    let mut extra = run.agent(3).clone();
+    extra.id = 4;
+    extra.events.heading.mean = Some(10.0);
+    extra.trigger_ratio_mean = 0.9;
+    run.summary.agents.push(extra);
+    let mut m = run.series(3).clone();
+    m.id = 4;
+    run.metrics.push(m);
+    check(
+        &run,
+        "table2_avg",
+        None,
+        Verdict::Reproduced,
+        &["UAV4 not assessed (Table 2 covers UAV1–3)"],
+    );
+    check(
+        &run,
+        "trigger_ratio",
+        None,
+        Verdict::Reproduced,
+        &["UAV4 not assessed (the paper gives ratios for UAV1–3)"],
+    );
+    run.summary.agents.retain(|a| a.id == 4);
+    run.metrics.retain(|m| m.id == 4);
+    check(
+        &run,
+        "table2_avg",
+        None,
+        Verdict::NotAssessed,
+        &["the run has UAV4"],
+    );
+    check(
+        &run,
+        "trigger_ratio",
+        None,
+        Verdict::NotAssessed,
+        &["the run has UAV4"],
+    );
+}
+
+/// table2_avg: a follower without a mean fails its cell, but the fleet average of that loop is
+/// formed over the others (against the paper's over the same UAVs), never NaN, and the why
+/// says which UAV is missing.
+#[test]
+fn a_missing_table2_mean_is_named_and_does_not_make_the_fleet_average_nan() {
+    let mut run = reproduced();
+    *mean_mut(run.agent(1), false) = None;
+    let c = check(
+        &run,
+        "table2_avg",
+        None,
+        Verdict::Partly,
+        &[
+            "UAV1 heading no mean (fewer than two events)",
+            "the heading fleet averages are over UAV2, UAV3 only: UAV1 has no heading mean",
+            "heading +0.0 %",
+        ],
+    );
+    assert!(!c.measured.contains("NaN"), "{}", c.measured);
+    let over_two = (paper_mean(2, false) + paper_mean(3, false)) / 2.0;
+    assert!(
+        c.measured
+            .contains(&format!("fleet averages {over_two:.4} / ")),
+        "{}",
+        c.measured
     );
 }

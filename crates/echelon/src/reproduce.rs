@@ -14,8 +14,7 @@ use crate::scale::{plant_name, set_plant};
 use crate::{exit_for_runs, EXIT_BAD_SCENARIO, EXIT_IO};
 use anyhow::Context;
 use clap::Args;
-use echelon_control::guidance::GuidanceMode;
-use echelon_report::claims::{self, Claim, FollowerSeriesMetrics};
+use echelon_report::claims::{self, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext};
 use echelon_report::collect::SeriesCollector;
 use echelon_report::figures;
 use echelon_report::plot;
@@ -170,7 +169,8 @@ const CONFIGS: &[Config] = &[
 /// What one configuration produced.
 struct Outcome {
     name: String,
-    trap_mode: bool,
+    context: RunContext,
+    trapped: Vec<usize>,
     description: String,
     presets: Vec<String>,
     summary: Summary,
@@ -179,12 +179,14 @@ struct Outcome {
     figures: Vec<FigureRef>,
 }
 
-/// claims.json: every configuration's claims and series metrics.
+/// claims.json: every configuration's claims, the series metrics and context they were
+/// decided from (with runs/NAME/summary.json, everything `claims::evaluate` read).
 #[derive(Serialize)]
 struct ClaimsFile<'a> {
     configuration: &'a str,
     claims: &'a [Claim],
     series_metrics: &'a [FollowerSeriesMetrics],
+    context: &'a RunContext,
 }
 
 /// The scenario of configuration `c` flown on the plant `plant`, validated.
@@ -219,9 +221,12 @@ fn run_config(
     let mut collector = SeriesCollector::new(1);
     let summary = execute_observed(scenario, &run_dir, record_every, &mut [&mut collector])?;
     let data = collector.into_data();
-    let trap = scenario.controller.guidance().mode == GuidanceMode::Paper;
     let metrics = claims::series_metrics(&data);
-    let claims = claims::evaluate(&summary, &metrics, trap);
+    let inputs = ClaimInputs::of_run(scenario, &summary, &metrics);
+    let trap = inputs.context.trap_mode;
+    let claims = claims::evaluate(&inputs);
+    let trapped = claims::trapped(&inputs);
+    let context = inputs.context;
     let options = figures::FigureOptions {
         config: format!("{} ({}), plant {plant}", c.name, c.presets.join(" + ")),
         trap,
@@ -264,7 +269,8 @@ fn run_config(
     }
     Ok(Outcome {
         name: c.name.to_string(),
-        trap_mode: trap,
+        context,
+        trapped,
         description: c.description.to_string(),
         presets: c.presets.iter().map(|p| p.to_string()).collect(),
         summary,
@@ -350,6 +356,7 @@ fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Resu
             configuration: &o.name,
             claims: &o.claims,
             series_metrics: &o.metrics,
+            context: &o.context,
         })
         .collect();
     write(
@@ -369,7 +376,8 @@ fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Resu
                 description: o.description.clone(),
                 presets: o.presets.clone(),
                 summary: &o.summary,
-                trap_mode: o.trap_mode,
+                trap_mode: o.context.trap_mode,
+                trapped: o.trapped.clone(),
                 claims: o.claims.clone(),
                 figures: o.figures.clone(),
             })
@@ -432,6 +440,7 @@ pub fn run(args: &ReproduceArgs) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use echelon_report::claims::TriggerOrigin;
 
     #[test]
     fn every_configuration_is_valid_and_names_are_unique() {
@@ -448,6 +457,26 @@ mod tests {
             } else {
                 assert_ne!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
             }
+            // The claims learn where the trigger values come from: fitted on the paper-faithful
+            // default (the point-mass `paper` run and its twin `table1_default`), a prediction
+            // everywhere else, and not calibrated in `uncalibrated`.
+            let expected = match c.name {
+                "paper" | "table1_default" => TriggerOrigin::FittedHere,
+                "uncalibrated" => TriggerOrigin::Uncalibrated,
+                _ => TriggerOrigin::Calibrated,
+            };
+            assert_eq!(TriggerOrigin::of(&s), expected, "{}", c.name);
+            let on_aircraft = if expected == TriggerOrigin::Uncalibrated {
+                expected
+            } else {
+                TriggerOrigin::Calibrated
+            };
+            assert_eq!(
+                TriggerOrigin::of(&fw),
+                on_aircraft,
+                "{} (fixed wing)",
+                c.name
+            );
         }
         assert_eq!(CONFIGS[0].name, "paper");
     }

@@ -236,12 +236,16 @@ fn the_report_carries_the_numbers_of_summary_json() {
 }
 
 /// claims.json parses, holds the primary configuration with one claim per key (each verdict
-/// one of the four the report knows), agrees exactly with the claim rules applied to the run's
-/// summary.json and its own series metrics (`echelon_report::claims::evaluate`), and the
-/// report's claim table prints the same verdict for each claim.
+/// one of the four the report knows), records the context the run's scenario.toml implies
+/// (paper-mode guidance, the calibrated triggers on the calibration's own scenario, its
+/// `[metrics]`), agrees exactly with the claim rules applied to the run's summary.json, its own
+/// series metrics and that context (`echelon_report::claims::evaluate`), and the report's claim
+/// table prints the same verdict for each claim and its rules print each claim's rule.
 #[test]
 fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
-    use echelon_report::claims::{evaluate, FollowerSeriesMetrics, Verdict};
+    use echelon_report::claims::{
+        evaluate, ClaimInputs, FollowerSeriesMetrics, RunContext, TriggerOrigin, Verdict,
+    };
     let claims: serde_json::Value =
         serde_json::from_str(&read("claims.json")).expect("claims.json parses");
     let configs = claims.as_array().expect("claims.json is an array");
@@ -281,6 +285,10 @@ fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
             let back = FollowerSeriesMetrics {
                 id: m["id"].as_u64().unwrap() as usize,
                 initial_distance: f("initial_distance"),
+                initial_speed: f("initial_speed"),
+                initial_target_speed: f("initial_target_speed"),
+                initial_course_offset: f("initial_course_offset"),
+                initial_bound_ratio: f("initial_bound_ratio"),
                 peak_speed_first_10s: f("peak_speed_first_10s"),
                 thrust_stable: f("thrust_stable"),
                 torque_stable: f("torque_stable"),
@@ -306,7 +314,25 @@ fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
         trap,
         "the primary configuration flies the printed (paper-mode) guidance"
     );
-    let expected = evaluate(&summary(), &metrics, trap);
+    let context: RunContext =
+        serde_json::from_value(configs[0]["context"].clone()).expect("claims.json has a context");
+    assert_eq!(context, RunContext::of(&scenario));
+    assert_eq!(
+        context,
+        RunContext {
+            trap_mode: true,
+            triggers: TriggerOrigin::FittedHere,
+            tolerances: scenario.metrics,
+        },
+        "the primary configuration is the calibration's own scenario with its triggers"
+    );
+    let summary = summary();
+    let inputs = ClaimInputs {
+        summary: &summary,
+        metrics: &metrics,
+        context,
+    };
+    let expected = evaluate(&inputs);
     assert_eq!(
         configs[0]["claims"],
         serde_json::to_value(&expected).unwrap(),
@@ -337,6 +363,17 @@ fn claims_json_agrees_with_the_claim_rules_and_with_the_report() {
         count(Verdict::NotAssessed)
     );
     assert!(md.contains(&line), "report.md lacks `{line}`");
+    let rules = md
+        .split("## How the verdicts are decided")
+        .nth(1)
+        .expect("report.md has the rules");
+    for c in &expected {
+        assert!(
+            rules.contains(&format!("({}): {}", c.section, c.rule)),
+            "report.md does not state the rule of `{}`",
+            c.key
+        );
+    }
 }
 
 #[test]

@@ -3,10 +3,31 @@
 //! start-up distances and speeds).
 
 use crate::collect::{AgentSeries, Collected};
+use echelon_control::math::wrap_angle;
 use serde::Serialize;
 
 /// Start of the window of the estimation check \[s\].
 pub const ESTIMATE_FROM: f64 = 20.0;
+
+/// Length of the start-up window of the peak speed \[s\] (`peak_speed_first_10s`).
+pub const PEAK_SPEED_WINDOW: f64 = 10.0;
+
+/// An applied input is stable from the last time its magnitude exceeds this multiple of its
+/// largest magnitude over the second half of the run.
+pub const STABLE_FACTOR: f64 = 2.0;
+
+/// Length of the sliding window of the event-density rule \[s\].
+pub const DENSITY_WINDOW: f64 = 4.0;
+
+/// Step by which the event-density window slides \[s\].
+pub const DENSITY_STEP: f64 = 0.5;
+
+/// The dense start ends at the first window whose event rate is at most this multiple of the
+/// mean rate of the second half of the run.
+pub const DENSITY_FACTOR: f64 = 2.0;
+
+/// Span of the early event rate of `*_early_late` \[s\] (from t = 0).
+pub const EARLY_SPAN: f64 = 5.0;
 
 /// What the time series say about one follower, beyond summary.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -15,17 +36,26 @@ pub struct FollowerSeriesMetrics {
     pub id: usize,
     /// Distance to the slot at t = 0 \[m\].
     pub initial_distance: f64,
-    /// Largest speed over the first 10 s \[m/s\].
+    /// Speed u at t = 0 \[m/s\].
+    pub initial_speed: f64,
+    /// Speed of the desired point at t = 0 (the leader's, for a follower of the leader) \[m/s\].
+    pub initial_target_speed: f64,
+    /// Heading at t = 0 against the desired point's course, wrap(ψ − ψ_ij,d) \[rad\].
+    pub initial_course_offset: f64,
+    /// max(|e_x|/b_x, |e_y|/b_y) at t = 0: at least 1 when the follower starts outside its bound.
+    pub initial_bound_ratio: f64,
+    /// Largest speed over the first 10 s ([`PEAK_SPEED_WINDOW`]) \[m/s\].
     pub peak_speed_first_10s: f64,
-    /// Time from which the applied thrust is stable \[s\] (rule 2).
+    /// Time from which the applied thrust is stable \[s\] ([`STABLE_FACTOR`]).
     pub thrust_stable: f64,
     /// Time from which the applied yaw moment is stable \[s\].
     pub torque_stable: f64,
-    /// Time the heading-loop event density drops \[s\] (rule 3).
+    /// Time the heading-loop event density drops \[s\] (the end of the dense start,
+    /// [`DENSITY_WINDOW`], [`DENSITY_STEP`], [`DENSITY_FACTOR`]).
     pub heading_density_drop: f64,
     /// Time the velocity-loop event density drops \[s\].
     pub velocity_density_drop: f64,
-    /// Event rate over the first 5 s / over the second half, heading loop.
+    /// Event rate over the first 5 s ([`EARLY_SPAN`]) / over the second half, heading loop.
     pub heading_early_late: f64,
     /// Same, velocity loop.
     pub velocity_early_late: f64,
@@ -49,7 +79,7 @@ fn stable_from(t: &[f64], v: &[f64]) -> f64 {
         .fold(0.0, f64::max);
     let mut last = None;
     for (i, x) in v.iter().enumerate() {
-        if x.abs() > 2.0 * band {
+        if x.abs() > STABLE_FACTOR * band {
             last = Some(i);
         }
     }
@@ -59,26 +89,24 @@ fn stable_from(t: &[f64], v: &[f64]) -> f64 {
     }
 }
 
-/// Length of the sliding window of the event-density rule \[s\].
-pub const DENSITY_WINDOW: f64 = 4.0;
-
 /// (drop time, early/late rate ratio) of an event list over a run of length `end`: the drop
 /// time is the start of the first 4 s window (sliding by 0.5 s) whose event rate is at most
 /// twice the mean rate of the second half, i.e. the end of the dense start; later bursts do not
-/// count. The run's end if the rate never falls so low.
+/// count. The run's end if the rate never falls so low. The ratio is the event rate over the
+/// first 5 s over that of the second half.
 fn density_drop(events: &[f64], end: f64) -> (f64, f64) {
     if end <= 0.0 {
         return (0.0, f64::NAN);
     }
     let late_n = events.iter().filter(|&&t| t >= end / 2.0).count() as f64;
     let late_rate = late_n / (end / 2.0);
-    let early_span = end.min(5.0);
+    let early_span = end.min(EARLY_SPAN);
     let early_rate = events.iter().filter(|&&t| t < early_span).count() as f64 / early_span;
     let w = DENSITY_WINDOW.min(end);
     let mut drop = end;
     let mut k = 0usize;
     loop {
-        let start = 0.5 * k as f64;
+        let start = DENSITY_STEP * k as f64;
         if start + w > end + 1e-9 {
             break;
         }
@@ -86,7 +114,7 @@ fn density_drop(events: &[f64], end: f64) -> (f64, f64) {
             .iter()
             .filter(|&&t| t >= start && t < start + w)
             .count() as f64;
-        if n / w <= 2.0 * late_rate {
+        if n / w <= DENSITY_FACTOR * late_rate {
             drop = start;
             break;
         }
@@ -132,14 +160,21 @@ fn follower_metrics(a: &AgentSeries, end: f64) -> FollowerSeriesMetrics {
     let peak_speed_first_10s =
         a.t.iter()
             .zip(&a.u)
-            .filter(|(&t, _)| t <= 10.0)
+            .filter(|(&t, _)| t <= PEAK_SPEED_WINDOW)
             .map(|(_, &u)| u)
             .fold(f64::NEG_INFINITY, f64::max);
+    let first = |v: &[f64]| v.first().copied().unwrap_or(f64::NAN);
+    let initial_bound_ratio =
+        (first(&a.e_x).abs() / first(&a.b_x)).max(first(&a.e_y).abs() / first(&a.b_y));
     let (hd, he) = density_drop(&a.yaw_event_times, end);
     let (vd, ve) = density_drop(&a.thrust_event_times, end);
     FollowerSeriesMetrics {
         id: a.id,
         initial_distance,
+        initial_speed: first(&a.u),
+        initial_target_speed: first(&a.speed_d),
+        initial_course_offset: wrap_angle(first(&a.psi) - first(&a.course)),
+        initial_bound_ratio,
         peak_speed_first_10s,
         thrust_stable: stable_from(&a.t, &a.thrust),
         torque_stable: stable_from(&a.t, &a.torque),
@@ -163,6 +198,41 @@ pub fn series_metrics(d: &Collected) -> Vec<FollowerSeriesMetrics> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::collect::SeriesCollector;
+    use echelon_sim::engine::Simulation;
+    use echelon_sim::scenario::Scenario;
+
+    /// The start-up fields come from the first sample of the follower's own series: speed,
+    /// the desired point's speed, the heading against the desired point's course (wrapped) and
+    /// the larger |e|/b of the two axes.
+    #[test]
+    fn start_up_fields_are_the_first_sample_of_each_follower() {
+        let mut s = Scenario::paper();
+        s.time.horizon = 1.0;
+        let mut c = SeriesCollector::new(1);
+        Simulation::new(&s).unwrap().run(&mut [&mut c]);
+        let d = c.into_data();
+        let metrics = series_metrics(&d);
+        assert_eq!(metrics.len(), d.followers().count());
+        for (m, a) in metrics.iter().zip(d.followers()) {
+            assert_eq!(m.id, a.id);
+            assert_eq!(m.initial_speed, a.u[0]);
+            assert_eq!(m.initial_target_speed, a.speed_d[0]);
+            let offset = wrap_angle(a.psi[0] - a.course[0]);
+            assert_eq!(m.initial_course_offset, offset);
+            assert!(offset.abs() <= std::f64::consts::PI);
+            let ratio = (a.e_x[0].abs() / a.b_x[0]).max(a.e_y[0].abs() / a.b_y[0]);
+            assert_eq!(m.initial_bound_ratio, ratio);
+        }
+        // Table 1: every follower starts at 1 m/s behind a desired point moving at ≈ 20 m/s,
+        // UAV1 with heading 0 against a course of about 84°.
+        assert!(metrics.iter().all(|m| m.initial_speed == 1.0));
+        assert!(metrics
+            .iter()
+            .all(|m| (m.initial_target_speed - 20.0).abs() < 0.5));
+        let uav1 = metrics.iter().find(|m| m.id == 1).unwrap();
+        assert!((uav1.initial_course_offset.to_degrees().abs() - 84.0).abs() < 1.0);
+    }
 
     #[test]
     fn density_drop_finds_the_end_of_the_dense_start() {
