@@ -229,6 +229,24 @@ pub fn calibrated_triggers() -> (CalibratedChannel, CalibratedChannel) {
     (CALIBRATED_YAW, CALIBRATED_THRUST)
 }
 
+/// The scenario `echelon calibrate` fits [`CALIBRATED_YAW`] and [`CALIBRATED_THRUST`] on: the
+/// embedded paper scenario (100 s, Table 1 default reading) with `paper_faithful`
+/// (docs/deviations.md, "Reproduction and calibration").
+pub fn calibration_scenario() -> Scenario {
+    let mut s = Scenario::paper();
+    Preset::PaperFaithful.apply(&mut s);
+    s
+}
+
+/// Whether `trigger` holds the γ and φ of `calibrated_triggers` in both channels (the values
+/// `echelon calibrate` fitted; γ̄ and ξ, which the preset scales with them, are not compared).
+pub fn has_calibrated_triggers(trigger: &crate::scenario::TriggerSection) -> bool {
+    let same = |t: &echelon_control::trigger::TriggerParams, c: &CalibratedChannel| {
+        t.gamma == c.gamma && t.phi == c.phi
+    };
+    same(&trigger.yaw, &CALIBRATED_YAW) && same(&trigger.thrust, &CALIBRATED_THRUST)
+}
+
 /// Applies the preset called `name` to `scenario` ([`Preset::from_name`], [`Preset::apply`]).
 pub fn apply_preset(scenario: &mut Scenario, name: &str) -> Result<(), ConfigError> {
     Preset::from_name(name)?.apply(scenario);
@@ -242,4 +260,41 @@ fn set_gain_map(p: &mut echelon_control::proposed::ProposedParams, map: GainMap)
     p.gain_map = map;
     p.speed.est_gain = Some(d.estimator.gain);
     p.speed.feedback = Some(d.feedback);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `has_calibrated_triggers` recognises the preset by γ and φ of both channels: the
+    /// calibration's scenario has the §11.4 values, the preset makes it calibrated, and a change
+    /// of one φ in one channel undoes that.
+    #[test]
+    fn calibrated_triggers_are_recognised_by_gamma_and_phi_of_both_channels() {
+        let mut s = calibration_scenario();
+        assert!(!has_calibrated_triggers(&s.trigger));
+        Preset::CalibratedTriggers.apply(&mut s);
+        assert!(has_calibrated_triggers(&s.trigger));
+        for yaw in [true, false] {
+            let mut t = s.trigger;
+            if yaw {
+                t.yaw.phi *= 1.001;
+            } else {
+                t.thrust.gamma *= 1.001;
+            }
+            assert!(!has_calibrated_triggers(&t));
+        }
+    }
+
+    /// Names round-trip, and a misspelt one gets a suggestion.
+    #[test]
+    fn presets_are_found_by_name() {
+        for p in Preset::ALL {
+            assert_eq!(Preset::from_name(p.name()).unwrap(), p);
+            assert!(!p.description().is_empty());
+        }
+        let e = Preset::from_name("robsut").unwrap_err();
+        assert_eq!(e.field, "preset");
+        assert!(e.reason.contains("did you mean `robust`?"), "{e}");
+    }
 }
