@@ -285,7 +285,9 @@ mod tests {
     fn estimates_are_the_sum_of_estimator_and_network() {
         let scenario = short_paper(2.0);
         let mut c = SeriesCollector::new(1);
-        Simulation::new(&scenario.clone().validated().unwrap()).unwrap().run(&mut [&mut c]);
+        Simulation::new(&scenario.clone().validated().unwrap())
+            .unwrap()
+            .run(&mut [&mut c]);
         let d = c.into_data();
         let a = d.followers().next().unwrap();
         let est = a.torque_estimate();

@@ -4,8 +4,8 @@
 
 use crate::base64;
 use crate::claims::{Claim, Verdict};
-use echelon_sim::metrics::Summary;
 use echelon_scenario::paper;
+use echelon_sim::metrics::Summary;
 use std::fmt::Write as _;
 
 /// A piece of the report.

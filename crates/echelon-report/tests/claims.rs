@@ -10,12 +10,12 @@ use echelon_report::claims::{
     evaluate, trapped, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext, TriggerOrigin,
     Verdict, ESTIMATE_FROM,
 };
+use echelon_scenario::paper;
+use echelon_scenario::scenario::MetricsParams;
 use echelon_sim::metrics::{
     AgentSummary, BoundSummary, ChannelEvents, EffortSummary, EventsSummary, FinalErrors,
     SettleSummary, Summary, TailSummary, TrackingIntegrals,
 };
-use echelon_scenario::paper;
-use echelon_scenario::scenario::MetricsParams;
 use std::f64::consts::SQRT_2;
 
 /// Step of the fixtures \[s\] (the paper's).

@@ -4,8 +4,8 @@
 //! source (file, text or the embedded paper scenario)
 //!   → parse, with located diagnostics, and load what the plant names (airframe files)
 //!   → presets, in order                                   (crate::presets)
-//!   → dotted-key settings, in order                       (crate::settings, `--set`)
 //!   → command-line scaling (--agents, --horizon, --plant …) (crate::scale)
+//!   → dotted-key settings, in order, the most specific last (crate::settings, `--set`)
 //!   → validate once                                       → ValidatedScenario
 //! ```
 //!
@@ -20,9 +20,10 @@ use crate::ConfigError;
 use std::path::{Path, PathBuf};
 
 /// Where a scenario's text comes from.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum ScenarioSource {
     /// The embedded paper scenario (§15).
+    #[default]
     Paper,
     /// A scenario file; a relative airframe path in it is relative to its directory.
     File(PathBuf),
@@ -45,16 +46,10 @@ pub struct ScenarioRequest {
     pub source: ScenarioSource,
     /// Presets, applied in order.
     pub presets: Vec<Preset>,
-    /// Dotted-key settings, applied in order after the presets.
-    pub settings: Vec<Setting>,
-    /// Command-line scaling, applied last.
+    /// Command-line scaling, applied after the presets.
     pub overrides: ScaleOverrides,
-}
-
-impl Default for ScenarioSource {
-    fn default() -> Self {
-        ScenarioSource::Paper
-    }
+    /// Dotted-key settings, applied in order, last.
+    pub settings: Vec<Setting>,
 }
 
 /// Why a scenario could not be loaded.
@@ -118,13 +113,29 @@ impl ScenarioRequest {
                 None,
             ),
             ScenarioSource::File(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
-                    path: path.clone(),
-                    source,
+                // A file that is not text is a bad scenario, not an I/O failure.
+                let text = std::fs::read_to_string(path).map_err(|source| {
+                    if source.kind() == std::io::ErrorKind::InvalidData {
+                        LoadError::Invalid(format!(
+                            "cannot read scenario {}: it is not UTF-8 text ({source})",
+                            path.display()
+                        ))
+                    } else {
+                        LoadError::Read {
+                            path: path.clone(),
+                            source,
+                        }
+                    }
                 })?;
                 let dir = path
                     .parent()
-                    .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p })
+                    .map(|p| {
+                        if p.as_os_str().is_empty() {
+                            Path::new(".")
+                        } else {
+                            p
+                        }
+                    })
                     .map(Path::to_path_buf);
                 (text, path.display().to_string(), dir)
             }
@@ -138,8 +149,8 @@ impl ScenarioRequest {
             Some(dir) => Scenario::parse_toml_in(&text, dir),
             None => Scenario::parse_toml(&text),
         };
-        let mut scenario =
-            parsed.map_err(|e| LoadError::Invalid(format!("scenario {origin}: {}", e.explain(&text))))?;
+        let mut scenario = parsed
+            .map_err(|e| LoadError::Invalid(format!("scenario {origin}: {}", e.explain(&text))))?;
         let mut applied = Vec::new();
         for p in &self.presets {
             p.apply(&mut scenario);
@@ -147,6 +158,12 @@ impl ScenarioRequest {
         if !self.presets.is_empty() {
             let names: Vec<&str> = self.presets.iter().map(|p| p.name()).collect();
             applied.push(format!("the presets {}", names.join(", ")));
+        }
+        if !self.overrides.is_empty() {
+            self.overrides
+                .apply(&mut scenario)
+                .map_err(|e| LoadError::Invalid(format!("command-line overrides: {e}")))?;
+            applied.push("the command-line options".to_string());
         }
         if !self.settings.is_empty() {
             scenario = settings::apply(&scenario, &self.settings, base_dir.as_deref())
@@ -157,12 +174,6 @@ impl ScenarioRequest {
                 .map(|s| format!("--set {}", s.text))
                 .collect();
             applied.push(texts.join(" "));
-        }
-        if !self.overrides.is_empty() {
-            self.overrides
-                .apply(&mut scenario)
-                .map_err(|e| LoadError::Invalid(format!("command-line overrides: {e}")))?;
-            applied.push("the command-line options".to_string());
         }
         Ok(Draft {
             scenario,
@@ -241,26 +252,31 @@ mod tests {
         assert_eq!(*s, Scenario::paper());
     }
 
-    /// Presets, settings and scaling apply in that order; a validation error of a key set by
+    /// Presets, scaling and settings apply in that order; a validation error of a key set by
     /// `--set` names the setting, one of a key in the file its line.
     #[test]
     fn stages_apply_in_order_and_errors_name_their_source() {
         let request = ScenarioRequest {
             presets: vec![Preset::Robust],
-            settings: vec![Setting::parse("controller.guidance.mode=paper").unwrap()],
+            settings: vec![
+                Setting::parse("controller.guidance.mode=paper").unwrap(),
+                Setting::parse("time.horizon=3").unwrap(),
+            ],
             overrides: ScaleOverrides {
                 horizon: Some(2.0),
+                plant: Some("fixed_wing".into()),
                 ..ScaleOverrides::default()
             },
             ..ScenarioRequest::paper()
         };
         let s = request.load().unwrap();
-        // The setting came after the preset.
+        // The settings came after the preset and the options.
         assert_eq!(
             s.controller.guidance().mode,
             echelon_control::guidance::GuidanceMode::Paper
         );
-        assert_eq!(s.time.horizon, 2.0);
+        assert_eq!(s.time.horizon, 3.0);
+        assert_eq!(s.plant.name(), "fixed_wing");
         assert_eq!(s.name, "paper+robust");
         let bad = ScenarioRequest {
             settings: vec![Setting::parse("controller.guidance.k_y=-1").unwrap()],
@@ -289,8 +305,12 @@ mod tests {
     /// A missing file is a read error, not an invalid scenario.
     #[test]
     fn a_missing_file_is_a_read_error() {
-        let e = ScenarioRequest::file("/nonexistent/x.toml").load().unwrap_err();
+        let e = ScenarioRequest::file("/nonexistent/x.toml")
+            .load()
+            .unwrap_err();
         assert!(matches!(e, LoadError::Read { .. }), "{e}");
-        assert!(e.to_string().starts_with("cannot read scenario /nonexistent/x.toml"));
+        assert!(e
+            .to_string()
+            .starts_with("cannot read scenario /nonexistent/x.toml"));
     }
 }

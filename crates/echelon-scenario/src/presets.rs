@@ -151,9 +151,7 @@ impl Preset {
                 scenario.formation = table1(Table1Preset::PrintedPositions)
             }
             Preset::Table1Diamond => scenario.formation = table1(Table1Preset::Diamond),
-            Preset::Table1Uav2Furthest => {
-                scenario.formation = table1(Table1Preset::Uav2Furthest)
-            }
+            Preset::Table1Uav2Furthest => scenario.formation = table1(Table1Preset::Uav2Furthest),
             Preset::CalibratedTriggers => {
                 let (yaw, thrust) = calibrated_triggers();
                 scenario.trigger.yaw.gamma = yaw.gamma;

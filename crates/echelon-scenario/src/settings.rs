@@ -37,8 +37,7 @@ impl KeyPath {
             };
             let valid = |k: &str| {
                 !k.is_empty()
-                    && k
-                        .chars()
+                    && k.chars()
                         .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
             };
             if !valid(key) {
@@ -302,7 +301,7 @@ fn switch_section(table: &mut toml::Table, setting: &Setting) {
     } else {
         &[]
     };
-    current.retain(|k, _| keep.iter().any(|x| *x == &k[..]));
+    current.retain(|k, _| keep.contains(&k));
 }
 
 /// A readable message for a setting the parser refused: serde's words, with a "did you mean"
@@ -337,8 +336,12 @@ mod tests {
         );
         assert_eq!(p.to_string(), "formation.followers[2].offset[0]");
         assert!(p.covers("formation.followers[2].offset[0]"));
-        assert!(KeyPath::parse("controller").unwrap().covers("controller.heading.k1"));
-        assert!(!KeyPath::parse("controller.heading").unwrap().covers("controller.headings"));
+        assert!(KeyPath::parse("controller")
+            .unwrap()
+            .covers("controller.heading.k1"));
+        assert!(!KeyPath::parse("controller.heading")
+            .unwrap()
+            .covers("controller.headings"));
         for bad in ["", "a..b", "a[", "a[x]", "a]b", "a b"] {
             assert!(KeyPath::parse(bad).is_err(), "{bad:?}");
         }
@@ -383,17 +386,27 @@ mod tests {
         // No settings: the scenario itself.
         assert_eq!(apply(&base, &[], None).unwrap(), base);
         // A law switch takes the new law's defaults and keeps the cascade block.
-        let smc = set(&["controller.guidance.k_y=3", "controller.type=fixed_time_smc"]).unwrap();
+        let smc = set(&[
+            "controller.guidance.k_y=3",
+            "controller.type=fixed_time_smc",
+        ])
+        .unwrap();
         assert_eq!(smc.controller.name(), "fixed_time_smc");
         assert_eq!(smc.controller.guidance().k_y, 3.0);
         assert_eq!(
-            smc.controller.params::<echelon_control::baseline::FixedTimeSmcParams>(),
+            smc.controller
+                .params::<echelon_control::baseline::FixedTimeSmcParams>(),
             Some(&Default::default())
         );
         // A plant switch likewise, and back.
         let fw = set(&["plant.type=fixed_wing", "plant.altitude=50"]).unwrap();
         assert_eq!(fw.plant.name(), "fixed_wing");
-        let back = apply(&fw, &[Setting::parse("plant.type=point_mass").unwrap()], None).unwrap();
+        let back = apply(
+            &fw,
+            &[Setting::parse("plant.type=point_mass").unwrap()],
+            None,
+        )
+        .unwrap();
         assert!(back.plant.is_point_mass());
     }
 
@@ -401,19 +414,18 @@ mod tests {
     #[test]
     fn bad_settings_name_the_setting() {
         let base = Scenario::paper();
-        let e = apply(&base, &[Setting::parse("controller.heading.k11=5").unwrap()], None)
-            .unwrap_err();
+        let e = apply(
+            &base,
+            &[Setting::parse("controller.heading.k11=5").unwrap()],
+            None,
+        )
+        .unwrap_err();
         assert_eq!(e.setting, "controller.heading.k11=5");
         assert!(e.reason.contains("unknown field `k11`"), "{e}");
         assert!(e.reason.contains("did you mean `k1`?"), "{e}");
         let e = apply(&base, &[Setting::parse("time.h=fast").unwrap()], None).unwrap_err();
         assert!(e.reason.contains("invalid type"), "{e}");
-        let e = apply(
-            &base,
-            &[Setting::parse("time.h.x=1").unwrap()],
-            None,
-        )
-        .unwrap_err();
+        let e = apply(&base, &[Setting::parse("time.h.x=1").unwrap()], None).unwrap_err();
         assert!(e.reason.contains("not a table"), "{e}");
     }
 }

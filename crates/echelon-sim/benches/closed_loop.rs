@@ -50,7 +50,9 @@ fn swarm(c: &mut Criterion) {
             g.bench_function(format!("{name}/{count}"), |b| {
                 b.iter_batched(
                     || {
-                        let sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap().with_parallelism(mode);
+                        let sim = Simulation::new(&scenario.clone().validated().unwrap())
+                            .unwrap()
+                            .with_parallelism(mode);
                         (sim, MetricsObserver::new(&scenario))
                     },
                     |(mut sim, mut metrics)| {
@@ -81,7 +83,9 @@ fn record_csv(c: &mut Criterion) {
     let count = 1_000;
     let scenario = swarm_scenario(count, 20);
     let mut last = LastFrame::default();
-    Simulation::new(&scenario.clone().validated().unwrap()).unwrap().run(&mut [&mut last]);
+    Simulation::new(&scenario.clone().validated().unwrap())
+        .unwrap()
+        .run(&mut [&mut last]);
     let reference = scenario.leader.trajectory.at(0.2);
     let repeats = 20u64;
     let mut g = c.benchmark_group("record_csv");

@@ -45,7 +45,8 @@ fn airframe_of(s: &Scenario) -> Airframe {
 }
 
 fn csv(s: &Scenario) -> Vec<u8> {
-    let (status, _, csv) = run_in_memory(&s.clone().validated().unwrap(), Parallelism::Serial).unwrap();
+    let (status, _, csv) =
+        run_in_memory(&s.clone().validated().unwrap(), Parallelism::Serial).unwrap();
     assert_eq!(status, RunStatus::Completed);
     csv
 }

@@ -21,8 +21,11 @@ fn paper(horizon: f64) -> Scenario {
 
 /// Runs `scenario`, returning its summary and its full time series as CSV bytes.
 fn run(scenario: &Scenario) -> (Summary, Vec<u8>) {
-    let (_, summary, csv) =
-        echelon_sim::session::run_in_memory(&scenario.clone().validated().unwrap(), Parallelism::Auto).unwrap();
+    let (_, summary, csv) = echelon_sim::session::run_in_memory(
+        &scenario.clone().validated().unwrap(),
+        Parallelism::Auto,
+    )
+    .unwrap();
     (summary, csv)
 }
 
@@ -59,7 +62,9 @@ impl Observer for HeldEqualsCommand {
 
 #[test]
 fn time_triggered_updates_both_channels_every_step() {
-    let scenario = scenario_variant(&paper(20.0), "time_triggered").unwrap().into_inner();
+    let scenario = scenario_variant(&paper(20.0), "time_triggered")
+        .unwrap()
+        .into_inner();
     let n = scenario.time.steps();
     let mut sim = Simulation::new(&scenario.clone().validated().unwrap()).unwrap();
     let mut check = HeldEqualsCommand { checked: 0 };
@@ -76,7 +81,9 @@ fn time_triggered_updates_both_channels_every_step() {
     }
     // One mechanism: the proposed law with `policy = every_step` on both channels is the
     // same run, step for step.
-    let mut manual = scenario_variant(&paper(20.0), "proposed").unwrap().into_inner();
+    let mut manual = scenario_variant(&paper(20.0), "proposed")
+        .unwrap()
+        .into_inner();
     manual.trigger.yaw.policy = UpdatePolicy::EveryStep;
     manual.trigger.thrust.policy = UpdatePolicy::EveryStep;
     let (a, series_a) = run(&scenario);
@@ -204,7 +211,9 @@ fn scenario_files_select_the_new_controllers() {
 
     // Every entry survives the resolved round trip unchanged.
     for name in entries() {
-        let s = scenario_variant(&Scenario::paper(), name).unwrap().into_inner();
+        let s = scenario_variant(&Scenario::paper(), name)
+            .unwrap()
+            .into_inner();
         let back = Scenario::from_toml(&s.to_toml()).unwrap();
         assert_eq!(back, s.resolved(), "{name}");
         assert_eq!(back.controller.label(), name);
@@ -246,7 +255,9 @@ fn validation_covers_the_new_controllers() {
 fn presets_reach_every_controller() {
     use echelon_control::guidance::GuidanceMode;
     for name in entries() {
-        let mut s = scenario_variant(&Scenario::paper(), name).unwrap().into_inner();
+        let mut s = scenario_variant(&Scenario::paper(), name)
+            .unwrap()
+            .into_inner();
         apply_preset(&mut s, "robust").unwrap();
         apply_preset(&mut s, "fault_late").unwrap();
         s.validate().unwrap();

@@ -30,7 +30,8 @@ fn run(scenario: &Scenario) -> (RunStatus, Summary, Tape, Vec<u8>) {
         every: 1,
         agents: vec![],
     };
-    let run = run_recorded(&scenario.clone().validated().unwrap(),
+    let run = run_recorded(
+        &scenario.clone().validated().unwrap(),
         Parallelism::Auto,
         Vec::new(),
         all,

@@ -23,8 +23,8 @@ use std::f64::consts::PI;
 /// Runs a scenario with the recorder and the metrics attached; returns the status, the CSV and
 /// the summary as JSON.
 fn run(s: &Scenario) -> (RunStatus, Vec<u8>, String) {
-    let (status, summary, csv) =
-        run_in_memory(&s.clone().validated().unwrap(), Parallelism::Auto).expect("a valid scenario builds");
+    let (status, summary, csv) = run_in_memory(&s.clone().validated().unwrap(), Parallelism::Auto)
+        .expect("a valid scenario builds");
     let json = serde_json::to_string(&summary).expect("a summary always serialises");
     (status, csv, json)
 }

@@ -217,7 +217,11 @@ fn the_example_scenarios_run() {
     files.sort();
     assert!(files.len() >= 4, "{files:?}");
     let dir = scratch("cli", "examples");
-    let csv_of = |s: &Scenario| run_in_memory(&s.clone().validated().unwrap(), Parallelism::Serial).unwrap().2;
+    let csv_of = |s: &Scenario| {
+        run_in_memory(&s.clone().validated().unwrap(), Parallelism::Serial)
+            .unwrap()
+            .2
+    };
     let mut aircraft = Vec::new();
     for file in &files {
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();

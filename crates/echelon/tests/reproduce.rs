@@ -543,7 +543,13 @@ fn reproduce_refuses_an_unknown_plant() {
         .output()
         .expect("the echelon binary runs");
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown plant `helicopter`"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("invalid value 'helicopter' for '--plant <NAME>'")
+            && err.contains("point_mass")
+            && err.contains("fixed_wing"),
+        "{err}"
+    );
     assert!(!dir.exists());
 }
 

@@ -110,8 +110,14 @@ fn scaling_options_are_checked_before_running() {
     let dir = scratch("swarm", "refusals");
     let out = dir.join("run");
     let cases: [(&[&str], &str); 6] = [
-        (&["--formation", "hexagon"], "unknown pattern `hexagon`"),
-        (&["--graph", "mesh"], "unknown graph `mesh`"),
+        (
+            &["--formation", "hexagon"],
+            "invalid value 'hexagon' for '--formation <NAME>'",
+        ),
+        (
+            &["--graph", "mesh"],
+            "invalid value 'mesh' for '--graph <NAME>'",
+        ),
         (&["--agents", "0"], "formation.count"),
         (&["--record-agents", "4"], "agent 4 is not simulated"),
         (&["--seed", "3"], "formation.seed"),

@@ -1092,4 +1092,41 @@ mod tests {
             "airframe.environment.gravity"
         );
     }
+
+    /// The plant's warnings: turbulence with a speed loop on the reference model, and a wind
+    /// in which the aircraft cannot fly the reference's ground speed.
+    #[test]
+    fn warnings_name_turbulence_and_infeasible_winds() {
+        let reference = Trajectory::Paper;
+        let warn = |p: FixedWingParams| FixedWingModel::warnings(&p, &reference, 100.0);
+        assert!(warn(FixedWingParams::default()).is_empty());
+        let turbulent = FixedWingParams {
+            turbulence: Some(DrydenParams::default()),
+            ..FixedWingParams::default()
+        };
+        let w = warn(turbulent.clone());
+        assert!(w.len() == 1 && w[0].contains("measured_speed"), "{w:?}");
+        for feedback in [RateFeedback::MeasuredSpeed, RateFeedback::Measured] {
+            assert!(warn(FixedWingParams {
+                rate_feedback: feedback,
+                ..turbulent.clone()
+            })
+            .is_empty());
+        }
+        // The path heads west at about 20 m/s: a 5 m/s tailwind (air moving west) leaves a
+        // slowest ground speed of 23 m/s; a 10 m/s headwind is fine.
+        let tail = warn(FixedWingParams {
+            wind: [0.0, -5.0, 0.0],
+            ..FixedWingParams::default()
+        });
+        assert!(
+            tail.len() == 1 && tail[0].contains("cannot fly the reference"),
+            "{tail:?}"
+        );
+        assert!(warn(FixedWingParams {
+            wind: [0.0, 10.0, 0.0],
+            ..FixedWingParams::default()
+        })
+        .is_empty());
+    }
 }

@@ -31,9 +31,9 @@ pub use series::{
 pub use trap::{trapped, TRAP_TOLERANCE};
 
 use echelon_control::guidance::GuidanceMode;
-use echelon_sim::metrics::Summary;
 use echelon_scenario::presets;
 use echelon_scenario::scenario::{MetricsParams, Scenario};
+use echelon_sim::metrics::Summary;
 use serde::{Deserialize, Serialize};
 
 /// How a claim fared.

@@ -199,8 +199,8 @@ pub fn series_metrics(d: &Collected) -> Vec<FollowerSeriesMetrics> {
 mod tests {
     use super::*;
     use crate::collect::SeriesCollector;
-    use echelon_sim::engine::Simulation;
     use echelon_scenario::scenario::Scenario;
+    use echelon_sim::engine::Simulation;
 
     /// The start-up fields come from the first sample of the follower's own series: speed,
     /// the desired point's speed, the heading against the desired point's course (wrapped) and
@@ -210,7 +210,9 @@ mod tests {
         let mut s = Scenario::paper();
         s.time.horizon = 1.0;
         let mut c = SeriesCollector::new(1);
-        Simulation::new(&s).unwrap().run(&mut [&mut c]);
+        Simulation::new(&s.clone().validated().unwrap())
+            .unwrap()
+            .run(&mut [&mut c]);
         let d = c.into_data();
         let metrics = series_metrics(&d);
         assert_eq!(metrics.len(), d.followers().count());

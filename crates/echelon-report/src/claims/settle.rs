@@ -3,9 +3,9 @@
 
 use super::text::{late_margin, num, settle_time, share, uav_list, LATE, NO_FOLLOWERS};
 use super::{trap, Claim, ClaimInputs};
-use echelon_sim::metrics::AgentSummary;
 use echelon_scenario::paper;
 use echelon_scenario::scenario::MetricsParams;
+use echelon_sim::metrics::AgentSummary;
 
 /// The path-frame axis of a position claim.
 #[derive(Clone, Copy, PartialEq, Eq)]

@@ -5,9 +5,9 @@ use super::text::{
     deviation, deviation1, paper_uavs, percent, table2_row, uav_list, within, NO_FOLLOWERS,
 };
 use super::{Claim, ClaimInputs, Verdict};
-use echelon_sim::metrics::AgentSummary;
 use echelon_scenario::paper;
 use echelon_scenario::paper::Table2Row;
+use echelon_sim::metrics::AgentSummary;
 
 /// A cell passes within this relative tolerance of the paper's (±20 %).
 const CELL_TOLERANCE: f64 = 0.2;

@@ -1,4 +1,4 @@
-//! `echelon calibrate`: the one, open calibration of the trigger parameters (A12).
+//! The one, open calibration of the trigger parameters (A12), run by `echelon calibrate`.
 //!
 //! The paper gives no γ, φ (nor γ̄, ξ) for its triggers. This command picks γ and φ of each
 //! channel, once, on the paper-faithful default scenario, so that the fleet averages of the
@@ -22,32 +22,16 @@
 //!    average (ties: smaller J): the loops interact, so the last stage alone may leave the
 //!    other loop off.
 //!
-//! The result is recorded as the preset `calibrated_triggers` (echelon-sim presets.rs);
+//! The result is recorded as the preset `calibrated_triggers` (echelon-scenario presets.rs);
 //! `echelon calibrate --check` reruns the search and says whether the preset still matches.
 
-use crate::output::write_atomic;
-use crate::{EXIT_BAD_SCENARIO, EXIT_IO, EXIT_OK};
-use clap::Args;
 use echelon_scenario::paper;
-use echelon_scenario::presets::{apply_preset, calibrated_triggers};
+use echelon_scenario::presets::calibrated_triggers;
 use echelon_scenario::scenario::Scenario;
 use echelon_sim::engine::Simulation;
 use echelon_sim::metrics::{MetricsObserver, Summary};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::PathBuf;
-
-/// Arguments of `echelon calibrate`.
-#[derive(Args, Debug)]
-pub struct CalibrateArgs {
-    /// Write calibration.json (every evaluated point) and calibration.md into this directory.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Exit with status 1 unless the search finds the values of the `calibrated_triggers`
-    /// preset (the preset is stale when the numerics of the controller have changed).
-    #[arg(long)]
-    pub check: bool,
-}
 
 /// Trigger thresholds of one channel, with the robust gain that goes with them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -122,12 +106,13 @@ pub fn with_choice(base: &Scenario, yaw: ChannelChoice, thrust: ChannelChoice) -
     s
 }
 
-/// Runs `scenario` without writing anything and returns its summary.
+/// Runs `scenario` (validated here) without writing anything and returns its summary.
 pub fn summarise(scenario: &Scenario) -> Result<Summary, String> {
-    let mut sim = Simulation::new(scenario).map_err(|e| e.to_string())?;
-    let mut metrics = MetricsObserver::new(scenario);
+    let scenario = scenario.clone().validated().map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&scenario).map_err(|e| e.to_string())?;
+    let mut metrics = MetricsObserver::new(&scenario);
     let status = sim.run(&mut [&mut metrics]);
-    Ok(metrics.summary(scenario, &status, &sim.trigger_stats()))
+    Ok(metrics.summary(&scenario, &status, &sim.trigger_stats()))
 }
 
 /// Objective J of a summary and the per-UAV means it used.
@@ -239,8 +224,8 @@ pub fn paper_fleet_means() -> [f64; 2] {
 }
 
 impl Evaluation {
-    /// Our fleet average of one column (NaN if a UAV has no mean).
-    fn fleet_mean(&self, column: usize) -> f64 {
+    /// Our fleet average of one column (0 heading, 1 velocity; NaN if a UAV has no mean).
+    pub fn fleet_mean(&self, column: usize) -> f64 {
         if self.means.is_empty() {
             return f64::NAN;
         }
@@ -248,7 +233,7 @@ impl Evaluation {
     }
 
     /// |ln(our fleet average / the paper's)| of one column (∞ when undefined).
-    fn miss(&self, column: usize) -> f64 {
+    pub fn miss(&self, column: usize) -> f64 {
         let m = self.fleet_mean(column);
         if m.is_finite() && m > 0.0 {
             (m / paper_fleet_means()[column]).ln().abs()
@@ -280,7 +265,7 @@ const SCALE_STEPS: std::ops::RangeInclusive<i32> = -2..=10;
 /// Bisection steps on ln(scale) inside the bracketing grid interval.
 const BISECTIONS: usize = 6;
 /// A fleet average within this log distance of the paper's counts as matched (≈ 2 %).
-const MATCHED: f64 = 0.02;
+pub const MATCHED: f64 = 0.02;
 
 /// Searches the scale of one channel at split ratio `rho`, the other channel fixed; returns
 /// every evaluation and the index of the one whose fleet average is closest to the paper's.
@@ -486,57 +471,9 @@ pub fn matches_preset(c: &Calibration) -> bool {
         && close(c.thrust.robust_xi, thrust.robust_xi)
 }
 
-/// The `calibrate` subcommand; returns the exit status.
-pub fn run(args: &CalibrateArgs) -> u8 {
-    let base = base_scenario();
-    if let Err(e) = base.validate() {
-        eprintln!("error: {e}");
-        return EXIT_BAD_SCENARIO;
-    }
-    let started = std::time::Instant::now();
-    let c = search(&base, 2);
-    let md = markdown(&c);
-    print!("{md}");
-    println!(
-        "\n({} runs in {:.1} s)",
-        c.evaluations.len(),
-        started.elapsed().as_secs_f64()
-    );
-    println!("\nFor crates/echelon-sim/src/presets.rs:");
-    for (name, ch) in [("CALIBRATED_YAW", c.yaw), ("CALIBRATED_THRUST", c.thrust)] {
-        println!(
-            "    {name}: gamma: {:?}, phi: {:?}, robust_gain: {:?}, robust_xi: {:?}",
-            ch.gamma, ch.phi, ch.robust_gain, ch.robust_xi
-        );
-    }
-    println!(
-        "preset `calibrated_triggers` {} the search result",
-        if matches_preset(&c) {
-            "matches"
-        } else {
-            "DIFFERS FROM"
-        }
-    );
-    if let Some(dir) = &args.out {
-        let json = match serde_json::to_string_pretty(&c) {
-            Ok(j) => j + "\n",
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_IO;
-            }
-        };
-        let written = std::fs::create_dir_all(dir)
-            .and_then(|_| write_atomic(&dir.join("calibration.json"), json.as_bytes()))
-            .and_then(|_| write_atomic(&dir.join("calibration.md"), md.as_bytes()));
-        if let Err(e) = written {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
-            return EXIT_IO;
-        }
-    }
-    if args.check && !matches_preset(&c) {
-        return EXIT_IO;
-    }
-    EXIT_OK
+/// The evaluation of one trigger choice on `base` (a 100 s run for the recorded calibration).
+pub fn evaluate(base: &Scenario, yaw: ChannelChoice, thrust: ChannelChoice) -> Evaluation {
+    evaluate_all(base, &[(yaw, thrust)], "evaluate").remove(0)
 }
 
 #[cfg(test)]

@@ -121,7 +121,9 @@ mod tests {
         s.time.horizon = 2.0;
         let mut bar =
             ProgressObserver::with_target(200, 5000, 2.0, ProgressDrawTarget::hidden()).unwrap();
-        Simulation::new(&s).unwrap().run(&mut [&mut bar]);
+        Simulation::new(&s.clone().validated().unwrap())
+            .unwrap()
+            .run(&mut [&mut bar]);
         assert!(bar.bar.is_finished());
     }
 }

@@ -8,11 +8,12 @@
 //! Exit status as `compare`: 0, 1 (I/O), 2 (bad scenario or command line), 3 (a plant's run
 //! diverged; everything up to the divergence is written).
 
-use crate::compare::write_figures;
-use crate::output::write_atomic;
-use crate::run::{execute_observed, load_for_command};
-use crate::scale::{set_plant, ScaleArgs, FLEET_REPORT_ABOVE};
-use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
+use crate::common::console::FLEET_REPORT_ABOVE;
+use crate::common::execute::{execute_observed, write_figures};
+use crate::common::exit::{exit_for_runs, CliError, CliResult};
+use crate::common::input::{load, ScaleArgs, ScenarioArgs};
+use crate::common::output::write_atomic;
+use crate::common::threads::ThreadsArg;
 use anyhow::Context;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
@@ -22,7 +23,7 @@ use echelon_report::fidelity::{
     speed_and_yaw_rate, EnvelopeLimits, FlownRange, FlownRangeObserver, MetricRow, PlantRun,
     PLANTS,
 };
-use echelon_scenario::scenario::Scenario;
+use echelon_scenario::scenario::{Scenario, ValidatedScenario};
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{DivergenceSummary, Summary};
 use serde::Serialize;
@@ -33,20 +34,21 @@ use std::path::{Path, PathBuf};
 /// are kept for the fixed-wing run.
 #[derive(Args, Debug)]
 pub struct FidelityArgs {
-    /// The scenario file and presets.
+    /// The scenario file, presets and settings.
     #[command(flatten)]
-    pub input: crate::scale::ScenarioArgs,
+    pub input: ScenarioArgs,
     /// Output directory: the fidelity files, figures/, and one run directory per plant.
     #[arg(long, default_value = "out/fidelity")]
     pub out: PathBuf,
     /// Write every K-th step to each run's timeseries.csv (the last step is always written).
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub record_every: u64,
-    /// Scale the scenario (--agents, --horizon, --formation, --graph, --seed,
-    /// --desired-motion) and choose the worker threads (--threads). --plant is refused: both
-    /// plants are flown.
+    /// Scale the scenario (both plants are flown, so there is no --plant).
     #[command(flatten)]
     pub scale: ScaleArgs,
+    /// The worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -134,21 +136,26 @@ fn aircraft_limits(fw: &Scenario) -> EnvelopeLimits {
 }
 
 /// The base scenario on each plant of [`PLANTS`], validated.
-fn variants(base: &Scenario) -> Result<Vec<Scenario>, String> {
+fn variants(base: &Scenario) -> Result<Vec<ValidatedScenario>, CliError> {
     PLANTS
         .iter()
         .map(|(name, _)| {
+            let fail = |e: echelon_scenario::ConfigError| {
+                CliError::Input(format!("scenario on the plant {name}: {e}"))
+            };
             let mut s = base.clone();
-            set_plant(&mut s, name)?;
-            s.validate()
-                .map_err(|e| format!("scenario on the plant {name}: {e}"))?;
-            Ok(s)
+            s.plant = s.plant.named(name).map_err(fail)?;
+            s.validated().map_err(fail)
         })
         .collect()
 }
 
 /// Runs `scenario` into `dir` with the figures' collector and the envelope observer.
-fn fly(scenario: &Scenario, dir: &Path, record_every: u64) -> anyhow::Result<PlantOutcome> {
+fn fly(
+    scenario: &ValidatedScenario,
+    dir: &Path,
+    record_every: u64,
+) -> anyhow::Result<PlantOutcome> {
     // Figures need far fewer samples than the CSV: keep about 2000 per agent (as compare).
     let every = (scenario.time.steps() / 2000).max(1);
     let mut collector = SeriesCollector::new(every);
@@ -304,7 +311,7 @@ type PlantResult = (Summary, Vec<FlownRange>);
 fn fidelity(
     base: &Scenario,
     presets: &[String],
-    variants: &[Scenario],
+    variants: &[ValidatedScenario],
     out: &Path,
     record_every: u64,
 ) -> anyhow::Result<Vec<PlantResult>> {
@@ -318,7 +325,10 @@ fn fidelity(
     let [pm, fw] = outcomes.as_slice() else {
         anyhow::bail!("expected one run per plant");
     };
-    let limits = variants.get(1).map(aircraft_limits).unwrap_or_default();
+    let limits = variants
+        .get(1)
+        .map(|v| aircraft_limits(v))
+        .unwrap_or_default();
     let descriptions: Vec<String> = variants.iter().map(|v| v.plant.description()).collect();
     // Figures: the comparison overlays and the envelope; per-follower panels only for small
     // formations (one panel per follower would make a swarm's figure thousands of pixels tall).
@@ -462,36 +472,16 @@ fn printed(base: &Scenario, results: &[PlantResult]) -> String {
     s
 }
 
-/// The `fidelity` subcommand; returns the exit status.
-pub fn run(args: &FidelityArgs) -> u8 {
-    if args.scale.plant.is_some() {
-        eprintln!("error: --plant: `echelon fidelity` flies both plants; drop --plant");
-        return EXIT_BAD_SCENARIO;
-    }
-    let base = match load_for_command(&args.input, &args.scale, args.quiet) {
-        Ok(s) => s,
-        Err(status) => return status,
-    };
-    // Derive and validate both plants' scenarios before running either.
-    let variants = match variants(&base) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
-    };
-    let results = match args.scale.run_or_exit(|| {
-        fidelity(
-            &base,
-            &args.input.presets,
-            &variants,
-            &args.out,
-            args.record_every,
-        )
-    }) {
-        Ok(value) => value,
-        Err(code) => return code,
-    };
+/// The `fidelity` subcommand.
+pub fn run(args: &FidelityArgs) -> CliResult {
+    // The scenario as given (its plant options kept for the fixed-wing run), then both
+    // plants' scenarios derived and validated before either runs.
+    let base = load(&args.input, &args.scale, None, args.quiet)?;
+    let variants = variants(&base)?;
+    let presets: Vec<String> = args.input.presets.iter().map(|p| p.to_string()).collect();
+    let results = args
+        .threads
+        .install(|| fidelity(&base, &presets, &variants, &args.out, args.record_every))??;
     if !args.quiet {
         print!("{}", printed(&base, &results));
         println!(
@@ -499,11 +489,11 @@ pub fn run(args: &FidelityArgs) -> u8 {
             args.out.display()
         );
     }
-    exit_for_runs(
+    Ok(exit_for_runs(
         PLANTS
             .iter()
             .map(|(name, _)| *name)
             .zip(results.iter().map(|(s, _)| s)),
         "tables and outputs",
-    )
+    ))
 }

@@ -1,4 +1,5 @@
-//! The short text report printed after a run: our metrics beside the paper's (§16).
+//! The text printed after a run: one row per follower with the paper's values beside ours
+//! (§16), or fleet figures for a swarm.
 
 use echelon_scenario::paper;
 use echelon_sim::metrics::Summary;
@@ -67,6 +68,70 @@ pub fn report(summary: &Summary) -> String {
     let _ = writeln!(
         s,
         "(paper's values in parentheses; settle times in s; see docs/metrics.md for definitions)"
+    );
+    s
+}
+
+/// Above this many followers the report shows fleet figures instead of one row per follower.
+pub const FLEET_REPORT_ABOVE: usize = 12;
+
+/// Fleet figures of a swarm run: bounds, errors, events, settle times, in a few lines.
+pub fn fleet_report(summary: &Summary) -> String {
+    let a = &summary.agents;
+    let n = a.len().max(1) as f64;
+    let held = a.iter().filter(|x| x.bound.violation_steps == 0).count();
+    let worst = a
+        .iter()
+        .map(|x| x.bound.max_ratio_x.max(x.bound.max_ratio_y))
+        .fold(0.0, f64::max);
+    let tail = a
+        .iter()
+        .map(|x| x.tail.max_abs_e_x.max(x.tail.max_abs_e_y))
+        .fold(0.0, f64::max);
+    let settled = |f: fn(&echelon_sim::metrics::AgentSummary) -> Option<f64>| {
+        let times: Vec<f64> = a.iter().filter_map(f).collect();
+        let latest = times.iter().copied().fold(0.0, f64::max);
+        (times.len(), latest)
+    };
+    let (sx, tx) = settled(|x| x.settle.x);
+    let (sy, ty) = settled(|x| x.settle.y);
+    let events: u64 = a
+        .iter()
+        .map(|x| x.events.heading.count + x.events.velocity.count)
+        .sum();
+    let iae: f64 = a
+        .iter()
+        .map(|x| x.tracking.iae_x + x.tracking.iae_y)
+        .sum::<f64>();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "scenario {} · controller {} · {} after {} of {} steps (h = {} s) · {} followers",
+        summary.scenario,
+        summary.controller,
+        summary.status,
+        summary.steps_completed,
+        summary.steps,
+        summary.h,
+        a.len()
+    );
+    let _ = writeln!(
+        s,
+        "bounds held by {held}/{} followers; worst max|e|/b = {worst:.3}; final-window max|e| = {tail:.3} m",
+        a.len()
+    );
+    let _ = writeln!(
+        s,
+        "settled: x {sx}/{} (latest {tx:.1} s), y {sy}/{} (latest {ty:.1} s); mean IAE x+y {:.2} m·s",
+        a.len(),
+        a.len(),
+        iae / n
+    );
+    let _ = writeln!(
+        s,
+        "events {events} ({:.1} per follower); fleet trigger ratio {:.1} % (per-follower figures in summary.json)",
+        events as f64 / n,
+        100.0 * summary.fleet_trigger_ratio_mean
     );
     s
 }

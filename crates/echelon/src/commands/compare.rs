@@ -5,16 +5,18 @@
 //! The controllers are the named entries of [`echelon_scenario::comparison`]; `fixed_time_smc` is
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
-use crate::output::write_atomic;
-use crate::run::{execute_observed, load_for_command};
-use crate::{exit_for_runs, EXIT_BAD_SCENARIO};
+use crate::common::execute::{execute_observed, write_figures};
+use crate::common::exit::{exit_for_runs, CliError, CliResult};
+use crate::common::input::{load, PlantArg, ScaleArgs, ScenarioArgs};
+use crate::common::output::write_atomic;
+use crate::common::threads::ThreadsArg;
 use anyhow::Context;
+use clap::builder::PossibleValuesParser;
 use clap::Args;
 use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::comparison::{comparison_figures, num, Overlay};
-use echelon_report::plot::{self, Figure};
 use echelon_scenario::comparison::{entries, scenario_variant};
-use echelon_scenario::scenario::Scenario;
+use echelon_scenario::scenario::{Scenario, ValidatedScenario};
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
 use serde::Serialize;
@@ -24,12 +26,11 @@ use std::path::{Path, PathBuf};
 /// Arguments of `echelon compare`.
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// The scenario file and presets.
+    /// The scenario file, presets and settings.
     #[command(flatten)]
-    pub input: crate::scale::ScenarioArgs,
-    /// Controllers to compare, comma-separated (default: all of proposed, time_triggered,
-    /// fixed_time_smc, proposed_no_nn, proposed_no_estimates, proposed_no_adaptation).
-    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    pub input: ScenarioArgs,
+    /// Controllers to compare, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',', value_name = "NAMES", value_parser = PossibleValuesParser::new(entries()))]
     pub controllers: Vec<String>,
     /// Output directory: the comparison files, and one run directory per controller.
     #[arg(long, default_value = "out/compare")]
@@ -37,10 +38,15 @@ pub struct CompareArgs {
     /// Write every K-th step to each run's timeseries.csv (the last step is always written).
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub record_every: u64,
-    /// Scale the scenario (--agents, --horizon, --formation, --graph, --seed,
-    /// --desired-motion) and choose the worker threads (--threads).
+    /// Scale the scenario.
     #[command(flatten)]
-    pub scale: crate::scale::ScaleArgs,
+    pub scale: ScaleArgs,
+    /// The plant.
+    #[command(flatten)]
+    pub plant: PlantArg,
+    /// The worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -250,7 +256,7 @@ fn markdown(base: &Scenario, runs: &[(&str, Summary)], descriptions: &[&str]) ->
 }
 
 /// Resolves the controller names: all entries when none are given; duplicates are an error.
-fn controller_list(requested: &[String]) -> Result<Vec<String>, String> {
+fn controller_list(requested: &[String]) -> Result<Vec<String>, CliError> {
     if requested.is_empty() {
         return Ok(entries().iter().map(|s| s.to_string()).collect());
     }
@@ -258,32 +264,19 @@ fn controller_list(requested: &[String]) -> Result<Vec<String>, String> {
     for name in requested {
         let name = name.trim().to_string();
         if out.contains(&name) {
-            return Err(format!(
+            return Err(CliError::Input(format!(
                 "controller `{name}` is listed twice in --controllers"
-            ));
+            )));
         }
         out.push(name);
     }
     Ok(out)
 }
 
-/// Renders `figs` and writes each as PNG and SVG into `dir` (created if missing).
-pub(crate) fn write_figures(figs: &[Figure], dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    for fig in figs {
-        let r = plot::render(fig)?;
-        write_atomic(&dir.join(format!("{}.png", r.name)), &r.png)
-            .with_context(|| format!("cannot write {}.png", r.name))?;
-        write_atomic(&dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())
-            .with_context(|| format!("cannot write {}.svg", r.name))?;
-    }
-    Ok(())
-}
-
 /// Runs every scenario and writes the comparison files; returns the summaries.
 fn compare(
     base: &Scenario,
-    variants: &[(String, Scenario)],
+    variants: &[(String, ValidatedScenario)],
     out: &Path,
     record_every: u64,
 ) -> anyhow::Result<Vec<Summary>> {
@@ -349,37 +342,24 @@ fn compare(
     Ok(summaries)
 }
 
-/// The `compare` subcommand; returns the exit status.
-pub fn run(args: &CompareArgs) -> u8 {
-    let base = match load_for_command(&args.input, &args.scale, args.quiet) {
-        Ok(s) => s,
-        Err(status) => return status,
-    };
-    let names = match controller_list(&args.controllers) {
-        Ok(n) => n,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
-    };
+/// The `compare` subcommand.
+pub fn run(args: &CompareArgs) -> CliResult {
+    let base = load(
+        &args.input,
+        &args.scale,
+        args.plant.plant.as_deref(),
+        args.quiet,
+    )?;
+    let names = controller_list(&args.controllers)?;
     // Derive and validate every variant before running any.
     let mut variants = Vec::with_capacity(names.len());
     for name in names {
-        match scenario_variant(&base, &name) {
-            Ok(s) => variants.push((name, s)),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_BAD_SCENARIO;
-            }
-        }
+        let s = scenario_variant(&base, &name).map_err(|e| CliError::Input(e.to_string()))?;
+        variants.push((name, s));
     }
-    let summaries = match args
-        .scale
-        .run_or_exit(|| compare(&base, &variants, &args.out, args.record_every))
-    {
-        Ok(value) => value,
-        Err(code) => return code,
-    };
+    let summaries = args
+        .threads
+        .install(|| compare(&base, &variants, &args.out, args.record_every))??;
     if !args.quiet {
         println!(
             "scenario {} · fleet totals (IAE/ISE in m·s, m²·s)",
@@ -419,10 +399,10 @@ pub fn run(args: &CompareArgs) -> u8 {
             args.out.display()
         );
     }
-    exit_for_runs(
+    Ok(exit_for_runs(
         variants.iter().map(|(n, _)| n.as_str()).zip(&summaries),
         "tables and outputs",
-    )
+    ))
 }
 
 #[cfg(test)]
@@ -451,7 +431,7 @@ mod tests {
             ..Scenario::paper()
         };
         let dir = std::env::temp_dir().join(format!("echelon-compare-test-{}", std::process::id()));
-        let variants: Vec<(String, Scenario)> = ["proposed", "fixed_time_smc"]
+        let variants: Vec<(String, ValidatedScenario)> = ["proposed", "fixed_time_smc"]
             .iter()
             .map(|n| (n.to_string(), scenario_variant(&base, n).unwrap()))
             .collect();

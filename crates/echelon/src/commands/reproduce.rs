@@ -8,10 +8,10 @@
 //! and the report says which plant. A configuration that diverges keeps what was recorded up
 //! to the stop, the report says where and why, and the exit status is 3 (as `compare`).
 
-use crate::output::write_atomic;
-use crate::run::{execute_observed, load_scenario};
-use crate::scale::{plant_name, set_plant};
-use crate::{exit_for_runs, EXIT_BAD_SCENARIO, EXIT_IO};
+use crate::common::execute::execute_observed;
+use crate::common::exit::{exit_for_runs, CliError, CliResult};
+use crate::common::input::plant_parser;
+use crate::common::output::write_atomic;
 use anyhow::Context;
 use clap::Args;
 use echelon_report::claims::{self, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext};
@@ -20,9 +20,11 @@ use echelon_report::figures;
 use echelon_report::plot;
 use echelon_report::report::{self, CalibrationNote, ConfigReport, FigureRef, ReportInput};
 use echelon_report::table2;
+use echelon_scenario::load::ScenarioRequest;
 use echelon_scenario::plant::PlantSpec;
-use echelon_scenario::presets::calibrated_triggers;
-use echelon_scenario::scenario::Scenario;
+use echelon_scenario::presets::{calibrated_triggers, Preset};
+use echelon_scenario::scale::ScaleOverrides;
+use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::metrics::Summary;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -41,7 +43,7 @@ pub struct ReproduceArgs {
     pub primary_only: bool,
     /// What every configuration flies: `point_mass` (§4.1, the paper's model) or `fixed_wing`
     /// (the 6-DOF Aerosonde behind its autopilot; docs/architecture.md, "6-DOF plant").
-    #[arg(long, value_name = "NAME", default_value = PLANT_POINT_MASS)]
+    #[arg(long, value_name = "NAME", default_value = PLANT_POINT_MASS, value_parser = plant_parser())]
     pub plant: String,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -75,7 +77,7 @@ enum Figures {
 struct Config {
     name: &'static str,
     description: &'static str,
-    presets: &'static [&'static str],
+    presets: &'static [Preset],
     /// Switch off the RBF networks and adaptive estimates (ablation).
     no_adaptation: bool,
     figures: Figures,
@@ -87,7 +89,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "paper",
         description: "paper-faithful default: printed laws, gain map A, Table 1 default reading, calibrated triggers",
-        presets: &["paper_faithful", "calibrated_triggers"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers],
         no_adaptation: false,
         figures: Figures::All,
         in_report: &figures::PAPER_FIGURES,
@@ -95,7 +97,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "robust",
         description: "robust out-of-bound guidance (A7) and gain map B (A8), calibrated triggers",
-        presets: &["paper_faithful", "robust", "calibrated_triggers"],
+        presets: &[Preset::PaperFaithful, Preset::Robust, Preset::CalibratedTriggers],
         no_adaptation: false,
         figures: Figures::All,
         in_report: &["fig05_x_error", "fig06_y_error"],
@@ -103,7 +105,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "recover",
         description: "recover guidance (robust plus a pull proportional to the distance beyond b/√2) and gain map B, calibrated triggers",
-        presets: &["paper_faithful", "recover", "calibrated_triggers"],
+        presets: &[Preset::PaperFaithful, Preset::Recover, Preset::CalibratedTriggers],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &["fig06_y_error"],
@@ -111,7 +113,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "fault_late",
         description: "paper-faithful with the actuator faults starting at t_f = 30 s",
-        presets: &["paper_faithful", "calibrated_triggers", "fault_late"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers, Preset::FaultLate],
         no_adaptation: false,
         figures: Figures::All,
         in_report: &["fig09_velocity_estimate", "fig10_yaw_estimate", "fig11_thrust", "fig12_torque"],
@@ -119,7 +121,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "table1_default",
         description: "Table 1, minimal sign restoration (the same run as `paper`)",
-        presets: &["paper_faithful", "calibrated_triggers", "table1_default"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers, Preset::Table1Default],
         no_adaptation: false,
         figures: Figures::None,
         in_report: &[],
@@ -127,7 +129,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "table1_printed_positions",
         description: "Table 1 positions as printed (UAV2 starts outside b(0))",
-        presets: &["paper_faithful", "calibrated_triggers", "table1_printed_positions"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers, Preset::Table1PrintedPositions],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &["fig03_trajectories"],
@@ -135,7 +137,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "table1_diamond",
         description: "Table 1 read as a symmetric diamond",
-        presets: &["paper_faithful", "calibrated_triggers", "table1_diamond"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers, Preset::Table1Diamond],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &[],
@@ -143,7 +145,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "table1_uav2_furthest",
         description: "Table 1 read with UAV2 furthest from its slot",
-        presets: &["paper_faithful", "calibrated_triggers", "table1_uav2_furthest"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers, Preset::Table1Uav2Furthest],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &[],
@@ -151,7 +153,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "no_adaptation",
         description: "ablation: paper-faithful without RBF networks and adaptive estimates",
-        presets: &["paper_faithful", "calibrated_triggers"],
+        presets: &[Preset::PaperFaithful, Preset::CalibratedTriggers],
         no_adaptation: true,
         figures: Figures::None,
         in_report: &[],
@@ -159,7 +161,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "uncalibrated",
         description: "paper-faithful with the spec's §11.4 starting trigger values (not calibrated)",
-        presets: &["paper_faithful"],
+        presets: &[Preset::PaperFaithful],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &["fig06_y_error"],
@@ -190,19 +192,24 @@ struct ClaimsFile<'a> {
 }
 
 /// The scenario of configuration `c` flown on the plant `plant`, validated.
-fn scenario_of(c: &Config, plant: &str) -> Result<Scenario, String> {
-    let presets: Vec<String> = c.presets.iter().map(|p| p.to_string()).collect();
-    let mut s = load_scenario(None, &presets)?;
-    set_plant(&mut s, plant)?;
-    if c.no_adaptation {
-        if let Some(p) = s.controller.params_mut::<echelon_control::ProposedParams>() {
-            p.use_network = Some(false);
-            p.use_estimates = Some(false);
+fn scenario_of(c: &Config, plant: &str) -> Result<ValidatedScenario, CliError> {
+    let request = ScenarioRequest {
+        overrides: ScaleOverrides {
+            plant: Some(plant.to_string()),
+            ..ScaleOverrides::default()
+        },
+        ..ScenarioRequest::paper().with_presets(c.presets.iter().copied())
+    };
+    let draft = request.draft()?.map(|s| {
+        if c.no_adaptation {
+            if let Some(p) = s.controller.params_mut::<echelon_control::ProposedParams>() {
+                p.use_network = Some(false);
+                p.use_estimates = Some(false);
+            }
+            s.name = format!("{}+no_adaptation", s.name);
         }
-        s.name = format!("{}+no_adaptation", s.name);
-    }
-    s.validate().map_err(|e| e.to_string())?;
-    Ok(s)
+    });
+    Ok(draft.validate()?)
 }
 
 fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
@@ -211,12 +218,12 @@ fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 
 fn run_config(
     c: &Config,
-    scenario: &Scenario,
+    scenario: &ValidatedScenario,
     root: &Path,
     record_every: u64,
     primary: bool,
 ) -> anyhow::Result<Outcome> {
-    let plant = plant_name(scenario);
+    let plant = scenario.plant.name();
     let run_dir = root.join("runs").join(c.name);
     let mut collector = SeriesCollector::new(1);
     let summary = execute_observed(scenario, &run_dir, record_every, &mut [&mut collector])?;
@@ -228,7 +235,15 @@ fn run_config(
     let trapped = claims::trapped(&inputs);
     let context = inputs.context;
     let options = figures::FigureOptions {
-        config: format!("{} ({}), plant {plant}", c.name, c.presets.join(" + ")),
+        config: format!(
+            "{} ({}), plant {plant}",
+            c.name,
+            c.presets
+                .iter()
+                .map(|p| p.name())
+                .collect::<Vec<_>>()
+                .join(" + ")
+        ),
         trap,
         fault_onset: Some(scenario.fault.thrust.onset.min(scenario.fault.torque.onset)),
         paper_counts: table2::paper_implied_counts(scenario.time.horizon),
@@ -282,7 +297,7 @@ fn run_config(
 
 /// The configurations to run (all, or the primary one) with their scenarios on `args.plant`,
 /// each validated before any runs.
-fn plan(args: &ReproduceArgs) -> Result<Vec<(&'static Config, Scenario)>, String> {
+fn plan(args: &ReproduceArgs) -> Result<Vec<(&'static Config, ValidatedScenario)>, CliError> {
     let take = if args.primary_only { 1 } else { CONFIGS.len() };
     CONFIGS
         .iter()
@@ -290,7 +305,7 @@ fn plan(args: &ReproduceArgs) -> Result<Vec<(&'static Config, Scenario)>, String
         .map(|c| {
             scenario_of(c, &args.plant)
                 .map(|s| (c, s))
-                .map_err(|e| format!("configuration {}: {e}", c.name))
+                .map_err(|e| CliError::Input(format!("configuration {}: {e}", c.name)))
         })
         .collect()
 }
@@ -309,7 +324,10 @@ fn command_line(args: &ReproduceArgs) -> String {
 
 /// Runs the planned configurations into `args.out` and writes the figures, tables and report;
 /// returns the outcomes (a diverged configuration's summary says where it stopped).
-fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Result<Vec<Outcome>> {
+fn reproduce(
+    args: &ReproduceArgs,
+    plan: &[(&Config, ValidatedScenario)],
+) -> anyhow::Result<Vec<Outcome>> {
     let root = &args.out;
     std::fs::create_dir_all(root).with_context(|| format!("cannot create {}", root.display()))?;
     // Configurations are independent: run them on the available cores, keeping their order.
@@ -405,23 +423,11 @@ fn reproduce(args: &ReproduceArgs, plan: &[(&Config, Scenario)]) -> anyhow::Resu
     Ok(outcomes)
 }
 
-/// The `reproduce` subcommand; returns the exit status (3 when a configuration diverged, after
-/// writing everything recorded up to the stop).
-pub fn run(args: &ReproduceArgs) -> u8 {
-    let plan = match plan(args) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_SCENARIO;
-        }
-    };
-    let outcomes = match reproduce(args, &plan) {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            return EXIT_IO;
-        }
-    };
+/// The `reproduce` subcommand; exit 3 when a configuration diverged, after writing everything
+/// recorded up to the stop.
+pub fn run(args: &ReproduceArgs) -> CliResult {
+    let plan = plan(args)?;
+    let outcomes = reproduce(args, &plan)?;
     if !args.quiet {
         if let Some(o) = outcomes.first() {
             println!("configuration `{}` (plant {}):", o.name, args.plant);
@@ -431,10 +437,10 @@ pub fn run(args: &ReproduceArgs) -> u8 {
         }
         println!("report: {}", args.out.join("report.html").display());
     }
-    exit_for_runs(
+    Ok(exit_for_runs(
         outcomes.iter().map(|o| (o.name.as_str(), &o.summary)),
         "the report, tables and outputs",
-    )
+    ))
 }
 
 #[cfg(test)]
@@ -450,9 +456,9 @@ mod tests {
             let s = scenario_of(c, PLANT_POINT_MASS).unwrap();
             assert!(s.plant.is_point_mass());
             let fw = scenario_of(c, "fixed_wing").unwrap();
-            assert_eq!(plant_name(&fw), "fixed_wing");
+            assert_eq!(fw.plant.name(), "fixed_wing");
             let (yaw, _) = calibrated_triggers();
-            if c.presets.contains(&"calibrated_triggers") {
+            if c.presets.contains(&Preset::CalibratedTriggers) {
                 assert_eq!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
             } else {
                 assert_ne!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
@@ -496,10 +502,10 @@ mod tests {
         let mut plan = plan(&args).unwrap();
         assert_eq!(plan.len(), 1);
         // The aircraft drifts beyond 80 m of its slot within the first seconds.
-        let s = &mut plan[0].1;
+        let mut s = plan[0].1.clone().into_inner();
         s.time.horizon = 4.0;
         s.divergence.max_position_error = 80.0;
-        s.validate().unwrap();
+        plan[0].1 = s.validated().unwrap();
         let outcomes = reproduce(&args, &plan).unwrap();
         let d = outcomes[0].summary.divergence.clone().expect("it diverges");
         assert!(d.t < 4.0);

@@ -1,0 +1,62 @@
+//! `echelon calibrate`: runs the trigger calibration of `echelon_study::calibration` on the
+//! paper-faithful default and prints (and optionally writes) what it found.
+
+use crate::common::exit::{CliError, CliResult, EXIT_IO, EXIT_OK};
+use crate::common::output::write_atomic;
+use clap::Args;
+use echelon_study::calibration::{base_scenario, markdown, matches_preset, search};
+use std::path::PathBuf;
+
+/// Arguments of `echelon calibrate`.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// Write calibration.json (every evaluated point) and calibration.md into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Exit with status 1 unless the search finds the values of the `calibrated_triggers`
+    /// preset (the preset is stale when the numerics of the controller have changed).
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// The `calibrate` subcommand.
+pub fn run(args: &CalibrateArgs) -> CliResult {
+    let base = base_scenario();
+    base.validate()
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let started = std::time::Instant::now();
+    let c = search(&base, 2);
+    let md = markdown(&c);
+    print!("{md}");
+    println!(
+        "\n({} runs in {:.1} s)",
+        c.evaluations.len(),
+        started.elapsed().as_secs_f64()
+    );
+    println!("\nFor crates/echelon-scenario/src/presets.rs:");
+    for (name, ch) in [("CALIBRATED_YAW", c.yaw), ("CALIBRATED_THRUST", c.thrust)] {
+        println!(
+            "    {name}: gamma: {:?}, phi: {:?}, robust_gain: {:?}, robust_xi: {:?}",
+            ch.gamma, ch.phi, ch.robust_gain, ch.robust_xi
+        );
+    }
+    let matches = matches_preset(&c);
+    println!(
+        "preset `calibrated_triggers` {} the search result",
+        if matches { "matches" } else { "DIFFERS FROM" }
+    );
+    if let Some(dir) = &args.out {
+        let json = serde_json::to_string_pretty(&c)
+            .map_err(|e| CliError::Io(format!("cannot serialise the calibration: {e}")))?
+            + "\n";
+        std::fs::create_dir_all(dir)
+            .and_then(|_| write_atomic(&dir.join("calibration.json"), json.as_bytes()))
+            .and_then(|_| write_atomic(&dir.join("calibration.md"), md.as_bytes()))
+            .map_err(|e| CliError::Io(format!("cannot write into {}: {e}", dir.display())))?;
+    }
+    Ok(if args.check && !matches {
+        EXIT_IO
+    } else {
+        EXIT_OK
+    })
+}
