@@ -75,12 +75,20 @@ pub trait Law: FormationController + Clone + 'static {
         params.clone()
     }
 
-    /// The robust terms of its two inner loops.
-    fn robust_terms(params: &Self::Params) -> RobustTerms;
+    /// The robust terms of its two inner loops, which must dominate the triggers' sampling
+    /// error (γ̄ > γ + φ, §11.1); `None` for a law without them (the condition then does not
+    /// apply). `None` by default.
+    fn robust_terms(params: &Self::Params) -> Option<RobustTerms> {
+        let _ = params;
+        None
+    }
 
     /// `params` with the robust terms replaced (a comparison carries them from one law to
-    /// another, so every law meets the same trigger condition).
-    fn with_robust_terms(params: &Self::Params, terms: RobustTerms) -> Self::Params;
+    /// another, so every law meets the same trigger condition); unchanged by default.
+    fn with_robust_terms(params: &Self::Params, terms: RobustTerms) -> Self::Params {
+        let _ = terms;
+        params.clone()
+    }
 
     /// The update policy the law imposes on both actuator channels, if any (a time-triggered
     /// law updates every step).

@@ -3,6 +3,7 @@
 use core::f64::consts::PI;
 
 /// Wraps an angle to (−π, π] (§2.1): `atan2(sin a, cos a)` without the two trigonometric calls.
+/// The control law's convention; see [`wrap_angle_half_open`] for the aircraft's.
 pub fn wrap_angle(a: f64) -> f64 {
     if a > -PI && a <= PI {
         return a;
@@ -35,6 +36,16 @@ pub fn sat(x: f64) -> f64 {
 
 /// Lemma 2 constant κ in 0 ≤ |ϱ| − ϱ tanh(ϱ/ξ) ≤ κ ξ (§6.2, A23).
 pub const TANH_LEMMA_KAPPA: f64 = 0.2785;
+
+/// Wraps an angle to [−π, π) as ((x + π) mod 2π) − π with a Euclidean remainder: the
+/// convention of the 6-DOF validation kit (`shared/sixdof/README.md` §4.3), used by the
+/// autopilot and the fixed-wing plant's planar view, whose trajectories are validated against
+/// JSBSim with it. Inside (−π, π) it may differ from [`wrap_angle`] in the last bit, so the two
+/// are not interchangeable without moving those outputs.
+#[inline]
+pub fn wrap_angle_half_open(x: f64) -> f64 {
+    (x + PI).rem_euclid(2.0 * PI) - PI
+}
 
 #[cfg(test)]
 mod tests {
@@ -87,6 +98,24 @@ mod tests {
             }
             assert!(worst <= TANH_LEMMA_KAPPA, "{worst}");
             assert!(worst > 0.27, "bound should be nearly tight: {worst}");
+        }
+    }
+
+    /// The aircraft's convention is [−π, π): π maps to −π, and it agrees with
+    /// [`wrap_angle`] away from the ends, to rounding.
+    #[test]
+    fn the_half_open_wrap_is_euclidean() {
+        assert!((wrap_angle_half_open(1.5 * PI) + 0.5 * PI).abs() < 1e-15);
+        assert!((wrap_angle_half_open(-1.5 * PI) - 0.5 * PI).abs() < 1e-15);
+        assert_eq!(wrap_angle_half_open(PI), -PI);
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle_half_open(0.25) - 0.25).abs() < 1e-16);
+        for k in -50..50 {
+            let a = 0.37 * k as f64;
+            assert!(
+                (wrap_angle_half_open(a) - wrap_angle(a)).abs() < 1e-12,
+                "{a}"
+            );
         }
     }
 }

@@ -550,8 +550,8 @@ impl Law for ProposedController {
         params.explicit()
     }
 
-    fn robust_terms(params: &ProposedParams) -> RobustTerms {
-        robust_terms_of(params)
+    fn robust_terms(params: &ProposedParams) -> Option<RobustTerms> {
+        Some(robust_terms_of(params))
     }
 
     fn with_robust_terms(params: &ProposedParams, terms: RobustTerms) -> ProposedParams {
@@ -613,8 +613,8 @@ impl Law for TimeTriggeredController {
         params.explicit()
     }
 
-    fn robust_terms(params: &ProposedParams) -> RobustTerms {
-        robust_terms_of(params)
+    fn robust_terms(params: &ProposedParams) -> Option<RobustTerms> {
+        Some(robust_terms_of(params))
     }
 
     fn with_robust_terms(params: &ProposedParams, terms: RobustTerms) -> ProposedParams {

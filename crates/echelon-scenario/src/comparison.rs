@@ -52,7 +52,9 @@ fn law_of(base: &ControllerSpec, name: &str) -> Option<Box<dyn ErasedLaw>> {
             entry.parse(table).ok()?
         } else {
             let mut d = defaults;
-            d.set_robust_terms(base.robust_terms());
+            if let Some(terms) = base.robust_terms() {
+                d.set_robust_terms(terms);
+            }
             d
         };
         start = if is_law {

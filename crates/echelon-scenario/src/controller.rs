@@ -107,8 +107,9 @@ impl ControllerSpec {
         &mut self.cascade.envelope
     }
 
-    /// The robust-term gains and smoothing of the yaw and thrust channels (§11.1).
-    pub fn robust_terms(&self) -> RobustTerms {
+    /// The robust-term gains and smoothing of the yaw and thrust channels (§11.1), if the law
+    /// has robust terms.
+    pub fn robust_terms(&self) -> Option<RobustTerms> {
         self.law.robust_terms()
     }
 

@@ -241,14 +241,12 @@ fn explain(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::validations_on_this_thread;
 
-    /// The embedded scenario loads as `Scenario::paper()`, validated exactly once.
+    /// The embedded scenario loads as `Scenario::paper()` (the count of validations per
+    /// command is checked in `crates/echelon/tests/validations.rs`, alone in its process).
     #[test]
-    fn the_paper_request_loads_the_paper_scenario_once() {
-        let before = validations_on_this_thread();
+    fn the_paper_request_loads_the_paper_scenario() {
         let s = ScenarioRequest::paper().load().unwrap();
-        assert_eq!(validations_on_this_thread() - before, 1);
         assert_eq!(*s, Scenario::paper());
     }
 

@@ -59,8 +59,8 @@ pub trait ErasedLaw: Send + Sync + Debug {
     fn validate(&self, h: f64) -> Result<(), ConfigError>;
     /// Every optional value written out ([`Law::explicit`]).
     fn explicit(&self) -> Box<dyn ErasedLaw>;
-    /// The robust terms of the two inner loops.
-    fn robust_terms(&self) -> RobustTerms;
+    /// The robust terms of the two inner loops, if the law has them.
+    fn robust_terms(&self) -> Option<RobustTerms>;
     /// Replaces the robust terms.
     fn set_robust_terms(&mut self, terms: RobustTerms);
     /// The update policy the law imposes on both actuator channels, if any.
@@ -122,7 +122,7 @@ impl<L: Law> ErasedLaw for LawParams<L> {
     fn explicit(&self) -> Box<dyn ErasedLaw> {
         Self::boxed(L::explicit(&self.params))
     }
-    fn robust_terms(&self) -> RobustTerms {
+    fn robust_terms(&self) -> Option<RobustTerms> {
         L::robust_terms(&self.params)
     }
     fn set_robust_terms(&mut self, terms: RobustTerms) {

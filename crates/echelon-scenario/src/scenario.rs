@@ -5,6 +5,7 @@ pub use crate::controller::ControllerSpec;
 use crate::plant::PlantSpec;
 use crate::ConfigError;
 use echelon_control::config::{require_finite, require_non_negative, require_positive, show};
+use echelon_control::law::RobustTerms;
 use echelon_control::trigger::TriggerParams;
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
@@ -412,9 +413,11 @@ impl Scenario {
         Ok(controller)
     }
 
-    /// The embedded paper scenario.
+    /// The embedded paper scenario (parsed, not validated: it is valid, which a test checks;
+    /// [`ValidatedScenario::paper`] for the engine).
     pub fn paper() -> Self {
-        Self::from_toml(PAPER_SCENARIO_TOML).expect("the embedded paper scenario is valid")
+        #[allow(clippy::expect_used)] // the embedded text is a constant, parsed by a test
+        Self::parse_toml(PAPER_SCENARIO_TOML).expect("the embedded paper scenario parses")
     }
 
     /// Parses and validates a scenario.
@@ -543,10 +546,42 @@ impl Scenario {
         Ok(())
     }
 
-    /// Checks every field and the rules between fields (counted on this thread, see
-    /// [`validations_on_this_thread`]). [`Scenario::validated`] keeps the proof.
+    /// Checks that each robust term dominates its trigger: γ̄ > γ + φ (§11.1).
+    fn check_robust_terms(&self, robust: RobustTerms) -> Result<(), ConfigError> {
+        for (field, robust, trig, trigger) in [
+            (
+                "controller.yaw_rate.robust_gain",
+                robust.yaw.gain,
+                &self.trigger.yaw,
+                "trigger.yaw",
+            ),
+            (
+                "controller.speed.robust_gain",
+                robust.thrust.gain,
+                &self.trigger.thrust,
+                "trigger.thrust",
+            ),
+        ] {
+            let sum = trig.gamma + trig.phi;
+            if robust <= sum {
+                return Err(ConfigError::new(
+                    field,
+                    format!(
+                        "γ̄ must exceed {trigger}.gamma + {trigger}.phi = {} + {} = {} (§11.1) (got {robust}); raise γ̄ or lower the trigger thresholds",
+                        trig.gamma,
+                        trig.phi,
+                        (sum * 1e9).round() / 1e9
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks every field and the rules between fields (counted, see
+    /// [`validations_so_far`]). [`Scenario::validated`] keeps the proof.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        VALIDATIONS.with(|n| n.set(n.get() + 1));
+        VALIDATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         self.check()
     }
 
@@ -639,34 +674,8 @@ impl Scenario {
             .thrust
             .validate()
             .map_err(|e| e.within("trigger.thrust"))?;
-        let robust = self.controller.robust_terms();
-        let (yaw_robust, thrust_robust) = (robust.yaw.gain, robust.thrust.gain);
-        for (field, robust, trig, trigger) in [
-            (
-                "controller.yaw_rate.robust_gain",
-                yaw_robust,
-                &self.trigger.yaw,
-                "trigger.yaw",
-            ),
-            (
-                "controller.speed.robust_gain",
-                thrust_robust,
-                &self.trigger.thrust,
-                "trigger.thrust",
-            ),
-        ] {
-            let sum = trig.gamma + trig.phi;
-            if robust <= sum {
-                return Err(ConfigError::new(
-                    field,
-                    format!(
-                        "γ̄ must exceed {trigger}.gamma + {trigger}.phi = {} + {} = {} (§11.1) (got {robust}); raise γ̄ or lower the trigger thresholds",
-                        trig.gamma,
-                        trig.phi,
-                        (sum * 1e9).round() / 1e9
-                    ),
-                ));
-            }
+        if let Some(robust) = self.controller.robust_terms() {
+            self.check_robust_terms(robust)?;
         }
         self.fault.validate().map_err(|e| e.within("fault"))?;
         self.disturbance
@@ -700,15 +709,13 @@ impl Scenario {
     }
 }
 
-thread_local! {
-    /// Scenarios validated on this thread (a diagnostic for tests that count validations).
-    static VALIDATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
-}
+/// Scenarios validated in this process (a diagnostic for tests that count validations).
+static VALIDATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
-/// How many times [`Scenario::validate`] ran on this thread: lets a test check that a command
-/// validates each scenario once.
-pub fn validations_on_this_thread() -> u64 {
-    VALIDATIONS.with(|n| n.get())
+/// How many times [`Scenario::validate`] ran in this process, on any thread: lets a test check
+/// that a command validates each scenario once (run such a test alone in its process).
+pub fn validations_so_far() -> u64 {
+    VALIDATIONS.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 /// A scenario that passed [`Scenario::validate`]: what the engine runs. Read it as a
@@ -718,9 +725,12 @@ pub fn validations_on_this_thread() -> u64 {
 pub struct ValidatedScenario(Scenario);
 
 impl ValidatedScenario {
-    /// The embedded paper scenario, validated.
+    /// The embedded paper scenario, validated (it is valid, which a test checks).
     pub fn paper() -> Self {
-        Self(Scenario::paper())
+        #[allow(clippy::expect_used)] // the embedded text is a constant, validated by a test
+        Scenario::paper()
+            .validated()
+            .expect("the embedded paper scenario is valid")
     }
 
     /// The scenario, to change it (validate the result again to run it).

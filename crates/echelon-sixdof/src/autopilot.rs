@@ -7,10 +7,11 @@
 //! throttle carries its trim value.
 
 use crate::linear::TransferFunctions;
-use crate::state::{wrap_angle, Controls, Observation};
+use crate::state::{Controls, Observation};
 use echelon_control::config::{
     require_finite, require_non_negative, require_positive, ConfigError,
 };
+use echelon_control::math::wrap_angle_half_open;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_4;
 
@@ -365,7 +366,7 @@ impl Autopilot {
         let p = &self.params;
         let ts = self.ts;
         // Course → roll command.
-        let chi_c = y.chi + wrap_angle(sp.course - y.chi);
+        let chi_c = y.chi + wrap_angle_half_open(sp.course - y.chi);
         let roll_command = sat(
             sp.roll_feedforward + self.course.update(chi_c, y.chi, ts),
             -p.roll_limit,

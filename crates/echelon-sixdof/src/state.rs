@@ -1,7 +1,6 @@
 //! State, controls, wind, air data and observed outputs of the 6-DOF model (README §2.1–2.4, §5.2).
 
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 
 /// The 13-number quaternion state of README §2.2: NED position, body velocity, scalar-first
 /// attitude quaternion (body → NED) and body rates. Also used to hold a time derivative.
@@ -430,12 +429,6 @@ pub struct Observation {
     pub vg: f64,
 }
 
-/// Wraps an angle into \[−π, π) as ((x + π) mod 2π) − π with a Euclidean remainder (README §4.3).
-#[inline]
-pub fn wrap_angle(x: f64) -> f64 {
-    (x + PI).rem_euclid(2.0 * PI) - PI
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -508,13 +501,5 @@ mod tests {
         let calm = s.air_data(&Wind::CALM);
         assert_eq!((calm.va, calm.alpha, calm.beta), (25.0, 0.0, 0.0));
         assert_eq!(AirData::from_body_velocity(0.0, 0.0, 0.0).beta, 0.0);
-    }
-
-    #[test]
-    fn wrap_is_euclidean() {
-        assert!((wrap_angle(1.5 * PI) + 0.5 * PI).abs() < 1e-15);
-        assert!((wrap_angle(-1.5 * PI) - 0.5 * PI).abs() < 1e-15);
-        assert_eq!(wrap_angle(PI), -PI);
-        assert!((wrap_angle(0.25) - 0.25).abs() < 1e-16);
     }
 }

@@ -2,10 +2,11 @@
 //! autopilot, flown on the 6-DOF model (README §3.3, §4.3). For the Aerosonde the chain must
 //! land next to the README's gains and fly the closed-loop scenario to its commands.
 
+use echelon_control::math::wrap_angle_half_open;
 use echelon_sixdof::autopilot::{Autopilot, AutopilotParams, LoopDesign, Setpoints};
 use echelon_sixdof::linear::{Difference, OperatingPoint, TransferFunctions};
 use echelon_sixdof::model::Aircraft;
-use echelon_sixdof::state::{wrap_angle, Wind};
+use echelon_sixdof::state::Wind;
 use echelon_sixdof::trim::{trim, TrimRequest};
 use std::f64::consts::PI;
 
@@ -58,7 +59,11 @@ fn gains_designed_from_our_trim_fly_the_closed_loop_scenario() {
     let y = x.observe(&Wind::CALM);
     assert!((y.h - 150.0).abs() < 0.2, "h {}", y.h);
     assert!((y.va - 30.0).abs() < 0.05, "V_a {}", y.va);
-    assert!(wrap_angle(y.chi + PI / 4.0).abs() < 0.01, "χ {}", y.chi);
+    assert!(
+        wrap_angle_half_open(y.chi + PI / 4.0).abs() < 0.01,
+        "χ {}",
+        y.chi
+    );
     // The bank command is limited to 30°; φ itself overshoots a little (golden: 31.6°).
     assert!(max_bank > 0.5 && max_bank < 0.58, "max |φ| {max_bank}");
 }

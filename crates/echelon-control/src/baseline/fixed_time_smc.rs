@@ -319,8 +319,8 @@ impl Law for FixedTimeSmcController {
         super::FIXED_TIME_SMC_DESCRIPTION
     }
 
-    fn robust_terms(params: &FixedTimeSmcParams) -> RobustTerms {
-        RobustTerms {
+    fn robust_terms(params: &FixedTimeSmcParams) -> Option<RobustTerms> {
+        Some(RobustTerms {
             yaw: RobustTerm {
                 gain: params.yaw_rate.robust_gain,
                 xi: params.yaw_rate.robust_xi,
@@ -329,7 +329,7 @@ impl Law for FixedTimeSmcController {
                 gain: params.speed.robust_gain,
                 xi: params.speed.robust_xi,
             },
-        }
+        })
     }
 
     fn with_robust_terms(params: &FixedTimeSmcParams, terms: RobustTerms) -> FixedTimeSmcParams {

@@ -44,8 +44,9 @@ use crate::reference::Trajectory;
 use echelon_control::config::require_positive;
 use echelon_control::config::ConfigError;
 use echelon_control::envelope::Envelope;
+use echelon_control::math::wrap_angle_half_open;
 use echelon_sixdof::autopilot::AutopilotOutput;
-use echelon_sixdof::state::{wrap_angle, Observation};
+use echelon_sixdof::state::Observation;
 pub use echelon_sixdof::DrydenParams;
 use echelon_sixdof::{trim, Aircraft, Airframe, Autopilot, AutopilotParams, Setpoints, State};
 use echelon_sixdof::{DrydenGust, TrimRequest, Wind};
@@ -323,7 +324,7 @@ pub fn planar_view(y: &Observation, psi_previous: f64) -> PointMassState {
     PointMassState {
         x: y.north,
         y: -y.east,
-        psi: psi_previous + wrap_angle(-y.chi - psi_previous),
+        psi: psi_previous + wrap_angle_half_open(-y.chi - psi_previous),
         u: y.vg,
         r: -euler_yaw_rate(y),
     }
@@ -425,7 +426,7 @@ impl FixedWing {
         )?;
         let mut planar = planar_view(&state.observe(&wind), initial.psi);
         // The level trim has ψ̇ = 0 exactly up to rounding; start the view on the given branch.
-        planar.psi = initial.psi + wrap_angle(planar.psi - initial.psi);
+        planar.psi = initial.psi + wrap_angle_half_open(planar.psi - initial.psi);
         let mut fw = Self {
             params: params.clone(),
             gravity: aircraft.airframe().environment.gravity,
