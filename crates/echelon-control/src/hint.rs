@@ -13,7 +13,11 @@ fn line_offsets(size: usize) -> impl Iterator<Item = usize> {
 }
 
 /// Asks the processor to bring every cache line of `value` into the cache.
+///
+/// The workspace denies `unsafe` code; this is its one exception (the `_mm_prefetch`
+/// intrinsic is an `unsafe fn` although it cannot fault), documented at the call.
 #[inline]
+#[allow(unsafe_code)]
 pub fn prefetch<T: ?Sized>(value: &T) {
     #[cfg(target_arch = "x86_64")]
     {

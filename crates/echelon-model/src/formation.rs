@@ -198,6 +198,16 @@ impl GeneratedFormation {
     /// Checks count, spacing, branching and spreads (field names relative: wrap with
     /// `within("formation")`).
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.seed > i64::MAX as u64 {
+            return Err(ConfigError::new(
+                "seed",
+                format!(
+                    "must be at most {} (a TOML integer), so that the scenario can be saved (got {})",
+                    i64::MAX,
+                    self.seed
+                ),
+            ));
+        }
         if self.count == 0 || self.count > MAX_GENERATED_FOLLOWERS {
             return Err(ConfigError::new(
                 "count",

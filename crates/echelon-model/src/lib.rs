@@ -1,6 +1,6 @@
 //! The models of Echelon's simulated world, each a pure function of its parameters: the
 //! plants the agents fly ([`plant`]: the §4.1 point mass and the 6-DOF aircraft behind its
-//! autopilot), the reference trajectory ([`reference`], §5.3), actuator faults
+//! autopilot), the reference trajectory ([`mod@reference`], §5.3), actuator faults
 //! ([`fault`], §12.1–12.2), external disturbances ([`disturbance`], §12.3), formations and
 //! their graphs ([`formation`], [`graph`], §5) and the seeded random streams they draw from
 //! ([`random`]). No I/O: scenario files are `echelon-scenario`'s job, stepping `echelon-sim`'s.

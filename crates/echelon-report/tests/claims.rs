@@ -6,6 +6,9 @@
 //! of it. The claimed values come from `echelon_scenario::paper`; the thresholds below are the
 //! rules as stated in the claims' own rule texts, not outputs of `evaluate`.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_report::claims::{
     evaluate, trapped, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext, TriggerOrigin,
     Verdict, ESTIMATE_FROM,

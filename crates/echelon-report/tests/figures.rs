@@ -1,6 +1,9 @@
 //! The figures of one paper-faithful 100 s run: every one renders to a non-blank PNG and an
 //! SVG with drawn elements, and the plotted data are the run's data (the ±b envelope is b(t)).
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::bound::PerformanceBound;
 use echelon_report::collect::{Collected, SeriesCollector};
 use echelon_report::figures::{self, Axis, Channel};

@@ -742,6 +742,7 @@ pub fn parse_error(text: &str, error: &toml::de::Error) -> Diagnostic {
 
 fn excerpt_of(text: &str, span: &Range<usize>) -> (Location, String) {
     // A map of an empty document only provides the text for the excerpt.
+    #[allow(clippy::expect_used)] // a constant, parsed by every test that explains an error
     let doc = ImDocument::parse("").expect("the empty document is TOML");
     SourceMap {
         text,

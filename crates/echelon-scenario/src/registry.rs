@@ -1,6 +1,6 @@
 //! The laws and plants a scenario can name: `[controller] type = NAME` and `[plant] type =
 //! NAME`. Each entry is the type-erased form of a [`Law`] or a [`PlantModel`], made by
-//! [`LawEntry::of`] / [`PlantEntry::of`]; [`STANDARD_LAWS`]-style lists below are the only place
+//! [`LawEntry::of`] / [`PlantEntry::of`]; the two standard lists below (`standard_laws`, `standard_plants`) are the only place
 //! that names them, so a new law or plant is its own file plus one line here.
 //!
 //! The registry is process-wide and append-only: [`register_law`] and [`register_plant`] add a

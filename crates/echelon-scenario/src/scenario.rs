@@ -386,7 +386,7 @@ impl Default for Scenario {
 impl Scenario {
     /// The controller as the agents fly it: on a fixed-wing plant with `command_envelope`,
     /// `[controller.envelope]` tightened to the aircraft's own limits
-    /// ([`crate::fixed_wing::FixedWingParams::envelope`]); otherwise `controller` itself.
+    /// (the plant's flight envelope, e.g. [`echelon_model::plant::fixed_wing::FixedWingParams::envelope`]); otherwise `controller` itself.
     /// Limits that cross once combined are an error naming `controller.envelope`.
     pub fn flown_controller(&self) -> Result<ControllerSpec, ConfigError> {
         let mut controller = self.controller.clone();
@@ -491,6 +491,10 @@ impl Scenario {
 
     /// TOML text of the resolved scenario; `from_toml` of it gives the same run.
     pub fn to_toml(&self) -> String {
+        // Every value of a scenario has a TOML form: floats (NaN and infinities included),
+        // strings, tables; the integers (counts, seeds) that could exceed TOML's i64 are
+        // checked by `validate`.
+        #[allow(clippy::expect_used)]
         toml::to_string(&self.resolved()).expect("a scenario always serialises")
     }
 

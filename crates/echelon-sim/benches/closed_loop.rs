@@ -8,6 +8,11 @@
 //! the files); criterion reports agent-steps per second. `record_csv` measures the CSV
 //! formatting of a 1 000-agent swarm, serial and parallel.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+// `criterion_main!` writes an undocumented `main`.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, TargetPoint};

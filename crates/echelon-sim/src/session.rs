@@ -54,6 +54,7 @@ pub fn run_in_memory(
         agents: Vec::new(),
     };
     let run = run_recorded(scenario, parallelism, Vec::new(), all, &mut [])?;
+    #[allow(clippy::expect_used)] // a Vec<u8> writer never fails
     let csv = run
         .recorder
         .finish()

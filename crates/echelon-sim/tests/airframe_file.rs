@@ -1,6 +1,9 @@
 //! `\[plant\] airframe`: the built-in name, an airframe file (relative to the scenario's
 //! directory) or an inline table; what it loads is flown, and the saved scenario repeats it.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_model::plant::fixed_wing::FixedWingParams;
 use echelon_scenario::presets::apply_preset;
 use echelon_scenario::scenario::{Scenario, ScenarioError};

@@ -2,6 +2,9 @@
 //! shared guidance, scenario validation of the new controller types, and the fault-late
 //! ablation comparison.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::baseline::FixedTimeSmcParams;
 use echelon_control::trigger::UpdatePolicy;
 use echelon_scenario::comparison::{entries, scenario_variant};

@@ -1,5 +1,8 @@
 //! Scenario-level tests of the closed loop (spec §21.3) and of the engine's contracts.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::bound::PerformanceBound;
 use echelon_control::math::wrap_angle;
 use echelon_model::formation::FollowerSpec;

@@ -2,6 +2,9 @@
 //! settles with the robust preset, the run is deterministic for any thread count, and the
 //! plant choice round-trips through scenario files.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_model::formation::{GeneratedFormation, GraphPattern};
 use echelon_model::plant::fixed_wing::{FixedWingModel, FixedWingParams, RateFeedback};
 use echelon_scenario::plant::PlantSpec;

@@ -2,6 +2,11 @@
 //! online metrics allocates nothing per step (counted with a global allocator that this test
 //! binary installs).
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+// A counting global allocator is `unsafe impl GlobalAlloc`, forwarding to the system's.
+#![allow(unsafe_code)]
+
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{Observer, Parallelism, Simulation};

@@ -4,6 +4,9 @@
 //! scenario pipeline, engine and observers, named in scenario files, checked with located
 //! errors, changed by `--set`, written back and compared like the built-in ones.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 #[path = "plugins/pursuit.rs"]
 mod pursuit;
 #[path = "plugins/unicycle.rs"]

@@ -3,6 +3,9 @@
 //! `diverged` at the right time, agent and signal. Property tests use few cases and horizons
 //! of at most 2 s so the suite stays fast in debug builds.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::baseline::FixedTimeSmcParams;
 use echelon_control::proposed::{InnerLoopGains, ProposedParams};
 use echelon_control::trigger::TriggerParams;

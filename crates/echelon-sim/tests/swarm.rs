@@ -1,6 +1,9 @@
 //! Swarm-scale contracts: results independent of the thread count, multi-hop chains that
 //! converge, and generated formations that satisfy the graph rules.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::proposed::ProposedController;
 use echelon_model::formation::{

@@ -4,6 +4,11 @@
 //!
 //! `cargo bench -p echelon-sixdof --bench sixdof`
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+// `criterion_main!` writes an undocumented `main`.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use echelon_model::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
 use echelon_sixdof::autopilot::{Autopilot, AutopilotParams, Setpoints};

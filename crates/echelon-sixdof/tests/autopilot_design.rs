@@ -2,6 +2,9 @@
 //! autopilot, flown on the 6-DOF model (README §3.3, §4.3). For the Aerosonde the chain must
 //! land next to the README's gains and fly the closed-loop scenario to its commands.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_control::math::wrap_angle_half_open;
 use echelon_sixdof::autopilot::{Autopilot, AutopilotParams, LoopDesign, Setpoints};
 use echelon_sixdof::linear::{Difference, OperatingPoint, TransferFunctions};

@@ -3,6 +3,9 @@
 //!
 //! Data in `tests/data/` are the kit's files, unchanged (SHA-256 in README §9).
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_sixdof::airframe::Airframe;
 use echelon_sixdof::autopilot::{Autopilot, AutopilotParams, Setpoints};
 use echelon_sixdof::model::Aircraft;

@@ -2,6 +2,9 @@
 //! recorded (issue #16), measured with the calibration's own definitions
 //! (`echelon_study::calibration`).
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_scenario::paper;
 use echelon_scenario::presets::{calibrated_triggers, calibration_scenario, CalibratedChannel};
 use echelon_study::calibration::{

@@ -1,6 +1,9 @@
 //! `echelon run` with `\[plant\] airframe = "FILE"`: the file is found next to the scenario
 //! whatever the working directory, and the saved scenario.toml repeats the run without it.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 use common::*;
 use std::fs;

@@ -2,6 +2,9 @@
 //! with exit status 2, a message naming the field (with line and column), no output files and
 //! no panic. See `tests/bad_scenarios/README.md` for the file format.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;

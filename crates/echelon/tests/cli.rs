@@ -1,5 +1,8 @@
 //! End-to-end tests of the `echelon` binary: outputs, reproducibility, exit codes, errors.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 use common::*;
 use std::fs;

@@ -3,6 +3,9 @@
 //! --plant fixed_wing` gives and differs from it, a diverging plant exits 3 with its data, and
 //! bad command lines exit 2 before writing anything.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 use common::*;
 use serde_json::Value;

@@ -2,6 +2,9 @@
 //! a killed run leaves no summary.json that could be taken for a result, and `compare` gives
 //! the same files on every run.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 use common::*;
 use std::fs;

@@ -2,6 +2,9 @@
 //! written and not blank, Table 2 and the report carry exactly the numbers of summary.json,
 //! and the HTML report is self-contained and opens in a real browser without errors.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use echelon_sim::metrics::Summary;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,6 +1,9 @@
 //! `echelon run` at swarm scale: generated formations from the command line, agent subsets
 //! and strides in the time series, thread counts that change no byte, and clear refusals.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 use common::*;
 use std::fs;

@@ -4,6 +4,9 @@
 //! engine, the recorder, the report) validates again. Counted in-process over every thread, so
 //! this file holds one test, which runs the commands one after the other.
 
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use clap::Parser;
 use echelon::cli::{dispatch, Cli};
 use echelon_scenario::scenario::validations_so_far;

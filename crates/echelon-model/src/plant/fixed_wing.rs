@@ -117,7 +117,7 @@ pub struct FixedWingParams {
     pub turbulence_seed: u64,
     /// Hold the controller's virtual commands inside this aircraft's envelope (default true):
     /// `[controller.envelope]` is tightened to [`FixedWingParams::envelope`]
-    /// ([`crate::scenario::Scenario::flown_controller`]). `false` flies the law with
+    /// (`echelon_scenario::scenario::Scenario::flown_controller`). `false` flies the law with
     /// `[controller.envelope]` alone, unlimited when that is empty (its heading estimate then
     /// winds up on the paper's start; docs/results.md).
     pub command_envelope: bool,
@@ -239,6 +239,16 @@ impl FixedWingParams {
 
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.turbulence_seed > i64::MAX as u64 {
+            return Err(ConfigError::new(
+                "turbulence_seed",
+                format!(
+                    "must be at most {} (a TOML integer), so that the scenario can be saved (got {})",
+                    i64::MAX,
+                    self.turbulence_seed
+                ),
+            ));
+        }
         require_positive("altitude", self.altitude)?;
         require_positive("speed_min", self.speed_min)?;
         require_positive("speed_max", self.speed_max)?;

@@ -113,8 +113,7 @@ impl TriggerOrigin {
             return TriggerOrigin::Uncalibrated;
         }
         let mut fitted = presets::calibration_scenario();
-        presets::apply_preset(&mut fitted, "calibrated_triggers")
-            .expect("calibrated_triggers is a known preset");
+        presets::Preset::CalibratedTriggers.apply(&mut fitted);
         let anonymous = |s: &Scenario| {
             let mut r = s.resolved();
             r.name.clear();
