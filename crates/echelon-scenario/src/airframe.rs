@@ -31,7 +31,7 @@
 //! ([`echelon_model::plant::fixed_wing::FixedWingParams::validate`]: `plant.airframe.mass.mass`, located in
 //! the scenario file).
 
-use crate::diagnostics::{config_error, parse_error, suggest, Diagnostic};
+use crate::diagnostics::{config_error, parse_error, suggest, Diagnostic, NoSections};
 use crate::ConfigError;
 use echelon_model::plant::fixed_wing::AirframeChoice;
 use echelon_sixdof::Airframe;
@@ -141,7 +141,8 @@ pub fn parse_file(text: &str, name: &str) -> Result<Airframe, ConfigError> {
         }
         ConfigError::new("airframe", reason)
     };
-    let airframe: Airframe = toml::from_str(text).map_err(|e| explain(parse_error(text, &e)))?;
+    let airframe: Airframe =
+        toml::from_str(text).map_err(|e| explain(parse_error(text, &e, &NoSections)))?;
     airframe
         .validate()
         .map_err(|e| explain(config_error(Some(text), &e)))?;

@@ -14,14 +14,12 @@
 //!   the file; a field not written in the file (a default) is reported as such, with the
 //!   nearest enclosing table that is.
 //!
-//! Nothing here panics on any input: spans are clamped and cut at character boundaries.
+//! This module knows no scenario: the scenario's own sections are described to it by
+//! [`Sections`] (`crate::parse`). Nothing here panics on any input: spans are clamped and cut
+//! at character boundaries.
 
-use crate::scenario::{FormationSpec, Table1Mode, Table1Preset};
 use crate::ConfigError;
-use echelon_control::CascadeParams;
-use echelon_model::formation::FollowerSpec;
 use serde::de::{DeserializeOwned, IntoDeserializer};
-use serde::Deserialize;
 use std::fmt;
 use std::ops::Range;
 use toml_edit::{ImDocument, Item, Key, Value};
@@ -181,7 +179,7 @@ impl<'a> SourceMap<'a> {
     }
 
     /// The item at a dotted path without indices (e.g. `leader.trajectory`).
-    fn item(&self, path: &str) -> Option<&Item> {
+    pub fn item(&self, path: &str) -> Option<&Item> {
         let mut item = self.doc.as_item();
         for key in path.split('.') {
             item = item.get(key)?;
@@ -382,219 +380,9 @@ fn humanise(message: &str) -> String {
         .replace("expected u64", "expected a whole number >= 0")
 }
 
-/// The tagged sections of a scenario: (dotted path, tag key).
-const TAGGED: &[(&str, &str)] = &[
-    ("controller", "type"),
-    ("formation", "source"),
-    ("leader.trajectory", "type"),
-    ("plant", "type"),
-];
-
-/// `formation` with `source = "table1"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(dead_code)]
-struct Table1Probe {
-    #[serde(default)]
-    preset: Table1Preset,
-    #[serde(default)]
-    mode: Table1Mode,
-}
-
-/// `formation` with `source = "explicit"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(dead_code)]
-struct ExplicitProbe {
-    followers: Vec<FollowerSpec>,
-}
-
-/// `leader.trajectory` with `type = "paper"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PaperProbe {}
-
-/// `leader.trajectory` with `type = "straight"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(dead_code)]
-struct StraightProbe {
-    x0: f64,
-    y0: f64,
-    heading: f64,
-    speed: f64,
-}
-
-/// A list of registered names (laws or plants) and serde's message for one not in it.
-trait NameList {
-    fn contains(name: &str) -> bool;
-    fn unknown(name: &str) -> String;
-}
-
-struct LawNames;
-impl NameList for LawNames {
-    fn contains(name: &str) -> bool {
-        crate::registry::law(name).is_some()
-    }
-    fn unknown(name: &str) -> String {
-        crate::controller::unknown_law(name)
-    }
-}
-
-struct PlantNames;
-impl NameList for PlantNames {
-    fn contains(name: &str) -> bool {
-        crate::registry::plant(name).is_some()
-    }
-    fn unknown(name: &str) -> String {
-        crate::plant::unknown_variant(name)
-    }
-}
-
-/// A `type` value that must name a registered law or plant: deserialising it on its own
-/// locates an unknown name at its value, with the message the section's reader gives.
-struct RegisteredName<N>(std::marker::PhantomData<N>);
-
-impl<'de, N: NameList> Deserialize<'de> for RegisteredName<N> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        if N::contains(&name) {
-            Ok(Self(std::marker::PhantomData))
-        } else {
-            Err(serde::de::Error::custom(N::unknown(&name)))
-        }
-    }
-}
-
-/// Deserialises the tag of `section` on its own (its value's span kept).
-fn probe_tag<T: DeserializeOwned>(item: &Item, section: &str, tag: &str) -> Option<Probe> {
-    let value = item.get(tag)?;
-    let span = value.span();
-    probe::<T>(to_value(value)?, format!("{section}.{tag}"), span)
-}
-
-/// An error found by deserialising one part of the document on its own.
-struct Probe {
-    /// Path of the part that was deserialised.
-    base: String,
-    /// Span of the part, for errors that have none of their own.
-    base_span: Option<Range<usize>>,
-    /// The error.
-    error: toml_edit::de::Error,
-}
-
-/// The item as a value (tables become inline tables; spans of their entries are kept).
-fn to_value(item: &Item) -> Option<Value> {
-    match item.clone() {
-        Item::Value(v) => Some(v),
-        Item::Table(t) => Some(Value::InlineTable(t.into_inline_table())),
-        Item::ArrayOfTables(a) => Some(Value::Array(a.into_array())),
-        Item::None => None,
-    }
-}
-
-fn probe<T: DeserializeOwned>(
-    value: Value,
-    base: String,
-    base_span: Option<Range<usize>>,
-) -> Option<Probe> {
-    T::deserialize(value.into_deserializer())
-        .err()
-        .map(|error| Probe {
-            base,
-            base_span,
-            error,
-        })
-}
-
-/// Deserialises the tagged section `section` as the variant its tag names.
-fn probe_section(map: &SourceMap<'_>, section: &str, tag: &str) -> Option<Probe> {
-    let item = map.item(section)?;
-    let span = item.span();
-    let variant = item.get(tag)?.as_str()?.to_string();
-    let mut value = to_value(item)?;
-    if let Value::InlineTable(t) = &mut value {
-        t.remove(tag);
-    }
-    let base = section.to_string();
-    match (section, variant.as_str()) {
-        ("controller", law) => {
-            // The shared cascade block first, then the law's own keys (as
-            // `ControllerSpec::from_table` reads them).
-            let Some(entry) = crate::registry::law(law) else {
-                return probe_tag::<RegisteredName<LawNames>>(item, "controller", tag);
-            };
-            let Value::InlineTable(mut own) = value else {
-                return None;
-            };
-            let mut cascade = toml_edit::InlineTable::new();
-            for key in CascadeParams::KEYS {
-                if let Some((k, v)) = own.remove_entry(key) {
-                    cascade.insert_formatted(&k, v);
-                }
-            }
-            probe::<CascadeParams>(Value::InlineTable(cascade), base.clone(), span.clone()).or_else(
-                || {
-                    entry.probe(Value::InlineTable(own)).map(|error| Probe {
-                        base,
-                        base_span: span,
-                        error,
-                    })
-                },
-            )
-        }
-        ("formation", "table1") => probe::<Table1Probe>(value, base, span),
-        ("plant", kind) => match crate::registry::plant(kind) {
-            Some(entry) => entry.probe(value).map(|error| Probe {
-                base,
-                base_span: span,
-                error,
-            }),
-            None => probe_tag::<RegisteredName<PlantNames>>(item, "plant", tag),
-        },
-        ("formation", "generated") => {
-            probe::<echelon_model::formation::GeneratedFormation>(value, base, span)
-        }
-        ("formation", "explicit") => {
-            // Each follower on its own first, so the error carries its index.
-            if let Some(followers) = item.get("followers") {
-                let elements: Vec<(Option<Range<usize>>, Option<Value>)> = match followers {
-                    Item::ArrayOfTables(a) => a
-                        .iter()
-                        .map(|t| {
-                            (
-                                t.span(),
-                                Some(Value::InlineTable(t.clone().into_inline_table())),
-                            )
-                        })
-                        .collect(),
-                    Item::Value(Value::Array(a)) => {
-                        a.iter().map(|v| (v.span(), Some(v.clone()))).collect()
-                    }
-                    _ => Vec::new(),
-                };
-                for (k, (span, v)) in elements.into_iter().enumerate() {
-                    let found = v.and_then(|v| {
-                        probe::<FollowerSpec>(v, format!("formation.followers[{k}]"), span)
-                    });
-                    if found.is_some() {
-                        return found;
-                    }
-                }
-            }
-            probe::<ExplicitProbe>(value, base, span)
-        }
-        ("leader.trajectory", "paper") => probe::<PaperProbe>(value, base, span),
-        ("leader.trajectory", "straight") => probe::<StraightProbe>(value, base, span),
-        _ => None,
-    }
-}
-
-/// The dotted keys toml_edit records while unwinding (shown as "in `a.b`" without a source).
-fn probe_keys(error: &toml_edit::de::Error) -> Option<String> {
-    let shown = error.to_string();
-    let line = shown.lines().rev().find(|l| l.starts_with("in `"))?;
-    Some(line.strip_prefix("in `")?.strip_suffix('`')?.to_string())
+/// The names an "unknown field/variant …, expected …" message lists.
+pub fn expected_names(message: &str) -> Vec<String> {
+    unknown_name(message).map(|(_, v)| v).unwrap_or_default()
 }
 
 /// The nearest valid name for the misspelt key or variant an "unknown field/variant" message
@@ -605,33 +393,81 @@ pub fn suggestion_for(message: &str) -> Option<String> {
     suggest(&bad, &expected).map(str::to_string)
 }
 
-/// The names a tagged section's tag accepts, read from serde's own error for an unknown one.
-fn tag_values(section: &str, tag: &str) -> Vec<String> {
-    let text = format!("{tag} = \"?\"");
-    let message = match section {
-        "controller" => {
-            return crate::registry::law_names()
-                .iter()
-                .map(|n| n.to_string())
-                .collect()
-        }
-        "plant" => {
-            return crate::registry::plant_names()
-                .iter()
-                .map(|n| n.to_string())
-                .collect()
-        }
-        "formation" => toml::from_str::<FormationSpec>(&text).err(),
-        "leader.trajectory" => toml::from_str::<echelon_model::reference::Trajectory>(&text).err(),
-        _ => None,
-    }
-    .map(|e| e.message().to_string())
-    .unwrap_or_default();
-    unknown_name(&message).map(|(_, v)| v).unwrap_or_default()
+/// The sections of a document whose tables serde buffers before reading them (tagged enums,
+/// type-erased plug-ins), where `toml` can only point at the whole section: a parse error
+/// inside one is located by deserialising the section on its own ([`Probe`]).
+pub trait Sections {
+    /// The sections: (dotted path, tag key).
+    fn tagged(&self) -> &[(&'static str, &'static str)];
+    /// Deserialises `section` on its own as what its tag names; the error, if any.
+    fn probe(&self, map: &SourceMap<'_>, section: &str, tag: &str) -> Option<Probe>;
+    /// The names the tag of `section` accepts.
+    fn tag_values(&self, section: &str, tag: &str) -> Vec<String>;
 }
 
-/// Explains a parse error of `text` (`error` is what `toml::from_str` returned for it).
-pub fn parse_error(text: &str, error: &toml::de::Error) -> Diagnostic {
+/// A document without such sections (an airframe file).
+pub struct NoSections;
+
+impl Sections for NoSections {
+    fn tagged(&self) -> &[(&'static str, &'static str)] {
+        &[]
+    }
+    fn probe(&self, _: &SourceMap<'_>, _: &str, _: &str) -> Option<Probe> {
+        None
+    }
+    fn tag_values(&self, _: &str, _: &str) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// An error found by deserialising one part of the document on its own.
+pub struct Probe {
+    /// Path of the part that was deserialised.
+    pub base: String,
+    /// Span of the part, for errors that have none of their own.
+    pub base_span: Option<Range<usize>>,
+    /// The error.
+    pub error: toml_edit::de::Error,
+}
+
+impl Probe {
+    /// Deserialises `value` (a part of the document at `base`, spanning `base_span`) as `T`;
+    /// the probe of its error, if any.
+    pub fn of<T: DeserializeOwned>(
+        value: Value,
+        base: String,
+        base_span: Option<Range<usize>>,
+    ) -> Option<Probe> {
+        T::deserialize(value.into_deserializer())
+            .err()
+            .map(|error| Probe {
+                base,
+                base_span,
+                error,
+            })
+    }
+}
+
+/// The item as a value (tables become inline tables; spans of their entries are kept).
+pub fn to_value(item: &Item) -> Option<Value> {
+    match item.clone() {
+        Item::Value(v) => Some(v),
+        Item::Table(t) => Some(Value::InlineTable(t.into_inline_table())),
+        Item::ArrayOfTables(a) => Some(Value::Array(a.into_array())),
+        Item::None => None,
+    }
+}
+
+/// The dotted keys toml_edit records while unwinding (shown as "in `a.b`" without a source).
+fn probe_keys(error: &toml_edit::de::Error) -> Option<String> {
+    let shown = error.to_string();
+    let line = shown.lines().rev().find(|l| l.starts_with("in `"))?;
+    Some(line.strip_prefix("in `")?.strip_suffix('`')?.to_string())
+}
+
+/// Explains a parse error of `text` (`error` is what `toml::from_str` returned for it), with
+/// the buffered `sections` of its document format probed on their own.
+pub fn parse_error(text: &str, error: &toml::de::Error, sections: &dyn Sections) -> Diagnostic {
     let mut message = error.message().trim().to_string();
     let span = error.span();
     let Some(map) = SourceMap::new(text) else {
@@ -664,14 +500,14 @@ pub fn parse_error(text: &str, error: &toml::de::Error) -> Diagnostic {
     let mut span = span;
     // Inside a tagged section serde lost the position: deserialise the section on its own.
     if let Some(at) = field.clone() {
-        for &(section, tag) in TAGGED {
+        for &(section, tag) in sections.tagged() {
             let inside = at == section
                 || at.starts_with(&format!("{section}."))
                 || at.starts_with(&format!("{section}["));
             if !inside {
                 continue;
             }
-            if let Some(p) = probe_section(&map, section, tag) {
+            if let Some(p) = sections.probe(&map, section, tag) {
                 if p.error.message().trim() == message {
                     let own = p.error.span();
                     let located = own
@@ -707,9 +543,9 @@ pub fn parse_error(text: &str, error: &toml::de::Error) -> Diagnostic {
     ) {
         // The error points at the table; name the key that should be in it.
         let full = join(&f, &missing);
-        for &(section, tag) in TAGGED {
+        for &(section, tag) in sections.tagged() {
             if f == section && missing == tag {
-                let values = tag_values(section, tag);
+                let values = sections.tag_values(section, tag);
                 if let Some(first) = values.first() {
                     message = format!(
                         "missing field `{tag}`: say which one with e.g. `{tag} = \"{first}\"` (one of {})",
@@ -778,162 +614,4 @@ pub fn config_error(text: Option<&str>, error: &ConfigError) -> Diagnostic {
         }
     }
     d
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::{Scenario, ScenarioError};
-
-    fn parse(text: &str) -> Diagnostic {
-        let e = toml::from_str::<Scenario>(text).expect_err("the text is invalid");
-        parse_error(text, &e)
-    }
-
-    fn at(d: &Diagnostic) -> (usize, usize) {
-        let l = d.location.expect("located");
-        (l.line, l.column)
-    }
-
-    #[test]
-    fn locations_count_lines_and_characters() {
-        let text = "a = 1\nψ = 2\n";
-        assert_eq!(Location::of(text, 0), Location { line: 1, column: 1 });
-        assert_eq!(Location::of(text, 6), Location { line: 2, column: 1 });
-        // Byte 8 is after the two-byte ψ and the space: column 3.
-        assert_eq!(Location::of(text, 9), Location { line: 2, column: 3 });
-        // Inside a character and past the end are clamped, not a panic.
-        assert_eq!(Location::of(text, 7), Location { line: 2, column: 1 });
-        assert_eq!(Location::of(text, 1000).line, 3);
-    }
-
-    #[test]
-    fn suggestions_find_misspellings_and_synonyms_only() {
-        assert_eq!(
-            suggest("controler", &["controller", "trigger"]),
-            Some("controller")
-        );
-        assert_eq!(suggest("stepp", &["h", "horizon"]), Some("h"));
-        assert_eq!(suggest("dt", &["h", "horizon"]), Some("h"));
-        assert_eq!(suggest("T_END", &["h", "horizon"]), Some("horizon"));
-        assert_eq!(
-            suggest("neighbor", &["initial", "offset", "neighbour", "fault"]),
-            Some("neighbour")
-        );
-        assert_eq!(suggest("Omega-N", &["zeta", "omega_n"]), Some("omega_n"));
-        assert_eq!(suggest("diamnd", &["default", "diamond"]), Some("diamond"));
-        // Nothing close: no guess.
-        assert_eq!(suggest("banana", &["h", "horizon"]), None);
-        assert_eq!(suggest("", &["h"]), None);
-        assert_eq!(suggest("x", &[]), None);
-    }
-
-    #[test]
-    fn unknown_keys_get_path_line_and_suggestion() {
-        let d = parse("[time]\nstepp = 0.01\n");
-        assert_eq!(d.field.as_deref(), Some("time.stepp"));
-        assert_eq!(at(&d), (2, 1));
-        assert_eq!(d.suggestion.as_deref(), Some("h"));
-        let shown = d.to_string();
-        assert!(
-            shown.contains("`time.stepp` at line 2, column 1"),
-            "{shown}"
-        );
-        assert!(shown.contains("did you mean `h`?"), "{shown}");
-        assert!(shown.contains("2 | stepp = 0.01"), "{shown}");
-
-        let d = parse("name = \"x\"\n[controler]\ntype = \"proposed\"\n");
-        assert_eq!(d.field.as_deref(), Some("controler"));
-        assert_eq!(at(&d), (2, 2));
-        assert_eq!(d.suggestion.as_deref(), Some("controller"));
-    }
-
-    #[test]
-    fn errors_inside_tagged_sections_name_the_exact_key() {
-        let d = parse("[controller]\ntype = \"proposed\"\n[controller.guidance]\nk_yy = 2.0\n");
-        assert_eq!(d.field.as_deref(), Some("controller.guidance.k_yy"));
-        assert_eq!(at(&d), (4, 1));
-        assert_eq!(d.suggestion.as_deref(), Some("k_y"));
-
-        let d =
-            parse("[controller]\ntype = \"fixed_time_smc\"\n[controller.speed]\nk1 = \"big\"\n");
-        assert_eq!(d.field.as_deref(), Some("controller.speed.k1"));
-        assert_eq!(at(&d), (4, 6));
-        assert!(d.message.contains("expected a number"), "{}", d.message);
-
-        let d = parse("[formation]\nsource = \"table1\"\npreset = \"diamnd\"\n");
-        assert_eq!(d.field.as_deref(), Some("formation.preset"));
-        assert_eq!(at(&d), (3, 10));
-        assert_eq!(d.suggestion.as_deref(), Some("diamond"));
-
-        let text = "[formation]\nsource = \"explicit\"\n\
-            [[formation.followers]]\noffset = [1.0, 2.0]\ninitial = { x = 0.0, y = 0.0, psi = 0.0, u = 1.0, r = 0.0 }\n\
-            [[formation.followers]]\noffset = [1.0]\ninitial = { x = 0.0, y = 0.0, psi = 0.0, u = 1.0, r = 0.0 }\n";
-        let d = parse(text);
-        assert_eq!(d.field.as_deref(), Some("formation.followers[1].offset"));
-        assert_eq!(at(&d), (7, 10));
-
-        let d = parse("[formation]\nsource = \"generated\"\ncount = 8\nspacnig = 5.0\n");
-        assert_eq!(d.field.as_deref(), Some("formation.spacnig"));
-        assert_eq!(at(&d), (4, 1));
-        assert_eq!(d.suggestion.as_deref(), Some("spacing"));
-
-        let d = parse("[leader]\ntrajectory = { type = \"straight\", x0 = 0.0, y0 = 0.0, heading = 0.0, sped = 1.0 }\n");
-        assert_eq!(d.field.as_deref(), Some("leader.trajectory.sped"));
-        assert_eq!(d.suggestion.as_deref(), Some("speed"));
-        assert_eq!(at(&d).0, 2);
-    }
-
-    #[test]
-    fn missing_keys_name_the_key_and_its_table() {
-        let d = parse("[trigger.yaw]\ngamma = 0.1\n");
-        assert_eq!(d.field.as_deref(), Some("trigger.yaw.phi"));
-        assert!(!d.in_file);
-        assert_eq!(d.location.map(|l| l.line), Some(1));
-        let d = parse("[controller.network]\nnodes = 3\n");
-        assert_eq!(d.field.as_deref(), Some("controller.type"));
-        assert!(
-            d.message.contains("`proposed`") && d.message.contains("`fixed_time_smc`"),
-            "{}",
-            d.message
-        );
-        let d = parse(
-            "[formation]\nsource = \"explicit\"\n[[formation.followers]]\noffset = [1.0, 2.0]\n",
-        );
-        assert_eq!(d.field.as_deref(), Some("formation.followers[0].initial"));
-        assert_eq!(d.location.map(|l| l.line), Some(3));
-    }
-
-    #[test]
-    fn syntax_errors_have_a_position_but_no_field() {
-        let d = parse("[time\nh = 0.01\n");
-        assert_eq!(d.field, None);
-        assert_eq!(at(&d).0, 1);
-        assert!(d.to_string().starts_with("invalid TOML at line 1"), "{d}");
-    }
-
-    #[test]
-    fn range_errors_are_located_in_the_file() {
-        let text =
-            "[time]\nh = 0.01\n\n[disturbance]\nd_u = [{ amplitude = 0.3 }, { amplitude = nan }]\n";
-        let Err(ScenarioError::Invalid(e)) = Scenario::from_toml(text) else {
-            panic!("a range error")
-        };
-        let d = config_error(Some(text), &e);
-        assert_eq!(d.field.as_deref(), Some("disturbance.d_u[1].amplitude"));
-        assert!(d.in_file);
-        assert_eq!(at(&d), (5, 43));
-        // A default (not in the file) is said to be one, with the nearest table that is.
-        let e = ConfigError::new("controller.yaw_rate.robust_gain", "too small");
-        let d = config_error(Some("[controller]\ntype = \"proposed\"\n"), &e);
-        assert!(!d.in_file);
-        assert_eq!(d.nearest.as_deref(), Some("controller"));
-        assert!(
-            d.to_string()
-                .contains("(not set in the file; `controller` is at line 1, column 1)"),
-            "{d}"
-        );
-        let d = config_error(Some(""), &e);
-        assert!(d.to_string().contains("(not set in the file)"), "{d}");
-    }
 }

@@ -12,6 +12,7 @@ pub mod controller;
 pub mod diagnostics;
 pub mod load;
 pub mod paper;
+pub mod parse;
 pub mod plant;
 pub mod presets;
 pub mod registry;

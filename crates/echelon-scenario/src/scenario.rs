@@ -15,7 +15,6 @@ use echelon_model::plant::PointMassState;
 use echelon_model::reference::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-use std::path::Path;
 use thiserror::Error;
 
 /// The paper's scenario (§15), embedded so `echelon run` needs no file.
@@ -413,54 +412,6 @@ impl Scenario {
         Ok(controller)
     }
 
-    /// The embedded paper scenario (parsed, not validated: it is valid, which a test checks;
-    /// [`ValidatedScenario::paper`] for the engine).
-    pub fn paper() -> Self {
-        #[allow(clippy::expect_used)] // the embedded text is a constant, parsed by a test
-        Self::parse_toml(PAPER_SCENARIO_TOML).expect("the embedded paper scenario parses")
-    }
-
-    /// Parses and validates a scenario.
-    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let scenario = Self::parse_toml(text)?;
-        scenario.validate()?;
-        Ok(scenario)
-    }
-
-    /// Parses a scenario without the range checks (for applying presets before `validate`).
-    /// A relative `\[plant\] airframe` path is resolved against the current directory; for
-    /// the text of a scenario file use [`Scenario::parse_toml_in`].
-    pub fn parse_toml(text: &str) -> Result<Self, ScenarioError> {
-        Self::parse_with_base(text, None)
-    }
-
-    /// [`Scenario::parse_toml`] for the text of a scenario file in directory `dir`: a relative
-    /// `\[plant\] airframe` path is resolved against `dir` (see [`crate::airframe`]).
-    pub fn parse_toml_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
-        Self::parse_with_base(text, Some(dir))
-    }
-
-    /// Parses `text` and loads a named airframe (relative to `dir`, or the current directory).
-    fn parse_with_base(text: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
-        let mut scenario: Self = toml::from_str(text).map_err(|e| {
-            ScenarioError::Parse(crate::diagnostics::parse_error(text, &e).to_string())
-        })?;
-        scenario.plant.resolve(dir).map_err(|e| {
-            ScenarioError::Parse(
-                crate::diagnostics::config_error(Some(text), &e.within("plant")).to_string(),
-            )
-        })?;
-        Ok(scenario)
-    }
-
-    /// [`Scenario::from_toml`] for the text of a scenario file in directory `dir` (see
-    /// [`Scenario::parse_toml_in`]).
-    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
-        let scenario = Self::parse_toml_in(text, dir)?;
-        scenario.validate()?;
-        Ok(scenario)
-    }
-
     /// The scenario with every default written out: followers explicit, gains resolved.
     pub fn resolved(&self) -> Self {
         let mut out = self.clone();
@@ -729,14 +680,6 @@ pub fn validations_so_far() -> u64 {
 pub struct ValidatedScenario(Scenario);
 
 impl ValidatedScenario {
-    /// The embedded paper scenario, validated (it is valid, which a test checks).
-    pub fn paper() -> Self {
-        #[allow(clippy::expect_used)] // the embedded text is a constant, validated by a test
-        Scenario::paper()
-            .validated()
-            .expect("the embedded paper scenario is valid")
-    }
-
     /// The scenario, to change it (validate the result again to run it).
     pub fn into_inner(self) -> Scenario {
         self.0

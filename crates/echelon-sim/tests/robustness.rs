@@ -13,7 +13,8 @@ use echelon_model::disturbance::Sinusoid;
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::FollowerSpec;
 use echelon_model::plant::PointMassState;
-use echelon_scenario::diagnostics::{config_error, parse_error};
+use echelon_scenario::diagnostics::config_error;
+use echelon_scenario::parse::parse_error;
 use echelon_scenario::scenario::{
     ActuatorLimits, ControllerSpec, FormationSpec, LeaderMode, Scenario, ScenarioError,
 };

@@ -2,7 +2,7 @@
 //! with the autopilot; the point-mass plant of echelon-sim as a baseline measured in the same
 //! run, so figures can be quoted as ratios.
 //!
-//! `cargo bench -p echelon-sixdof --bench sixdof`
+//! `cargo bench -p echelon-model --bench plants`
 
 // Tests and benchmarks unwrap freely: a failure is the test failing.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
