@@ -17,8 +17,6 @@ use echelon_control::guidance::GuidanceParams;
 use echelon_control::law::{AgentController, Law, RobustTerms};
 use echelon_control::trigger::UpdatePolicy;
 use echelon_control::{CascadeParams, Envelope, ProposedController};
-use serde::de::Error as _;
-use serde::ser::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 
@@ -143,10 +141,12 @@ impl ControllerSpec {
     pub fn build(&self) -> Box<dyn AgentController> {
         self.law.build(&self.cascade)
     }
+}
 
+impl registry::TableForm for ControllerSpec {
     /// The `[controller]` table: `type`, then the guidance, the law's own keys, the filters
     /// and the envelope.
-    pub fn to_table(&self) -> Result<toml::Table, String> {
+    fn to_table(&self) -> Result<toml::Table, String> {
         let mut cascade = toml::Table::try_from(self.cascade).map_err(|e| e.to_string())?;
         let mut table = toml::Table::new();
         table.insert("type".into(), toml::Value::String(self.name().into()));
@@ -160,7 +160,7 @@ impl ControllerSpec {
 
     /// Reads a `[controller]` table: `type` names a registered law, the cascade keys go to
     /// the shared block and the rest to the law. The error is a message in serde's words.
-    pub fn from_table(mut table: toml::Table) -> Result<Self, String> {
+    fn from_table(mut table: toml::Table) -> Result<Self, String> {
         let name = match table.remove("type") {
             None => return Err("missing field `type`".into()),
             Some(toml::Value::String(s)) => s,
@@ -189,14 +189,7 @@ impl ControllerSpec {
 
 /// serde's message for an unknown `type`, listing the registered laws.
 pub fn unknown_law(name: &str) -> String {
-    let known: Vec<String> = registry::law_names()
-        .iter()
-        .map(|n| format!("`{n}`"))
-        .collect();
-    format!(
-        "unknown variant `{name}`, expected one of {}",
-        known.join(", ")
-    )
+    registry::unknown_type(name, &registry::law_names())
 }
 
 impl Default for ControllerSpec {
@@ -232,22 +225,20 @@ impl fmt::Debug for ControllerSpec {
 
 impl Serialize for ControllerSpec {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.to_table()
-            .map_err(S::Error::custom)?
-            .serialize(serializer)
+        registry::serialize_table(self, serializer)
     }
 }
 
 impl<'de> Deserialize<'de> for ControllerSpec {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let table = toml::Table::deserialize(deserializer)?;
-        Self::from_table(table).map_err(D::Error::custom)
+        registry::deserialize_table(deserializer)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::registry::TableForm;
     use echelon_control::baseline::{FixedTimeSmcController, FixedTimeSmcParams};
     use echelon_control::ProposedParams;
 

@@ -8,8 +8,6 @@ use echelon_control::Envelope;
 use echelon_model::plant::point_mass::PointMassModel;
 use echelon_model::plant::{PlantFleet, PlantModel};
 use echelon_model::reference::Trajectory;
-use serde::de::Error as _;
-use serde::ser::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::path::Path;
@@ -106,9 +104,11 @@ impl PlantSpec {
             None => Ok(()),
         }
     }
+}
 
+impl registry::TableForm for PlantSpec {
     /// The `[plant]` table: `type`, then the options.
-    pub fn to_table(&self) -> Result<toml::Table, String> {
+    fn to_table(&self) -> Result<toml::Table, String> {
         let mut table = toml::Table::new();
         table.insert("type".into(), toml::Value::String(self.name().into()));
         table.extend(self.plant.to_table()?);
@@ -117,7 +117,7 @@ impl PlantSpec {
 
     /// Reads a `[plant]` table: `type` names a registered kind (the default when absent,
     /// which then takes no options), the rest are its options.
-    pub fn from_table(mut table: toml::Table) -> Result<Self, String> {
+    fn from_table(mut table: toml::Table) -> Result<Self, String> {
         let entry = match table.remove("type") {
             None => registry::default_plant(),
             Some(toml::Value::String(s)) => {
@@ -138,14 +138,7 @@ impl PlantSpec {
 
 /// serde's message for an unknown `type`, listing the registered plants.
 pub fn unknown_variant(name: &str) -> String {
-    let known: Vec<String> = registry::plant_names()
-        .iter()
-        .map(|n| format!("`{n}`"))
-        .collect();
-    format!(
-        "unknown variant `{name}`, expected one of {}",
-        known.join(", ")
-    )
+    registry::unknown_type(name, &registry::plant_names())
 }
 
 /// The message for an unknown plant name given on the command line.
@@ -194,16 +187,13 @@ impl fmt::Debug for PlantSpec {
 
 impl Serialize for PlantSpec {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.to_table()
-            .map_err(S::Error::custom)?
-            .serialize(serializer)
+        registry::serialize_table(self, serializer)
     }
 }
 
 impl<'de> Deserialize<'de> for PlantSpec {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let table = toml::Table::deserialize(deserializer)?;
-        Self::from_table(table).map_err(D::Error::custom)
+        registry::deserialize_table(deserializer)
     }
 }
 

@@ -414,6 +414,51 @@ impl PlantEntry {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Sections read and written through the registry
+
+/// A scenario section whose TOML form is a table naming a registered entry by `type`
+/// (`[controller]`, `[plant]`): serde goes through [`TableForm::to_table`] and
+/// [`TableForm::from_table`].
+pub trait TableForm: Sized {
+    /// The section's table.
+    fn to_table(&self) -> Result<toml::Table, String>;
+    /// Reads the section's table; the error is a message in serde's words.
+    fn from_table(table: toml::Table) -> Result<Self, String>;
+}
+
+/// `Serialize` of a [`TableForm`].
+pub(crate) fn serialize_table<T: TableForm, S: serde::Serializer>(
+    section: &T,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::Error as _;
+    use serde::Serialize as _;
+    section
+        .to_table()
+        .map_err(S::Error::custom)?
+        .serialize(serializer)
+}
+
+/// `Deserialize` of a [`TableForm`].
+pub(crate) fn deserialize_table<'de, T: TableForm, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<T, D::Error> {
+    use serde::de::Error as _;
+    let table = toml::Table::deserialize(deserializer)?;
+    T::from_table(table).map_err(D::Error::custom)
+}
+
+/// serde's message for a `type` naming nothing registered: `unknown variant `x`, expected one
+/// of `a`, `b``.
+pub(crate) fn unknown_type(name: &str, known: &[&str]) -> String {
+    let known: Vec<String> = known.iter().map(|n| format!("`{n}`")).collect();
+    format!(
+        "unknown variant `{name}`, expected one of {}",
+        known.join(", ")
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
 // The registry
 
 struct Registry {

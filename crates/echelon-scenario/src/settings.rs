@@ -124,79 +124,59 @@ impl Setting {
     /// Writes the value into `table`, creating the tables on the way; an index must name an
     /// existing element.
     pub fn write(&self, table: &mut toml::Table) -> Result<(), String> {
-        let segments = &self.path.0;
-        let mut here = TableOrValue::Table(table);
-        for (i, segment) in segments.iter().enumerate() {
-            let last = i + 1 == segments.len();
-            here = match (here, segment) {
-                (TableOrValue::Table(t), PathSegment::Key(k)) => {
-                    if last {
-                        t.insert(k.clone(), self.value.clone());
-                        return Ok(());
-                    }
-                    let next_is_index = matches!(segments[i + 1], PathSegment::Index(_));
-                    let entry = t.entry(k.clone()).or_insert_with(|| {
-                        if next_is_index {
-                            toml::Value::Array(Vec::new())
-                        } else {
-                            toml::Value::Table(toml::Table::new())
-                        }
-                    });
-                    TableOrValue::Value(entry)
-                }
-                (TableOrValue::Value(v), PathSegment::Key(k)) => match v {
-                    toml::Value::Table(t) => {
-                        if last {
-                            t.insert(k.clone(), self.value.clone());
-                            return Ok(());
-                        }
-                        let next_is_index = matches!(segments[i + 1], PathSegment::Index(_));
-                        let entry = t.entry(k.clone()).or_insert_with(|| {
-                            if next_is_index {
-                                toml::Value::Array(Vec::new())
-                            } else {
-                                toml::Value::Table(toml::Table::new())
-                            }
-                        });
-                        TableOrValue::Value(entry)
-                    }
-                    other => {
-                        return Err(format!(
-                            "`{}` is a {}, not a table with key `{k}`",
-                            KeyPath(segments[..i].to_vec()),
-                            other.type_str()
-                        ))
-                    }
-                },
-                (TableOrValue::Value(v), PathSegment::Index(n)) => match v {
-                    toml::Value::Array(a) => {
-                        let len = a.len();
-                        let Some(element) = a.get_mut(*n) else {
-                            return Err(format!(
-                                "`{}` has {len} elements; there is no element [{n}]",
-                                KeyPath(segments[..i].to_vec())
-                            ));
-                        };
-                        if last {
-                            *element = self.value.clone();
-                            return Ok(());
-                        }
-                        TableOrValue::Value(element)
-                    }
-                    other => {
-                        return Err(format!(
-                            "`{}` is a {}, not an array",
-                            KeyPath(segments[..i].to_vec()),
-                            other.type_str()
-                        ))
-                    }
-                },
-                (TableOrValue::Table(_), PathSegment::Index(_)) => {
-                    return Err("a key path starts with a key".into())
-                }
-            };
+        let mut root = toml::Value::Table(std::mem::take(table));
+        let written = write_at(&mut root, &self.path.0, 0, &self.value);
+        if let toml::Value::Table(t) = root {
+            *table = t;
         }
-        Ok(())
+        written
+    }
+}
+
+/// Writes `value` at `segments[at..]` below `here` (which `segments[..at]` named).
+fn write_at(
+    here: &mut toml::Value,
+    segments: &[PathSegment],
+    at: usize,
+    value: &toml::Value,
+) -> Result<(), String> {
+    let Some(segment) = segments.get(at) else {
+        *here = value.clone();
+        return Ok(());
+    };
+    let parent = || KeyPath(segments[..at].to_vec());
+    match (here, segment) {
+        (toml::Value::Table(t), PathSegment::Key(k)) => {
+            // A missing table or array on the way is created (an array only to be indexed,
+            // which then fails: indices name existing elements).
+            let next = t
+                .entry(k.clone())
+                .or_insert_with(|| match segments.get(at + 1) {
+                    Some(PathSegment::Index(_)) => toml::Value::Array(Vec::new()),
+                    _ => toml::Value::Table(toml::Table::new()),
+                });
+            write_at(next, segments, at + 1, value)
+        }
+        (toml::Value::Array(a), PathSegment::Index(n)) => {
+            let len = a.len();
+            match a.get_mut(*n) {
+                Some(element) => write_at(element, segments, at + 1, value),
+                None => Err(format!(
+                    "`{}` has {len} elements; there is no element [{n}]",
+                    parent()
+                )),
+            }
+        }
+        (other, PathSegment::Key(k)) => Err(format!(
+            "`{}` is a {}, not a table with key `{k}`",
+            parent(),
+            other.type_str()
+        )),
+        (other, PathSegment::Index(_)) => Err(format!(
+            "`{}` is a {}, not an array",
+            parent(),
+            other.type_str()
+        )),
     }
 }
 
@@ -205,12 +185,6 @@ impl std::str::FromStr for Setting {
     fn from_str(s: &str) -> Result<Self, String> {
         Self::parse(s)
     }
-}
-
-/// A place in a TOML tree while walking a path.
-enum TableOrValue<'a> {
-    Table(&'a mut toml::Table),
-    Value(&'a mut toml::Value),
 }
 
 /// A TOML value, or the text as a string when it is not one.
@@ -427,5 +401,30 @@ mod tests {
         assert!(e.reason.contains("invalid type"), "{e}");
         let e = apply(&base, &[Setting::parse("time.h.x=1").unwrap()], None).unwrap_err();
         assert!(e.reason.contains("not a table"), "{e}");
+        // Indices name existing elements of an array, here the explicit followers.
+        let mut explicit = base.clone();
+        explicit.formation = crate::scenario::FormationSpec::Explicit {
+            followers: base.followers(),
+        };
+        let s = apply(
+            &explicit,
+            &[Setting::parse("formation.followers[1].initial.u=3").unwrap()],
+            None,
+        )
+        .unwrap();
+        assert_eq!(s.followers()[1].initial.u, 3.0);
+        assert_eq!(s.followers()[0], explicit.followers()[0]);
+        let e = apply(
+            &explicit,
+            &[Setting::parse("formation.followers[9].initial.u=3").unwrap()],
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            e.reason.contains("has 3 elements; there is no element [9]"),
+            "{e}"
+        );
+        let e = apply(&base, &[Setting::parse("time[0]=1").unwrap()], None).unwrap_err();
+        assert!(e.reason.contains("not an array"), "{e}");
     }
 }
