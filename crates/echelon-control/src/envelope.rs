@@ -1,5 +1,5 @@
 //! The vehicle's flight envelope, imposed on the virtual commands of a cascade law: the desired
-//! yaw rate r_d (§8.4) and the desired speed u_d (§7.4) are clamped to what the vehicle can fly
+//! yaw rate r_d (§8.4) and the desired speed u_d (§7.5, guarded as in §7.7) are clamped to what the vehicle can fly
 //! (A26 extended to the virtual commands; issue #7).
 //!
 //! The paper's vehicle has no such limits and the default envelope is unlimited, which leaves

@@ -150,7 +150,7 @@ fn paper_mode_records_the_predicted_bound_violations() {
     let (status, summary, _, _) = run(&s);
     assert_eq!(status, RunStatus::Completed);
     let uav = |id: usize| summary.agents.iter().find(|a| a.id == id).unwrap();
-    // §21.3.2: UAV3 of the default preset never violates its bound.
+    // §21.3 item 2: UAV3 of the default preset never violates its bound.
     assert_eq!(uav(3).bound.violation_steps, 0);
     assert!(uav(3).bound.max_ratio_x < 1.0 && uav(3).bound.max_ratio_y < 1.0);
     // UAV1 (heading 0 against an 84° path) leaves the bound and is caught at |e_y| → √2·b (§7.6).
