@@ -29,6 +29,10 @@ pub struct ScaleOverrides {
     /// The plant every agent flies, by registered name (its options kept when it already is
     /// that plant, else its defaults; [`crate::plant::PlantSpec::named`]).
     pub plant: Option<String>,
+    /// Write every k-th step to `timeseries.csv` (`record.every`).
+    pub record_every: Option<u64>,
+    /// Write only these agents (`record.agents`).
+    pub record_agents: Option<Vec<usize>>,
 }
 
 impl ScaleOverrides {
@@ -51,6 +55,12 @@ impl ScaleOverrides {
         }
         if let Some(name) = &self.plant {
             scenario.plant = scenario.plant.named(name)?;
+        }
+        if let Some(every) = self.record_every {
+            scenario.record.every = every;
+        }
+        if let Some(agents) = &self.record_agents {
+            scenario.record.agents.clone_from(agents);
         }
         let generate = self.count.is_some() || self.pattern.is_some();
         match &mut scenario.formation {
@@ -184,10 +194,14 @@ mod tests {
         "#;
         let s = Scenario::from_toml(text).unwrap();
         assert_eq!(s.followers().len(), 12);
-        // The resolved scenario lists the followers explicitly and runs the same.
-        let resolved = Scenario::from_toml(&s.to_toml()).unwrap();
-        assert!(matches!(resolved.formation, FormationSpec::Explicit { .. }));
-        assert_eq!(resolved.followers(), s.followers());
+        // The saved scenario keeps the generator and gives the same followers; the explicit
+        // form lists them, and gives the same followers too.
+        let saved = Scenario::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(saved.formation, s.formation);
+        assert_eq!(saved.followers(), s.followers());
+        let listed = Scenario::from_toml(&s.to_toml_explicit()).unwrap();
+        assert!(matches!(listed.formation, FormationSpec::Explicit { .. }));
+        assert_eq!(listed.followers(), s.followers());
         // Unknown keys and bad values are refused, naming the field.
         let typo = text.replace("seed = 5", "sead = 5");
         assert!(Scenario::from_toml(&typo).is_err());

@@ -304,6 +304,26 @@ impl Default for MetricsParams {
     }
 }
 
+/// Which steps and agents a run writes to `timeseries.csv` (`[record]`). Kept in the saved
+/// scenario, so a replay writes the same rows.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordParams {
+    /// Write every k-th step (1 = all, at least 1). The final step is always written.
+    pub every: u64,
+    /// Only these vertex ids, in any order (empty = all).
+    pub agents: Vec<usize>,
+}
+
+impl Default for RecordParams {
+    fn default() -> Self {
+        Self {
+            every: 1,
+            agents: Vec::new(),
+        }
+    }
+}
+
 /// Limits past which a run is declared diverged.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -354,6 +374,8 @@ pub struct Scenario {
     pub divergence: DivergenceLimits,
     /// How the desired point of a follower tracking another follower moves (multi-hop graphs).
     pub tracking: TrackingParams,
+    /// What the run writes to `timeseries.csv`.
+    pub record: RecordParams,
     /// What every simulated agent flies: `\[plant\] type = "point_mass"` (default, not written
     /// out) or `"fixed_wing"` (the 6-DOF aircraft of `crate::fixed_wing`; its `airframe` is
     /// `"aerosonde"` (default), the path of an airframe file or an inline table, written back
@@ -377,6 +399,7 @@ impl Default for Scenario {
             metrics: MetricsParams::default(),
             divergence: DivergenceLimits::default(),
             tracking: TrackingParams::default(),
+            record: RecordParams::default(),
             plant: PlantSpec::default(),
         }
     }
@@ -413,13 +436,27 @@ impl Scenario {
     }
 
     /// The scenario with every default written out: followers explicit, gains resolved.
+    ///
+    /// A generated formation stays its generator and seed (a few lines for any number of
+    /// followers, regenerated bit for bit); Table 1 is written out follower by follower.
     pub fn resolved(&self) -> Self {
         let mut out = self.clone();
+        if !matches!(self.formation, FormationSpec::Generated(_)) {
+            out.formation = FormationSpec::Explicit {
+                followers: self.followers(),
+            };
+        }
+        out.controller = self.controller.explicit();
+        out.trigger = self.effective_trigger();
+        out
+    }
+
+    /// [`Scenario::resolved`] with every formation written out follower by follower.
+    pub fn resolved_explicit(&self) -> Self {
+        let mut out = self.resolved();
         out.formation = FormationSpec::Explicit {
             followers: self.followers(),
         };
-        out.controller = self.controller.explicit();
-        out.trigger = self.effective_trigger();
         out
     }
 
@@ -447,6 +484,13 @@ impl Scenario {
         // checked by `validate`.
         #[allow(clippy::expect_used)]
         toml::to_string(&self.resolved()).expect("a scenario always serialises")
+    }
+
+    /// [`Scenario::to_toml`] with the followers of a generated formation written out.
+    pub fn to_toml_explicit(&self) -> String {
+        // As `to_toml`: every value has a TOML form.
+        #[allow(clippy::expect_used)]
+        toml::to_string(&self.resolved_explicit()).expect("a scenario always serialises")
     }
 
     /// The communication graph of the followers (§5).
@@ -497,6 +541,32 @@ impl Scenario {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// Checks `[record]`: a step of at least 1, and vertex ids that are simulated (1..=n, and
+    /// 0 when the leader is).
+    fn check_record(&self, followers: usize) -> Result<(), ConfigError> {
+        if self.record.every == 0 {
+            return Err(ConfigError::new(
+                "record.every",
+                "must be at least 1 (every k-th step is written; 1 writes all)",
+            ));
+        }
+        let leader = self.leader.mode == LeaderMode::Controlled;
+        if let Some((k, id)) = self
+            .record
+            .agents
+            .iter()
+            .enumerate()
+            .find(|(_, &id)| id > followers || (id == 0 && !leader))
+        {
+            let lowest = if leader { 0 } else { 1 };
+            return Err(ConfigError::new(
+                format!("record.agents[{k}]"),
+                format!("agent {id} is not simulated (agents are {lowest}..={followers})"),
+            ));
         }
         Ok(())
     }
@@ -632,6 +702,7 @@ impl Scenario {
         if let Some(robust) = self.controller.robust_terms() {
             self.check_robust_terms(robust)?;
         }
+        self.check_record(followers.len())?;
         self.fault.validate().map_err(|e| e.within("fault"))?;
         self.disturbance
             .validate()

@@ -20,10 +20,11 @@ use echelon_control::proposed::ProposedController;
 use echelon_control::rbf::{RbfGains, RbfLayout, RbfNetwork};
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_model::plant::{rk4_step, ChannelDisturbance, PlantInput, PointMassState};
+use echelon_scenario::scenario::RecordParams;
 use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{AgentFrame, Frame, Observer, Parallelism, Simulation};
 use echelon_sim::metrics::MetricsObserver;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::record::CsvRecorder;
 
 /// The paper's scenario with `count` followers in a V (star graph) over `steps` steps.
 fn swarm_scenario(count: usize, steps: u64) -> Scenario {
@@ -106,7 +107,7 @@ fn record_csv(c: &mut Criterion) {
                 pool.install(|| {
                     let mut csv = CsvRecorder::new(
                         std::io::sink(),
-                        RecordFilter {
+                        RecordParams {
                             every: 1,
                             agents: vec![],
                         },

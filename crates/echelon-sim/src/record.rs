@@ -5,6 +5,7 @@
 //! on rayon's pool and written in agent order, so the bytes are the same for any thread count.
 
 use crate::engine::{AgentFrame, Frame, Observer};
+use echelon_scenario::scenario::RecordParams;
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
@@ -59,15 +60,6 @@ pub fn header() -> String {
     h
 }
 
-/// Which rows to write.
-#[derive(Debug, Clone, Default)]
-pub struct RecordFilter {
-    /// Write every k-th step (1 = all). The final step is always written.
-    pub every: u64,
-    /// Only these vertex ids (empty = all). Ids that are not in the run are ignored.
-    pub agents: Vec<usize>,
-}
-
 /// Rows formatted per parallel task.
 const ROWS_PER_CHUNK: usize = 256;
 
@@ -84,7 +76,7 @@ fn format_row(buf: &mut String, t: f64, a: &AgentFrame) {
 /// Writes frames as CSV to any writer. An I/O error stops writing and is reported by `finish`.
 pub struct CsvRecorder<W: Write> {
     out: W,
-    filter: RecordFilter,
+    filter: RecordParams,
     error: Option<io::Error>,
     header_written: bool,
     rows: u64,
@@ -98,7 +90,7 @@ pub struct CsvRecorder<W: Write> {
 
 impl<W: Write> CsvRecorder<W> {
     /// A recorder writing to `out`.
-    pub fn new(out: W, filter: RecordFilter) -> Self {
+    pub fn new(out: W, filter: RecordParams) -> Self {
         Self {
             out,
             filter,
@@ -226,7 +218,7 @@ mod tests {
             .collect()
     }
 
-    fn record(frames: &[AgentFrame], filter: RecordFilter, steps: u64) -> (String, u64) {
+    fn record(frames: &[AgentFrame], filter: RecordParams, steps: u64) -> (String, u64) {
         let mut rec = CsvRecorder::new(Vec::new(), filter);
         for step in 0..=steps {
             rec.observe(&Frame {
@@ -246,7 +238,7 @@ mod tests {
     fn rows_are_the_same_bytes_whatever_the_threads() {
         // 1000 agents: four chunks of rows, formatted on different threads when there are some.
         let frames = agents(1000);
-        let all = RecordFilter {
+        let all = RecordParams {
             every: 1,
             agents: vec![],
         };
@@ -277,7 +269,7 @@ mod tests {
     #[test]
     fn subsets_and_strides_select_rows_and_keep_the_final_step() {
         let frames = agents(50);
-        let filter = RecordFilter {
+        let filter = RecordParams {
             every: 4,
             // Unknown ids and duplicates are harmless; order follows the frame.
             agents: vec![9, 1, 5, 77, 5],

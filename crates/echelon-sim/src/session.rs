@@ -4,8 +4,9 @@
 
 use crate::engine::{Observer, Parallelism, RunStatus, Simulation};
 use crate::metrics::{MetricsObserver, Summary};
-use crate::record::{CsvRecorder, RecordFilter};
+use crate::record::CsvRecorder;
 use crate::ConfigError;
+use echelon_scenario::scenario::RecordParams;
 use echelon_scenario::scenario::ValidatedScenario;
 use std::io::Write;
 
@@ -25,7 +26,7 @@ pub fn run_recorded<W: Write>(
     scenario: &ValidatedScenario,
     parallelism: Parallelism,
     csv: W,
-    filter: RecordFilter,
+    filter: RecordParams,
     extra: &mut [&mut dyn Observer],
 ) -> Result<RecordedRun<W>, ConfigError> {
     let mut sim = Simulation::new(scenario)?.with_parallelism(parallelism);
@@ -49,7 +50,7 @@ pub fn run_in_memory(
     scenario: &ValidatedScenario,
     parallelism: Parallelism,
 ) -> Result<(RunStatus, Summary, Vec<u8>), ConfigError> {
-    let all = RecordFilter {
+    let all = RecordParams {
         every: 1,
         agents: Vec::new(),
     };

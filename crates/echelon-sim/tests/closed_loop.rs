@@ -7,11 +7,11 @@ use echelon_control::bound::PerformanceBound;
 use echelon_control::math::wrap_angle;
 use echelon_model::formation::FollowerSpec;
 use echelon_scenario::presets::apply_preset;
+use echelon_scenario::scenario::RecordParams;
 use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::Parallelism;
 use echelon_sim::engine::{Frame, Observer, RunStatus};
 use echelon_sim::metrics::Summary;
-use echelon_sim::record::RecordFilter;
 use echelon_sim::session::run_recorded;
 
 /// Keeps a copy of every frame's agents (small runs only).
@@ -29,7 +29,7 @@ impl Observer for Tape {
 
 fn run(scenario: &Scenario) -> (RunStatus, Summary, Tape, Vec<u8>) {
     let mut tape = Tape::default();
-    let all = RecordFilter {
+    let all = RecordParams {
         every: 1,
         agents: vec![],
     };

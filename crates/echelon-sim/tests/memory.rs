@@ -8,10 +8,11 @@
 #![allow(unsafe_code)]
 
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_scenario::scenario::RecordParams;
 use echelon_scenario::scenario::{FormationSpec, Scenario};
 use echelon_sim::engine::{Observer, Parallelism, Simulation};
 use echelon_sim::metrics::MetricsObserver;
-use echelon_sim::record::{CsvRecorder, RecordFilter};
+use echelon_sim::record::CsvRecorder;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 
@@ -58,7 +59,7 @@ fn run_footprint(horizon: f64) -> (usize, usize) {
     let mut metrics = MetricsObserver::new(&s);
     let mut csv = CsvRecorder::new(
         std::io::sink(),
-        RecordFilter {
+        RecordParams {
             every: 10,
             agents: vec![],
         },

@@ -108,7 +108,7 @@ fn a_plugin_plant_and_a_plugin_law_fly_through_the_ordinary_pipeline() {
         &s,
         Parallelism::Serial,
         std::io::sink(),
-        echelon_sim::record::RecordFilter::default(),
+        echelon_scenario::scenario::RecordParams::default(),
         &mut [&mut states],
     )
     .unwrap();

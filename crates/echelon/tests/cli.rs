@@ -282,11 +282,18 @@ fn the_example_scenarios_run() {
                     GuidanceMode::Robust,
                     "{name}"
                 );
-                let followers = match &scenario.formation {
-                    FormationSpec::Explicit { followers } => followers.len(),
-                    other => panic!("{name}: not resolved: {other:?}"),
-                };
-                assert_eq!(followers, 3, "{name}: a V of three");
+                // The saved scenario keeps the generator (a V of three), not its followers.
+                match &scenario.formation {
+                    FormationSpec::Generated(g) => {
+                        assert_eq!(
+                            (g.count, g.pattern),
+                            (3, echelon_model::formation::FormationPattern::V),
+                            "{name}: a V of three"
+                        );
+                    }
+                    other => panic!("{name}: the generator was not kept: {other:?}"),
+                }
+                assert_eq!(scenario.followers().len(), 3, "{name}: a V of three");
                 assert!(
                     variant(&|p| p.wind = [0.0; 3]) != ran,
                     "{name}: the wind changes nothing"

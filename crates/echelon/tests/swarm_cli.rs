@@ -50,29 +50,58 @@ fn a_generated_swarm_runs_records_a_subset_and_reproduces() {
         assert!((t - (k / 3) as f64 * 0.1).abs() < 1e-9, "row {k}: t = {t}");
         assert_eq!(*id, [1, 5, 9][k % 3]);
     }
-    // The metrics cover every follower; the saved scenario lists all 40 explicitly.
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["agents"].as_array().unwrap().len(), 40);
+    // The metrics cover every follower. The saved scenario keeps the generator and the
+    // recording settings, not 40 followers.
+    let summary = fs::read(out.join("summary.json")).unwrap();
+    let parsed: serde_json::Value = serde_json::from_slice(&summary).unwrap();
+    assert_eq!(parsed["agents"].as_array().unwrap().len(), 40);
     let saved = fs::read_to_string(out.join("scenario.toml")).unwrap();
-    assert_eq!(saved.matches("[[formation.followers]]").count(), 40);
-    // Running the saved scenario gives the same bytes.
-    let again = dir.join("again");
+    assert_eq!(saved.matches("[[formation.followers]]").count(), 0);
+    assert!(saved.contains("source = \"generated\"") && saved.contains("count = 40"));
+    assert!(
+        saved.contains("[record]\nevery = 10\nagents = [1, 5, 9]"),
+        "{saved}"
+    );
+    // Replaying the saved scenario, with no option, writes the same files byte for byte.
+    let replay = |scenario: &std::path::Path, name: &str| {
+        let to = dir.join(name);
+        let o = echelon(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            to.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        to
+    };
+    let again = replay(&out.join("scenario.toml"), "again");
+    for file in ["timeseries.csv", "summary.json", "scenario.toml"] {
+        assert_eq!(
+            fs::read(again.join(file)).unwrap(),
+            fs::read(out.join(file)).unwrap(),
+            "{file} of the replay differs"
+        );
+    }
+    // `--explicit` writes the followers out; that scenario replays to the same rows too.
+    let explicit = dir.join("explicit");
     let o = echelon(&[
         "run",
         out.join("scenario.toml").to_str().unwrap(),
-        "--record-every",
-        "10",
-        "--record-agents",
-        "1,5,9",
+        "--quiet",
+        "--explicit",
         "--out",
-        again.to_str().unwrap(),
+        explicit.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let listed = fs::read_to_string(explicit.join("scenario.toml")).unwrap();
+    assert_eq!(listed.matches("[[formation.followers]]").count(), 40);
+    let replayed = replay(&explicit.join("scenario.toml"), "explicit_again");
     assert_eq!(
-        fs::read(again.join("timeseries.csv")).unwrap(),
+        fs::read(replayed.join("timeseries.csv")).unwrap(),
         csv.as_bytes()
     );
+    assert_eq!(fs::read(replayed.join("summary.json")).unwrap(), summary);
     let _ = fs::remove_dir_all(&dir);
 }
 
@@ -112,7 +141,7 @@ fn the_thread_count_changes_no_byte() {
 fn scaling_options_are_checked_before_running() {
     let dir = scratch("swarm", "refusals");
     let out = dir.join("run");
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
         (
             &["--formation", "hexagon"],
             "invalid value 'hexagon' for '--formation <NAME>'",
@@ -123,6 +152,7 @@ fn scaling_options_are_checked_before_running() {
         ),
         (&["--agents", "0"], "formation.count"),
         (&["--record-agents", "4"], "agent 4 is not simulated"),
+        (&["--record-every", "0"], "`record.every`"),
         (&["--seed", "3"], "formation.seed"),
         (&["--threads", "0"], "--threads"),
     ];

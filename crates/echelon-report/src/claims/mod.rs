@@ -107,16 +107,18 @@ pub enum TriggerOrigin {
 impl TriggerOrigin {
     /// Where the trigger values of `scenario` come from: γ and φ of both channels compared
     /// with the preset ([`presets::has_calibrated_triggers`]), and the resolved scenario, its
-    /// name aside, with the calibration's own scenario under that preset.
+    /// name and `[record]` aside, with the calibration's own scenario under that preset.
     pub fn of(scenario: &Scenario) -> Self {
         if !presets::has_calibrated_triggers(&scenario.trigger) {
             return TriggerOrigin::Uncalibrated;
         }
         let mut fitted = presets::calibration_scenario();
         presets::Preset::CalibratedTriggers.apply(&mut fitted);
+        // The name and what is recorded change nothing of the run.
         let anonymous = |s: &Scenario| {
             let mut r = s.resolved();
             r.name.clear();
+            r.record = Default::default();
             r
         };
         if anonymous(scenario) == anonymous(&fitted) {

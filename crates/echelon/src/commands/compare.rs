@@ -7,7 +7,7 @@
 
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
-use crate::common::input::{load, PlantArg, ScaleArgs, ScenarioArgs};
+use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
 use crate::common::output::write_atomic;
 use crate::common::threads::ThreadsArg;
 use anyhow::Context;
@@ -35,9 +35,9 @@ pub struct CompareArgs {
     /// Output directory: the comparison files, and one run directory per controller.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
-    /// Write every K-th step to each run's timeseries.csv (the last step is always written).
-    #[arg(long, default_value_t = 1, value_name = "K")]
-    pub record_every: u64,
+    /// What each run's timeseries.csv holds.
+    #[command(flatten)]
+    pub record: RecordArgs,
     /// Scale the scenario.
     #[command(flatten)]
     pub scale: ScaleArgs,
@@ -278,7 +278,6 @@ fn compare(
     base: &Scenario,
     variants: &[(String, ValidatedScenario)],
     out: &Path,
-    record_every: u64,
 ) -> anyhow::Result<Vec<Summary>> {
     let mut summaries = Vec::with_capacity(variants.len());
     let mut series = Vec::with_capacity(variants.len());
@@ -289,7 +288,7 @@ fn compare(
         let mut collector = SeriesCollector::new(every);
         let summary = {
             let mut extra: [&mut dyn Observer; 1] = [&mut collector];
-            execute_observed(scenario, &dir, record_every, &mut extra)
+            execute_observed(scenario, &dir, &mut extra)
                 .with_context(|| format!("controller {name}"))?
         };
         summaries.push(summary);
@@ -348,6 +347,7 @@ pub fn run(args: &CompareArgs) -> CliResult {
         &args.input,
         &args.scale,
         args.plant.plant.as_deref(),
+        &args.record,
         args.quiet,
     )?;
     let names = controller_list(&args.controllers)?;
@@ -359,7 +359,7 @@ pub fn run(args: &CompareArgs) -> CliResult {
     }
     let summaries = args
         .threads
-        .install(|| compare(&base, &variants, &args.out, args.record_every))??;
+        .install(|| compare(&base, &variants, &args.out))??;
     if !args.quiet {
         println!(
             "scenario {} · fleet totals (IAE/ISE in m·s, m²·s)",
@@ -435,7 +435,7 @@ mod tests {
             .iter()
             .map(|n| (n.to_string(), scenario_variant(&base, n).unwrap()))
             .collect();
-        let summaries = compare(&base, &variants, &dir, 10).unwrap();
+        let summaries = compare(&base, &variants, &dir).unwrap();
         let text = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         let width = lines[0].split(',').count();

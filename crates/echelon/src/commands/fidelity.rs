@@ -11,7 +11,7 @@
 use crate::common::console::FLEET_REPORT_ABOVE;
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
-use crate::common::input::{load, ScaleArgs, ScenarioArgs};
+use crate::common::input::{load, RecordArgs, ScaleArgs, ScenarioArgs};
 use crate::common::output::write_atomic;
 use crate::common::threads::ThreadsArg;
 use anyhow::Context;
@@ -40,9 +40,9 @@ pub struct FidelityArgs {
     /// Output directory: the fidelity files, figures/, and one run directory per plant.
     #[arg(long, default_value = "out/fidelity")]
     pub out: PathBuf,
-    /// Write every K-th step to each run's timeseries.csv (the last step is always written).
-    #[arg(long, default_value_t = 1, value_name = "K")]
-    pub record_every: u64,
+    /// What each run's timeseries.csv holds.
+    #[command(flatten)]
+    pub record: RecordArgs,
     /// Scale the scenario (both plants are flown, so there is no --plant).
     #[command(flatten)]
     pub scale: ScaleArgs,
@@ -151,18 +151,14 @@ fn variants(base: &Scenario) -> Result<Vec<ValidatedScenario>, CliError> {
 }
 
 /// Runs `scenario` into `dir` with the figures' collector and the envelope observer.
-fn fly(
-    scenario: &ValidatedScenario,
-    dir: &Path,
-    record_every: u64,
-) -> anyhow::Result<PlantOutcome> {
+fn fly(scenario: &ValidatedScenario, dir: &Path) -> anyhow::Result<PlantOutcome> {
     // Figures need far fewer samples than the CSV: keep about 2000 per agent (as compare).
     let every = (scenario.time.steps() / 2000).max(1);
     let mut collector = SeriesCollector::new(every);
     let mut envelope = FlownRangeObserver::new();
     let summary = {
         let mut extra: [&mut dyn Observer; 2] = [&mut collector, &mut envelope];
-        execute_observed(scenario, dir, record_every, &mut extra)?
+        execute_observed(scenario, dir, &mut extra)?
     };
     Ok(PlantOutcome {
         summary,
@@ -313,14 +309,10 @@ fn fidelity(
     presets: &[String],
     variants: &[ValidatedScenario],
     out: &Path,
-    record_every: u64,
 ) -> anyhow::Result<Vec<PlantResult>> {
     let mut outcomes = Vec::with_capacity(variants.len());
     for ((name, _), scenario) in PLANTS.iter().zip(variants) {
-        outcomes.push(
-            fly(scenario, &out.join(name), record_every)
-                .with_context(|| format!("plant {name}"))?,
-        );
+        outcomes.push(fly(scenario, &out.join(name)).with_context(|| format!("plant {name}"))?);
     }
     let [pm, fw] = outcomes.as_slice() else {
         anyhow::bail!("expected one run per plant");
@@ -476,12 +468,12 @@ fn printed(base: &Scenario, results: &[PlantResult]) -> String {
 pub fn run(args: &FidelityArgs) -> CliResult {
     // The scenario as given (its plant options kept for the fixed-wing run), then both
     // plants' scenarios derived and validated before either runs.
-    let base = load(&args.input, &args.scale, None, args.quiet)?;
+    let base = load(&args.input, &args.scale, None, &args.record, args.quiet)?;
     let variants = variants(&base)?;
     let presets: Vec<String> = args.input.presets.iter().map(|p| p.to_string()).collect();
     let results = args
         .threads
-        .install(|| fidelity(&base, &presets, &variants, &args.out, args.record_every))??;
+        .install(|| fidelity(&base, &presets, &variants, &args.out))??;
     if !args.quiet {
         print!("{}", printed(&base, &results));
         println!(

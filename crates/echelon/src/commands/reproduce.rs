@@ -191,11 +191,13 @@ struct ClaimsFile<'a> {
     context: &'a RunContext,
 }
 
-/// The scenario of configuration `c` flown on the plant `plant`, validated.
-fn scenario_of(c: &Config, plant: &str) -> Result<ValidatedScenario, CliError> {
+/// The scenario of configuration `c` flown on the plant `plant`, every `record_every`-th step
+/// recorded, validated.
+fn scenario_of(c: &Config, plant: &str, record_every: u64) -> Result<ValidatedScenario, CliError> {
     let request = ScenarioRequest {
         overrides: ScaleOverrides {
             plant: Some(plant.to_string()),
+            record_every: Some(record_every),
             ..ScaleOverrides::default()
         },
         ..ScenarioRequest::paper().with_presets(c.presets.iter().copied())
@@ -220,13 +222,12 @@ fn run_config(
     c: &Config,
     scenario: &ValidatedScenario,
     root: &Path,
-    record_every: u64,
     primary: bool,
 ) -> anyhow::Result<Outcome> {
     let plant = scenario.plant.name();
     let run_dir = root.join("runs").join(c.name);
     let mut collector = SeriesCollector::new(1);
-    let summary = execute_observed(scenario, &run_dir, record_every, &mut [&mut collector])?;
+    let summary = execute_observed(scenario, &run_dir, &mut [&mut collector])?;
     let data = collector.into_data();
     let metrics = claims::series_metrics(&data);
     let inputs = ClaimInputs::of_run(scenario, &summary, &metrics);
@@ -303,7 +304,7 @@ fn plan(args: &ReproduceArgs) -> Result<Vec<(&'static Config, ValidatedScenario)
         .iter()
         .take(take)
         .map(|c| {
-            scenario_of(c, &args.plant)
+            scenario_of(c, &args.plant, args.record_every)
                 .map(|s| (c, s))
                 .map_err(|e| CliError::Input(format!("configuration {}: {e}", c.name)))
         })
@@ -345,7 +346,7 @@ fn reproduce(
                         eprintln!("running {} …", c.name);
                     }
                     let primary = chunk == 0 && j == 0;
-                    *slot = Some(run_config(c, scenario, root, args.record_every, primary));
+                    *slot = Some(run_config(c, scenario, root, primary));
                 }
             });
         }
@@ -453,9 +454,9 @@ mod tests {
         let mut names = std::collections::HashSet::new();
         for c in CONFIGS {
             assert!(names.insert(c.name), "duplicate {}", c.name);
-            let s = scenario_of(c, PLANT_POINT_MASS).unwrap();
+            let s = scenario_of(c, PLANT_POINT_MASS, 10).unwrap();
             assert!(s.plant.is_point_mass());
-            let fw = scenario_of(c, "fixed_wing").unwrap();
+            let fw = scenario_of(c, "fixed_wing", 10).unwrap();
             assert_eq!(fw.plant.name(), "fixed_wing");
             let (yaw, _) = calibrated_triggers();
             if c.presets.contains(&Preset::CalibratedTriggers) {

@@ -3,10 +3,9 @@
 use crate::common::console::{fleet_report, report, FLEET_REPORT_ABOVE};
 use crate::common::execute::{execute_with, RunOptions};
 use crate::common::exit::{CliResult, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
-use crate::common::input::{check_record_agents, load, PlantArg, ScaleArgs, ScenarioArgs};
+use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
 use crate::common::threads::ThreadsArg;
 use clap::Args;
-use echelon_sim::record::RecordFilter;
 use std::path::PathBuf;
 
 /// Arguments of `echelon run`.
@@ -18,12 +17,13 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
-    /// Write every K-th step to timeseries.csv (the last step is always written).
-    #[arg(long, default_value_t = 1, value_name = "K")]
-    pub record_every: u64,
-    /// Write only these agents (vertex ids, comma-separated) to timeseries.csv; default all.
-    #[arg(long, value_delimiter = ',', value_name = "IDS")]
-    pub record_agents: Vec<usize>,
+    /// What timeseries.csv holds.
+    #[command(flatten)]
+    pub record: RecordArgs,
+    /// Write a generated formation into scenario.toml follower by follower, not as its
+    /// generator and seed.
+    #[arg(long)]
+    pub explicit: bool,
     /// Scale the scenario.
     #[command(flatten)]
     pub scale: ScaleArgs,
@@ -47,15 +47,12 @@ pub fn run(args: &RunArgs) -> CliResult {
         &args.input,
         &args.scale,
         args.plant.plant.as_deref(),
+        &args.record,
         args.quiet,
     )?;
-    check_record_agents(&scenario, &args.record_agents)?;
     let options = RunOptions {
-        record: RecordFilter {
-            every: args.record_every,
-            agents: args.record_agents.clone(),
-        },
         progress: !args.quiet,
+        explicit_formation: args.explicit,
     };
     let started = std::time::Instant::now();
     let summary = args

@@ -9,36 +9,28 @@ use echelon_report::plot::{self, Figure};
 use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::engine::{Observer, Parallelism};
 use echelon_sim::metrics::Summary;
-use echelon_sim::record::RecordFilter;
 use echelon_sim::session::run_recorded;
 use std::fs;
 use std::path::Path;
 
-/// How a run is recorded and shown.
+/// How a run is shown and saved.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
-    /// Which steps and agents go to timeseries.csv.
-    pub record: RecordFilter,
     /// Draw a progress bar on stderr (only when it is a terminal and the run is long).
     pub progress: bool,
+    /// Write a generated formation into scenario.toml follower by follower instead of as its
+    /// generator and seed.
+    pub explicit_formation: bool,
 }
 
-/// Runs `scenario`, writing scenario.toml, timeseries.csv (every `record_every`-th step) and
-/// summary.json into `out`, with `extra` observers watching the same run.
+/// Runs `scenario`, writing scenario.toml, timeseries.csv (the rows its `[record]` chooses)
+/// and summary.json into `out`, with `extra` observers watching the same run.
 pub fn execute_observed(
     scenario: &ValidatedScenario,
     out: &Path,
-    record_every: u64,
     extra: &mut [&mut dyn Observer],
 ) -> anyhow::Result<Summary> {
-    let options = RunOptions {
-        record: RecordFilter {
-            every: record_every,
-            agents: Vec::new(),
-        },
-        progress: false,
-    };
-    execute_with(scenario, out, &options, extra)
+    execute_with(scenario, out, &RunOptions::default(), extra)
 }
 
 /// [`execute_observed`] with every recording option.
@@ -53,7 +45,12 @@ pub fn execute_with(
     // killed, the directory then holds no summary.json at all rather than a stale one.
     remove_stale_outputs(out)?;
     let scenario_toml = out.join("scenario.toml");
-    write_atomic(&scenario_toml, scenario.to_toml().as_bytes())
+    let text = if options.explicit_formation {
+        scenario.to_toml_explicit()
+    } else {
+        scenario.to_toml()
+    };
+    write_atomic(&scenario_toml, text.as_bytes())
         .with_context(|| format!("cannot write {}", scenario_toml.display()))?;
     let csv_path = out.join("timeseries.csv");
     let csv = AtomicFile::create(&csv_path)
@@ -74,7 +71,7 @@ pub fn execute_with(
             scenario,
             Parallelism::Auto,
             csv,
-            options.record.clone(),
+            scenario.record.clone(),
             &mut observers,
         )?
     };

@@ -10,7 +10,7 @@ use echelon_scenario::load::{ScenarioRequest, ScenarioSource};
 use echelon_scenario::presets::Preset;
 use echelon_scenario::registry;
 use echelon_scenario::scale::ScaleOverrides;
-use echelon_scenario::scenario::{LeaderMode, Scenario, ValidatedScenario};
+use echelon_scenario::scenario::{Scenario, ValidatedScenario};
 use echelon_scenario::settings::Setting;
 use std::path::PathBuf;
 
@@ -56,6 +56,20 @@ pub struct ScaleArgs {
     pub desired_motion: Option<DesiredMotion>,
 }
 
+/// What a run writes to `timeseries.csv` (`run`, `compare`, `fidelity`): sets `[record]`,
+/// which the saved scenario keeps, so a replay writes the same rows.
+#[derive(Args, Debug, Clone, Default)]
+pub struct RecordArgs {
+    /// Write every K-th step to timeseries.csv (the last step is always written; at least 1).
+    /// Sets `record.every`.
+    #[arg(long, value_name = "K")]
+    pub record_every: Option<u64>,
+    /// Write only these agents (vertex ids, comma-separated) to timeseries.csv; default all.
+    /// Sets `record.agents`.
+    #[arg(long, value_delimiter = ',', value_name = "IDS")]
+    pub record_agents: Vec<usize>,
+}
+
 /// `--plant`: what every agent flies (`run`, `compare`, `reproduce`).
 #[derive(Args, Debug, Clone, Default)]
 pub struct PlantArg {
@@ -92,8 +106,8 @@ pub fn plant_parser() -> PossibleValuesParser {
 }
 
 impl ScaleArgs {
-    /// The overrides these options describe, with `plant` (when given).
-    pub fn overrides(&self, plant: Option<&str>) -> ScaleOverrides {
+    /// The overrides these options describe, with `plant` and `record` (when given).
+    pub fn overrides(&self, plant: Option<&str>, record: &RecordArgs) -> ScaleOverrides {
         ScaleOverrides {
             count: self.agents,
             pattern: self.formation,
@@ -102,13 +116,21 @@ impl ScaleArgs {
             horizon: self.horizon,
             desired_motion: self.desired_motion,
             plant: plant.map(str::to_string),
+            record_every: record.record_every,
+            record_agents: (!record.record_agents.is_empty()).then(|| record.record_agents.clone()),
         }
     }
 }
 
 impl ScenarioArgs {
-    /// The request for this scenario with `scale` (and `plant`) applied last.
-    pub fn request(&self, scale: &ScaleArgs, plant: Option<&str>) -> ScenarioRequest {
+    /// The request for this scenario with `scale`, `plant` and `record` applied after the
+    /// presets.
+    pub fn request(
+        &self,
+        scale: &ScaleArgs,
+        plant: Option<&str>,
+        record: &RecordArgs,
+    ) -> ScenarioRequest {
         ScenarioRequest {
             source: match &self.scenario {
                 Some(path) => ScenarioSource::File(path.clone()),
@@ -116,7 +138,7 @@ impl ScenarioArgs {
             },
             presets: self.presets.clone(),
             settings: self.settings.clone(),
-            overrides: scale.overrides(plant),
+            overrides: scale.overrides(plant, record),
         }
     }
 }
@@ -126,9 +148,10 @@ pub fn load(
     input: &ScenarioArgs,
     scale: &ScaleArgs,
     plant: Option<&str>,
+    record: &RecordArgs,
     quiet: bool,
 ) -> Result<ValidatedScenario, CliError> {
-    let scenario = input.request(scale, plant).load()?;
+    let scenario = input.request(scale, plant, record).load()?;
     if !quiet {
         for w in warnings(&scenario) {
             eprintln!("{w}");
@@ -169,22 +192,6 @@ pub fn warnings(scenario: &Scenario) -> Vec<String> {
     warnings
 }
 
-/// Checks `--record-agents` against the vertices of `scenario` (1..=n, and 0 when the leader
-/// is simulated).
-pub fn check_record_agents(scenario: &Scenario, ids: &[usize]) -> Result<(), CliError> {
-    let n = scenario.followers().len();
-    let leader = scenario.leader.mode == LeaderMode::Controlled;
-    for &id in ids {
-        if id > n || (id == 0 && !leader) {
-            let lowest = if leader { 0 } else { 1 };
-            return Err(CliError::Input(format!(
-                "--record-agents: agent {id} is not simulated (agents are {lowest}..={n})"
-            )));
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,7 +200,7 @@ mod tests {
 
     fn load_with(scale: ScaleArgs, plant: Option<&str>) -> Result<ValidatedScenario, CliError> {
         ScenarioArgs::default()
-            .request(&scale, plant)
+            .request(&scale, plant, &RecordArgs::default())
             .load()
             .map_err(CliError::from)
     }
@@ -214,9 +221,6 @@ mod tests {
         .unwrap();
         assert_eq!(s.followers().len(), 30);
         assert_eq!(s.time.steps(), 200);
-        assert!(check_record_agents(&s, &[1, 30]).is_ok());
-        assert!(check_record_agents(&s, &[31]).is_err());
-        assert!(check_record_agents(&s, &[0]).is_err());
         // A 30-follower binary tree is 5 hops deep: no warning; a chain is 30.
         assert!(deep_graph_warning(&s).is_none());
         let chain = ScaleArgs {
@@ -259,7 +263,11 @@ mod tests {
             ..ScenarioArgs::default()
         };
         let s = turbulent
-            .request(&ScaleArgs::default(), Some("fixed_wing"))
+            .request(
+                &ScaleArgs::default(),
+                Some("fixed_wing"),
+                &RecordArgs::default(),
+            )
             .load()
             .unwrap();
         assert_eq!(
@@ -273,7 +281,11 @@ mod tests {
             ..ScenarioArgs::default()
         };
         let e = coarse
-            .request(&ScaleArgs::default(), Some("fixed_wing"))
+            .request(
+                &ScaleArgs::default(),
+                Some("fixed_wing"),
+                &RecordArgs::default(),
+            )
             .load()
             .unwrap_err();
         assert!(e.to_string().contains("plant.type"), "{e}");
