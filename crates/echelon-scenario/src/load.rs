@@ -151,6 +151,13 @@ impl ScenarioRequest {
         };
         let mut scenario = parsed
             .map_err(|e| LoadError::Invalid(format!("scenario {origin}: {}", e.explain(&text))))?;
+        // A file that calls itself the paper scenario but is not says so in its name.
+        if !matches!(self.source, ScenarioSource::Paper)
+            && scenario.name == Scenario::paper().name
+            && scenario.resolved() != Scenario::paper().resolved()
+        {
+            scenario.name.push_str("+edited");
+        }
         let mut applied = Vec::new();
         for p in &self.presets {
             p.apply(&mut scenario);
@@ -160,14 +167,26 @@ impl ScenarioRequest {
             applied.push(format!("the presets {}", names.join(", ")));
         }
         if !self.overrides.is_empty() {
-            self.overrides
+            let changed = self
+                .overrides
                 .apply(&mut scenario)
                 .map_err(|e| LoadError::Invalid(format!("command-line overrides: {e}")))?;
+            for c in changed {
+                scenario.name = format!("{}+{c}", scenario.name);
+            }
             applied.push("the command-line options".to_string());
         }
         if !self.settings.is_empty() {
+            let before = scenario.clone();
             scenario = settings::apply(&scenario, &self.settings, base_dir.as_deref())
                 .map_err(|e| LoadError::Invalid(format!("scenario {origin}: {e}")))?;
+            // The name says what was set, unless a setting named the scenario itself.
+            let names_it = self.settings.iter().any(|s| s.path.to_string() == "name");
+            if !names_it && scenario != before {
+                for s in &self.settings {
+                    scenario.name = format!("{}+set:{}", scenario.name, s.text.replace(' ', ""));
+                }
+            }
             let texts: Vec<String> = self
                 .settings
                 .iter()
@@ -275,7 +294,32 @@ mod tests {
         );
         assert_eq!(s.time.horizon, 3.0);
         assert_eq!(s.plant.name(), "fixed_wing");
-        assert_eq!(s.name, "paper+robust");
+        // The name says what was applied: the preset, the options, the settings.
+        assert_eq!(
+            s.name,
+            "paper+robust+horizon=2+plant=fixed_wing+set:controller.guidance.mode=paper+set:time.horizon=3"
+        );
+        // Nothing applied, nothing named; an edited copy of the paper scenario says so.
+        assert_eq!(ScenarioRequest::paper().load().unwrap().name, "paper");
+        let edited = |text: String| {
+            ScenarioRequest {
+                source: ScenarioSource::Text {
+                    text,
+                    origin: "copy.toml".into(),
+                    base_dir: None,
+                },
+                ..ScenarioRequest::default()
+            }
+            .load()
+            .unwrap()
+            .name
+            .clone()
+        };
+        assert_eq!(edited(PAPER_SCENARIO_TOML.to_string()), "paper");
+        assert_eq!(
+            edited(PAPER_SCENARIO_TOML.replace("horizon = 100.0", "horizon = 50.0")),
+            "paper+edited"
+        );
         let bad = ScenarioRequest {
             settings: vec![Setting::parse("controller.guidance.k_y=-1").unwrap()],
             ..ScenarioRequest::paper()

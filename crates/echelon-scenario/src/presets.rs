@@ -26,13 +26,17 @@ pub enum Preset {
     Table1Diamond,
     /// Table 1 with UAV2 furthest from its slot.
     Table1Uav2Furthest,
-    /// Trigger γ, φ fitted once to the paper's Table 2 averages, γ̄ scaled with them.
+    /// Trigger γ, φ fitted once to the paper's Table 2 averages, γ̄ scaled with them (what
+    /// the embedded paper scenario holds).
     CalibratedTriggers,
+    /// The spec's §11.4 starting trigger values (γ, φ and the robust terms γ̄, ξ of both
+    /// channels), before the calibration.
+    SpecTriggers,
 }
 
 impl Preset {
     /// Every preset, in the order `echelon presets` lists them.
-    pub const ALL: [Preset; 9] = [
+    pub const ALL: [Preset; 10] = [
         Preset::PaperFaithful,
         Preset::Robust,
         Preset::Recover,
@@ -42,6 +46,7 @@ impl Preset {
         Preset::Table1Diamond,
         Preset::Table1Uav2Furthest,
         Preset::CalibratedTriggers,
+        Preset::SpecTriggers,
     ];
 
     /// Its name on the command line and in scenario names.
@@ -56,6 +61,7 @@ impl Preset {
             Preset::Table1Diamond => "table1_diamond",
             Preset::Table1Uav2Furthest => "table1_uav2_furthest",
             Preset::CalibratedTriggers => "calibrated_triggers",
+            Preset::SpecTriggers => "spec_triggers",
         }
     }
 
@@ -79,7 +85,10 @@ impl Preset {
             Preset::Table1Diamond => "Table 1 as a symmetric diamond",
             Preset::Table1Uav2Furthest => "Table 1 with UAV2 furthest from its slot",
             Preset::CalibratedTriggers => {
-                "trigger γ, φ fitted once to the paper's Table 2 averages (`echelon calibrate`), γ̄ scaled with them"
+                "trigger γ, φ fitted once to the paper's Table 2 averages (`echelon calibrate`), γ̄ scaled with them; the embedded scenario's"
+            }
+            Preset::SpecTriggers => {
+                "the spec's §11.4 starting trigger values and robust terms, before the calibration"
             }
         }
     }
@@ -105,9 +114,10 @@ impl Preset {
             })
     }
 
-    /// Applies the preset to `scenario` (not validated here) and adds its name to the
-    /// scenario's name (`paper+robust`).
+    /// Applies the preset to `scenario` (not validated here) and, when it changed something,
+    /// adds its name to the scenario's name (`paper+robust`).
     pub fn apply(self, scenario: &mut Scenario) {
+        let before = scenario.clone();
         let table1 = |preset| FormationSpec::Table1 {
             preset,
             mode: Table1Mode::Interpreted,
@@ -154,24 +164,14 @@ impl Preset {
             Preset::Table1Uav2Furthest => scenario.formation = table1(Table1Preset::Uav2Furthest),
             Preset::CalibratedTriggers => {
                 let (yaw, thrust) = calibrated_triggers();
-                scenario.trigger.yaw.gamma = yaw.gamma;
-                scenario.trigger.yaw.phi = yaw.phi;
-                scenario.trigger.thrust.gamma = thrust.gamma;
-                scenario.trigger.thrust.phi = thrust.phi;
-                scenario.controller.set_robust_terms(RobustTerms {
-                    yaw: RobustTerm {
-                        gain: yaw.robust_gain,
-                        xi: yaw.robust_xi,
-                    },
-                    thrust: RobustTerm {
-                        gain: thrust.robust_gain,
-                        xi: thrust.robust_xi,
-                    },
-                });
+                set_triggers(scenario, yaw, thrust);
             }
+            Preset::SpecTriggers => set_triggers(scenario, SPEC_YAW, SPEC_THRUST),
         }
         let name = self.name();
-        if !scenario.name.contains(name) {
+        // What the run would be, not how it is spelt (a gain map's implied gains written out
+        // change nothing).
+        if scenario.resolved() != before.resolved() && !scenario.name.contains(name) {
             scenario.name = format!("{}+{name}", scenario.name);
         }
     }
@@ -222,17 +222,52 @@ pub const CALIBRATED_THRUST: CalibratedChannel = CalibratedChannel {
     robust_xi: 0.1,
 };
 
+/// The spec's §11.4 starting values of the yaw channel (preset `spec_triggers`).
+pub const SPEC_YAW: CalibratedChannel = CalibratedChannel {
+    gamma: 0.1,
+    phi: 0.02,
+    robust_gain: 0.15,
+    robust_xi: 0.1,
+};
+
+/// The spec's §11.4 starting values of the thrust channel.
+pub const SPEC_THRUST: CalibratedChannel = CalibratedChannel {
+    gamma: 0.5,
+    phi: 0.1,
+    robust_gain: 0.7,
+    robust_xi: 0.1,
+};
+
+/// Sets both channels' trigger thresholds and the law's robust terms.
+fn set_triggers(scenario: &mut Scenario, yaw: CalibratedChannel, thrust: CalibratedChannel) {
+    scenario.trigger.yaw.gamma = yaw.gamma;
+    scenario.trigger.yaw.phi = yaw.phi;
+    scenario.trigger.thrust.gamma = thrust.gamma;
+    scenario.trigger.thrust.phi = thrust.phi;
+    scenario.controller.set_robust_terms(RobustTerms {
+        yaw: RobustTerm {
+            gain: yaw.robust_gain,
+            xi: yaw.robust_xi,
+        },
+        thrust: RobustTerm {
+            gain: thrust.robust_gain,
+            xi: thrust.robust_xi,
+        },
+    });
+}
+
 /// The (yaw, thrust) values of the `calibrated_triggers` preset.
 pub fn calibrated_triggers() -> (CalibratedChannel, CalibratedChannel) {
     (CALIBRATED_YAW, CALIBRATED_THRUST)
 }
 
 /// The scenario `echelon calibrate` fits [`CALIBRATED_YAW`] and [`CALIBRATED_THRUST`] on: the
-/// embedded paper scenario (100 s, Table 1 default reading) with `paper_faithful`
-/// (docs/deviations.md, "Reproduction and calibration").
+/// embedded paper scenario (100 s, Table 1 default reading) with `paper_faithful` and the
+/// spec's §11.4 starting triggers (docs/deviations.md, "Reproduction and calibration").
 pub fn calibration_scenario() -> Scenario {
     let mut s = Scenario::paper();
     Preset::PaperFaithful.apply(&mut s);
+    Preset::SpecTriggers.apply(&mut s);
     s
 }
 

@@ -41,12 +41,51 @@ impl ScaleOverrides {
         *self == Self::default()
     }
 
-    /// Applies the overrides to `scenario` (not validated here: validate afterwards).
+    /// Applies the overrides to `scenario` (not validated here: validate afterwards) and
+    /// returns what changed the run, for the scenario's name (`agents=1000`, `plant=fixed_wing`;
+    /// the recording settings change outputs, not the run, and are not named).
     ///
     /// A Table 1 or explicit formation given a count or a pattern becomes a generated one
     /// (pattern `v` and the scenario's follower count unless given; graph `star` unless
     /// given); one given only a graph is re-wired. A seed needs a generated formation.
-    pub fn apply(&self, scenario: &mut Scenario) -> Result<(), ConfigError> {
+    pub fn apply(&self, scenario: &mut Scenario) -> Result<Vec<String>, ConfigError> {
+        let before = scenario.clone();
+        self.apply_options(scenario)?;
+        let mut changed = Vec::new();
+        let mut note = |differs: bool, what: String| {
+            if differs {
+                changed.push(what);
+            }
+        };
+        note(
+            scenario.time != before.time,
+            format!("horizon={}", scenario.time.horizon),
+        );
+        note(
+            scenario.tracking != before.tracking,
+            format!("desired_motion={:?}", scenario.tracking.desired_motion).to_lowercase(),
+        );
+        note(
+            scenario.plant != before.plant,
+            format!("plant={}", scenario.plant.name()),
+        );
+        if scenario.formation != before.formation {
+            changed.extend(
+                [
+                    self.count.map(|n| format!("agents={n}")),
+                    self.pattern
+                        .map(|p| format!("formation={p:?}").to_lowercase()),
+                    self.graph.map(|g| format!("graph={g:?}").to_lowercase()),
+                    self.seed.map(|s| format!("seed={s}")),
+                ]
+                .into_iter()
+                .flatten(),
+            );
+        }
+        Ok(changed)
+    }
+
+    fn apply_options(&self, scenario: &mut Scenario) -> Result<(), ConfigError> {
         if let Some(h) = self.horizon {
             scenario.time.horizon = h;
         }

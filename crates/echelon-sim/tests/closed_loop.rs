@@ -58,10 +58,20 @@ fn with_presets(names: &[&str]) -> Scenario {
     s
 }
 
+/// The embedded file is the built-in defaults (the spec's values, §15.4) with the calibrated
+/// triggers (A12): the file spells out what the defaults leave implicit, and `spec_triggers`
+/// takes it back to the defaults exactly.
 #[test]
-fn embedded_paper_file_equals_built_in_defaults() {
-    // Same effective values: the file spells out what the defaults leave implicit.
-    assert_eq!(Scenario::paper().resolved(), Scenario::default().resolved());
+fn embedded_paper_file_equals_built_in_defaults_with_calibrated_triggers() {
+    let mut calibrated = Scenario::default();
+    echelon_scenario::presets::Preset::CalibratedTriggers.apply(&mut calibrated);
+    calibrated.name = "paper".into();
+    assert_eq!(Scenario::paper().resolved(), calibrated.resolved());
+    let mut spec = Scenario::paper();
+    echelon_scenario::presets::Preset::SpecTriggers.apply(&mut spec);
+    assert_eq!(spec.name, "paper+spec_triggers");
+    spec.name = "paper".into();
+    assert_eq!(spec.resolved(), Scenario::default().resolved());
 }
 
 #[test]
@@ -144,9 +154,13 @@ fn robust_preset_converges_as_spec_21_3_requires() {
     }
 }
 
+/// Paper-mode guidance with the spec's §11.4 trigger values (preset `spec_triggers`): UAV1
+/// leaves its bound and is caught at |e_y| → √2·b, as the feasibility check of §20 predicts.
+/// (With the calibrated triggers of the embedded scenario it happens to escape: the trap is
+/// real, which follower falls into it depends on the event-triggered loop; docs/results.md.)
 #[test]
 fn paper_mode_records_the_predicted_bound_violations() {
-    let s = Scenario::paper();
+    let s = with_presets(&["spec_triggers"]);
     let (status, summary, _, _) = run(&s);
     assert_eq!(status, RunStatus::Completed);
     let uav = |id: usize| summary.agents.iter().find(|a| a.id == id).unwrap();

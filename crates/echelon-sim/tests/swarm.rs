@@ -223,8 +223,10 @@ fn a_generated_chain_of_ten_converges_with_relayed_motion() {
     // commit): max |e|/b = 0.046, final-window max |e| = 0.053 m, every follower settled
     // within 1.5 s. With `desired_motion = "neighbour"` the same chain leaves its bounds from
     // follower 6 on (docs/architecture.md, "Multi-hop formations").
+    // The spec's §11.4 triggers (finer than the calibrated ones) keep the tail in centimetres.
     let mut s = swarm(10, FormationPattern::V, GraphPattern::Chain, 40.0);
     apply_preset(&mut s, "robust").unwrap();
+    apply_preset(&mut s, "spec_triggers").unwrap();
     s.tracking = TrackingParams {
         desired_motion: DesiredMotion::Relayed,
     };

@@ -128,7 +128,6 @@ fn the_column_table_lists_every_csv_column_in_order() {
         .expect("the CSV has a header")
         .split(',')
         .map(String::from)
-        .chain(std::iter::once("new_column".to_string()))
         .collect();
     assert_eq!(written.join(","), header());
     let from_columns: Vec<&str> = ["t", "agent"]
@@ -168,7 +167,7 @@ fn the_summary_table_lists_every_key_of_summary_json() {
     let (completed, full, _) = short_run(|_| {});
     assert_eq!(completed, RunStatus::Completed);
     assert!(full.divergence.is_none());
-    // Every follower is further than 1 mm from its slot at t = 0: the run stops at once.
+    // The followers start away from their slots (Table 1): a 1 mm limit stops the run at once.
     let (diverged, stopped, _) = short_run(|s| s.divergence.max_position_error = 1e-3);
     assert!(
         matches!(diverged, RunStatus::Diverged(_)),
@@ -178,9 +177,7 @@ fn the_summary_table_lists_every_key_of_summary_json() {
     let mut code = BTreeSet::new();
     for summary in [&full, &stopped] {
         assert!(!summary.agents.is_empty(), "a run without followers");
-        let mut v = serde_json::to_value(summary).unwrap();
-        v["agents"][0]["new_metric"] = serde_json::json!(null);
-        key_paths(&v, "", &mut code);
+        key_paths(&serde_json::to_value(summary).unwrap(), "", &mut code);
     }
     // The flattening saw both forms of the divergence and entered the followers.
     for path in ["divergence", "divergence.signal", "agents[].final.t"] {

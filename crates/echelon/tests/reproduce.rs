@@ -6,6 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use echelon_sim::metrics::Summary;
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -528,6 +529,46 @@ fn reproduce_on_the_fixed_wing_writes_a_report_that_names_the_plant() {
     }
     // The aircraft's run is not the point mass's.
     assert_ne!(summary, self::summary());
+}
+
+/// One paper result (issue #12): `echelon run` on the embedded scenario is the `paper`
+/// configuration of `reproduce`, the same scenario (name included) and the same run, byte for
+/// byte, when it records the same steps.
+#[test]
+fn the_default_run_is_the_paper_configuration_of_reproduce() {
+    let dir =
+        std::env::temp_dir().join(format!("echelon-reproduce-default-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args(["run", "--quiet", "--record-every", "10", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("the echelon binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let paper = out_dir().join("runs/paper");
+    for f in ["scenario.toml", "summary.json", "timeseries.csv"] {
+        let (ours, theirs) = (
+            fs::read_to_string(dir.join(f)).unwrap(),
+            fs::read_to_string(paper.join(f)).unwrap(),
+        );
+        if let Some((k, (a, b))) = ours
+            .lines()
+            .zip(theirs.lines())
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+        {
+            panic!(
+                "{f} of `echelon run` differs from reproduce's `paper` at line {}: {a} | {b}",
+                k + 1
+            );
+        }
+        assert_eq!(ours.len(), theirs.len(), "{f}: lengths differ");
+    }
+    let _ = fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -23,6 +23,7 @@ use echelon_report::fidelity::{
     speed_and_yaw_rate, EnvelopeLimits, FlownRange, FlownRangeObserver, MetricRow, PlantRun,
     PLANTS,
 };
+use echelon_scenario::scale::ScaleOverrides;
 use echelon_scenario::scenario::{Scenario, ValidatedScenario};
 use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{DivergenceSummary, Summary};
@@ -143,8 +144,17 @@ fn variants(base: &Scenario) -> Result<Vec<ValidatedScenario>, CliError> {
             let fail = |e: echelon_scenario::ConfigError| {
                 CliError::Input(format!("scenario on the plant {name}: {e}"))
             };
+            // As `--plant NAME` would: the same change and the same name.
             let mut s = base.clone();
-            s.plant = s.plant.named(name).map_err(fail)?;
+            let changed = ScaleOverrides {
+                plant: Some(name.to_string()),
+                ..ScaleOverrides::default()
+            }
+            .apply(&mut s)
+            .map_err(fail)?;
+            for c in changed {
+                s.name = format!("{}+{c}", s.name);
+            }
             s.validated().map_err(fail)
         })
         .collect()

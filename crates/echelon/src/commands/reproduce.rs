@@ -2,8 +2,9 @@
 //! the figures (Figs. 3, 5–15), Table 2 beside the paper's, and a claim-by-claim report
 //! (Markdown and self-contained HTML) into one directory.
 //!
-//! Every configuration uses the calibrated triggers (preset `calibrated_triggers`), except
-//! `uncalibrated`, which shows what the §11.4 starting values give. `--plant fixed_wing` flies
+//! Every configuration flies the embedded scenario's calibrated triggers (preset
+//! `calibrated_triggers`) but `uncalibrated`, which shows what the spec's §11.4 starting values
+//! give (preset `spec_triggers`). `--plant fixed_wing` flies
 //! every configuration on the 6-DOF aircraft instead of the point mass; the layout is the same
 //! and the report says which plant. A configuration that diverges keeps what was recorded up
 //! to the stop, the report says where and why, and the exit status is 3 (as `compare`).
@@ -161,7 +162,7 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "uncalibrated",
         description: "paper-faithful with the spec's §11.4 starting trigger values (not calibrated)",
-        presets: &[Preset::PaperFaithful],
+        presets: &[Preset::PaperFaithful, Preset::SpecTriggers],
         no_adaptation: false,
         figures: Figures::Formation,
         in_report: &["fig06_y_error"],
@@ -459,7 +460,7 @@ mod tests {
             let fw = scenario_of(c, "fixed_wing", 10).unwrap();
             assert_eq!(fw.plant.name(), "fixed_wing");
             let (yaw, _) = calibrated_triggers();
-            if c.presets.contains(&Preset::CalibratedTriggers) {
+            if !c.presets.contains(&Preset::SpecTriggers) {
                 assert_eq!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
             } else {
                 assert_ne!(s.trigger.yaw.gamma, yaw.gamma, "{}", c.name);
