@@ -74,10 +74,21 @@ fn an_infinite_command_ends_the_run_as_diverged_with_its_data() {
 fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
     let dir = scratch("reliability", "kill");
     let out = dir.join("out");
-    fs::create_dir_all(&out).unwrap();
     // An earlier, finished run into the same directory.
-    fs::write(out.join("summary.json"), "{\"status\": \"completed\"}\n").unwrap();
-    fs::write(out.join("timeseries.csv"), "t,agent\n").unwrap();
+    let short = dir.join("short.toml");
+    fs::write(&short, "[time]\nhorizon = 1.0\n").unwrap();
+    let run_short = || {
+        let o = echelon(&[
+            "run",
+            short.to_str().unwrap(),
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    };
+    run_short();
+    assert!(out.join("summary.json").exists());
     let scenario = dir.join("long.toml");
     // 10^7 steps: minutes even in release, so the run is surely going when it is killed.
     fs::write(&scenario, "[time]\nhorizon = 100000.0\n").unwrap();
@@ -114,27 +125,22 @@ fn a_killed_run_leaves_no_summary_and_its_partial_file_is_not_an_output() {
         !out.join("timeseries.csv").exists(),
         "a stale or half-written timeseries.csv is under the output name"
     );
-    // What is there is either complete (scenario.toml, renamed into place) or marked partial.
+    // What is there is either complete (scenario.toml, renamed into place, and the manifest
+    // listing it) or marked partial.
     let scenario_text = fs::read_to_string(out.join("scenario.toml")).unwrap();
     assert!(echelon_parses(&scenario_text), "scenario.toml is complete");
     for entry in fs::read_dir(&out).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         assert!(
-            name == "scenario.toml" || name.ends_with(".partial"),
+            name == "scenario.toml" || name == "manifest.json" || name.ends_with(".partial"),
             "unexpected file {name}"
         );
     }
+    let manifest: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["files"], serde_json::json!(["scenario.toml"]));
     // The next run into the directory clears the leftovers and writes complete outputs.
-    let short = dir.join("short.toml");
-    fs::write(&short, "[time]\nhorizon = 1.0\n").unwrap();
-    let o = echelon(&[
-        "run",
-        short.to_str().unwrap(),
-        "-q",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    run_short();
     assert!(partial_files(&out).is_empty(), "{:?}", partial_files(&out));
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

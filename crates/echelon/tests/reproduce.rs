@@ -571,6 +571,81 @@ fn the_default_run_is_the_paper_configuration_of_reproduce() {
     let _ = fs::remove_dir_all(&dir);
 }
 
+/// One verdict vocabulary (issue #12): the README's table of the `paper` configuration's
+/// verdicts (between its two `<!-- … verdicts … -->` markers; first cell the claim's key in
+/// backticks, third its verdict) lists every claim once, with the verdict the report gives.
+#[test]
+fn the_readme_quotes_the_reports_verdicts() {
+    let readme = fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
+        .expect("README.md is readable");
+    let rows: Vec<(String, String)> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("<!-- verdicts of the paper configuration"))
+        .take_while(|l| !l.starts_with("<!-- end of verdicts"))
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells[1].trim_matches('`').to_string(), cells[3].to_string())
+        })
+        .collect();
+    let claims: serde_json::Value = serde_json::from_str(&read("claims.json")).unwrap();
+    let paper = claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["configuration"] == "paper")
+        .expect("claims.json has the paper configuration");
+    let report: Vec<(String, String)> = paper["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            (
+                c["key"].as_str().unwrap().to_string(),
+                // claims.json spells the label `not_reproduced`; the report and README with a space.
+                c["verdict"].as_str().unwrap().replace('_', " "),
+            )
+        })
+        .collect();
+    assert_eq!(
+        rows, report,
+        "README.md's verdict table (claim, verdict) is not the report's, in order; \
+         re-measure it with `echelon reproduce`"
+    );
+}
+
+/// `reproduce` lists every file it writes in its manifest (the output policy,
+/// docs/outputs.md), and nothing else is in its directory.
+#[test]
+fn every_file_reproduce_writes_is_in_its_manifest() {
+    fn walk(root: &Path, dir: &Path, out: &mut std::collections::BTreeSet<String>) {
+        for e in fs::read_dir(dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.is_dir() {
+                walk(root, &path, out);
+            } else {
+                let rel = path.strip_prefix(root).unwrap().to_string_lossy();
+                out.insert(rel.replace('\\', "/"));
+            }
+        }
+    }
+    let mut present = std::collections::BTreeSet::new();
+    walk(out_dir(), out_dir(), &mut present);
+    let manifest: serde_json::Value = serde_json::from_str(&read("manifest.json")).unwrap();
+    assert_eq!(manifest["command"], "reproduce");
+    let mut listed: std::collections::BTreeSet<String> = manifest["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    listed.insert("manifest.json".into());
+    assert_eq!(present, listed);
+    for f in ["report.html", "table2.csv", "runs/paper/summary.json"] {
+        assert!(listed.contains(f), "{f}");
+    }
+}
+
 #[test]
 fn reproduce_refuses_an_unknown_plant() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reproduce-bad-plant");

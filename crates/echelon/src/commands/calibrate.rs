@@ -2,7 +2,7 @@
 //! paper-faithful default and prints (and optionally writes) what it found.
 
 use crate::common::exit::{CliError, CliResult, EXIT_IO, EXIT_OK};
-use crate::common::output::write_atomic;
+use crate::common::output_dir::ForceArg;
 use clap::Args;
 use echelon_study::calibration::{base_scenario, markdown, matches_preset, search};
 use std::path::PathBuf;
@@ -13,6 +13,9 @@ pub struct CalibrateArgs {
     /// Write calibration.json (every evaluated point) and calibration.md into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
     /// Exit with status 1 unless the search finds the values of the `calibrated_triggers`
     /// preset (the preset is stale when the numerics of the controller have changed).
     #[arg(long)]
@@ -49,10 +52,9 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         let json = serde_json::to_string_pretty(&c)
             .map_err(|e| CliError::Io(format!("cannot serialise the calibration: {e}")))?
             + "\n";
-        std::fs::create_dir_all(dir)
-            .and_then(|_| write_atomic(&dir.join("calibration.json"), json.as_bytes()))
-            .and_then(|_| write_atomic(&dir.join("calibration.md"), md.as_bytes()))
-            .map_err(|e| CliError::Io(format!("cannot write into {}: {e}", dir.display())))?;
+        let out = args.force.open(dir, "calibrate", false)?;
+        out.write("calibration.json", json.as_bytes())?;
+        out.write("calibration.md", md.as_bytes())?;
     }
     Ok(if args.check && !matches {
         EXIT_IO

@@ -8,7 +8,7 @@
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
-use crate::common::output::write_atomic;
+use crate::common::output_dir::{ForceArg, OutputDir};
 use crate::common::threads::ThreadsArg;
 use anyhow::Context;
 use clap::builder::PossibleValuesParser;
@@ -21,7 +21,7 @@ use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{AgentSummary, Summary};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `echelon compare`.
 #[derive(Args, Debug)]
@@ -35,6 +35,9 @@ pub struct CompareArgs {
     /// Output directory: the comparison files, and one run directory per controller.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
     /// What each run's timeseries.csv holds.
     #[command(flatten)]
     pub record: RecordArgs,
@@ -277,7 +280,7 @@ fn controller_list(requested: &[String]) -> Result<Vec<String>, CliError> {
 fn compare(
     base: &Scenario,
     variants: &[(String, ValidatedScenario)],
-    out: &Path,
+    out: &OutputDir,
 ) -> anyhow::Result<Vec<Summary>> {
     let mut summaries = Vec::with_capacity(variants.len());
     let mut series = Vec::with_capacity(variants.len());
@@ -312,8 +315,7 @@ fn compare(
         .iter()
         .map(|(_, s)| s.controller.description())
         .collect();
-    write_atomic(&out.join("compare.csv"), csv(&runs).as_bytes())
-        .context("cannot write compare.csv")?;
+    out.write("compare.csv", csv(&runs).as_bytes())?;
     let report = CompareReport {
         echelon_version: env!("CARGO_PKG_VERSION"),
         scenario: &base.name,
@@ -331,13 +333,11 @@ fn compare(
             .collect(),
     };
     let json = serde_json::to_string_pretty(&report)? + "\n";
-    write_atomic(&out.join("compare.json"), json.as_bytes())
-        .context("cannot write compare.json")?;
-    write_atomic(
-        &out.join("compare.md"),
+    out.write("compare.json", json.as_bytes())?;
+    out.write(
+        "compare.md",
         markdown(base, &runs, &descriptions).as_bytes(),
-    )
-    .context("cannot write compare.md")?;
+    )?;
     Ok(summaries)
 }
 
@@ -357,9 +357,8 @@ pub fn run(args: &CompareArgs) -> CliResult {
         let s = scenario_variant(&base, &name).map_err(|e| CliError::Input(e.to_string()))?;
         variants.push((name, s));
     }
-    let summaries = args
-        .threads
-        .install(|| compare(&base, &variants, &args.out))??;
+    let out = args.force.open(&args.out, "compare", args.quiet)?;
+    let summaries = args.threads.install(|| compare(&base, &variants, &out))??;
     if !args.quiet {
         println!(
             "scenario {} · fleet totals (IAE/ISE in m·s, m²·s)",
@@ -435,7 +434,9 @@ mod tests {
             .iter()
             .map(|n| (n.to_string(), scenario_variant(&base, n).unwrap()))
             .collect();
-        let summaries = compare(&base, &variants, &dir).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let (out, _) = OutputDir::prepare(&dir, "compare", false).unwrap();
+        let summaries = compare(&base, &variants, &out).unwrap();
         let text = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         let width = lines[0].split(',').count();

@@ -12,7 +12,7 @@ use crate::common::console::FLEET_REPORT_ABOVE;
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::{load, RecordArgs, ScaleArgs, ScenarioArgs};
-use crate::common::output::write_atomic;
+use crate::common::output_dir::{ForceArg, OutputDir};
 use crate::common::threads::ThreadsArg;
 use anyhow::Context;
 use clap::Args;
@@ -29,7 +29,7 @@ use echelon_sim::engine::Observer;
 use echelon_sim::metrics::{DivergenceSummary, Summary};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `echelon fidelity`. A scenario file's `[plant]` options (if `fixed_wing`)
 /// are kept for the fixed-wing run.
@@ -41,6 +41,9 @@ pub struct FidelityArgs {
     /// Output directory: the fidelity files, figures/, and one run directory per plant.
     #[arg(long, default_value = "out/fidelity")]
     pub out: PathBuf,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
     /// What each run's timeseries.csv holds.
     #[command(flatten)]
     pub record: RecordArgs,
@@ -161,7 +164,7 @@ fn variants(base: &Scenario) -> Result<Vec<ValidatedScenario>, CliError> {
 }
 
 /// Runs `scenario` into `dir` with the figures' collector and the envelope observer.
-fn fly(scenario: &ValidatedScenario, dir: &Path) -> anyhow::Result<PlantOutcome> {
+fn fly(scenario: &ValidatedScenario, dir: &OutputDir) -> anyhow::Result<PlantOutcome> {
     // Figures need far fewer samples than the CSV: keep about 2000 per agent (as compare).
     let every = (scenario.time.steps() / 2000).max(1);
     let mut collector = SeriesCollector::new(every);
@@ -286,30 +289,6 @@ fn markdown(
     s
 }
 
-/// Removes the `fidelity_*` figures an earlier run left in `dir`, so that the directory holds
-/// only this run's (a swarm run writes fewer figures).
-fn remove_stale_figures(dir: &Path) -> anyhow::Result<()> {
-    let entries = match std::fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", dir.display())),
-    };
-    for entry in entries {
-        let path = entry
-            .with_context(|| format!("cannot read {}", dir.display()))?
-            .path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let figure = [".png", ".svg", ".png.partial", ".svg.partial"]
-            .iter()
-            .any(|ext| name.ends_with(ext));
-        if name.starts_with("fidelity_") && figure {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("cannot remove stale {}", path.display()))?;
-        }
-    }
-    Ok(())
-}
-
 /// What [`fidelity()`] returns for printing: each plant's summary and envelopes.
 type PlantResult = (Summary, Vec<FlownRange>);
 
@@ -318,7 +297,7 @@ fn fidelity(
     base: &Scenario,
     presets: &[String],
     variants: &[ValidatedScenario],
-    out: &Path,
+    out: &OutputDir,
 ) -> anyhow::Result<Vec<PlantResult>> {
     let mut outcomes = Vec::with_capacity(variants.len());
     for ((name, _), scenario) in PLANTS.iter().zip(variants) {
@@ -350,7 +329,6 @@ fn fidelity(
         f.push(speed_and_yaw_rate(&labelled, &limits, &overlay));
         f
     };
-    remove_stale_figures(&out.join("figures"))?;
     write_figures(&figs, &out.join("figures"))?;
     let figure_names: Vec<String> = figs.iter().map(|f| f.name.clone()).collect();
     let runs = [
@@ -363,11 +341,7 @@ fn fidelity(
             envelopes: &fw.envelopes,
         },
     ];
-    write_atomic(
-        &out.join("fidelity.csv"),
-        fidelity::csv(&runs[0], &runs[1]).as_bytes(),
-    )
-    .context("cannot write fidelity.csv")?;
+    out.write("fidelity.csv", fidelity::csv(&runs[0], &runs[1]).as_bytes())?;
     let report = FidelityReport {
         echelon_version: env!("CARGO_PKG_VERSION"),
         scenario: &base.name,
@@ -406,13 +380,11 @@ fn fidelity(
             .collect(),
     };
     let json = serde_json::to_string_pretty(&report)? + "\n";
-    write_atomic(&out.join("fidelity.json"), json.as_bytes())
-        .context("cannot write fidelity.json")?;
-    write_atomic(
-        &out.join("fidelity.md"),
+    out.write("fidelity.json", json.as_bytes())?;
+    out.write(
+        "fidelity.md",
         markdown(base, presets, &runs, &descriptions, &limits, &figure_names).as_bytes(),
-    )
-    .context("cannot write fidelity.md")?;
+    )?;
     Ok(outcomes
         .into_iter()
         .map(|o| (o.summary, o.envelopes))
@@ -481,9 +453,10 @@ pub fn run(args: &FidelityArgs) -> CliResult {
     let base = load(&args.input, &args.scale, None, &args.record, args.quiet)?;
     let variants = variants(&base)?;
     let presets: Vec<String> = args.input.presets.iter().map(|p| p.to_string()).collect();
+    let out = args.force.open(&args.out, "fidelity", args.quiet)?;
     let results = args
         .threads
-        .install(|| fidelity(&base, &presets, &variants, &args.out))??;
+        .install(|| fidelity(&base, &presets, &variants, &out))??;
     if !args.quiet {
         print!("{}", printed(&base, &results));
         println!(

@@ -12,8 +12,7 @@
 use crate::common::execute::execute_observed;
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::plant_parser;
-use crate::common::output::write_atomic;
-use anyhow::Context;
+use crate::common::output_dir::{ForceArg, OutputDir};
 use clap::Args;
 use echelon_report::claims::{self, Claim, ClaimInputs, FollowerSeriesMetrics, RunContext};
 use echelon_report::collect::SeriesCollector;
@@ -28,7 +27,7 @@ use echelon_scenario::scale::ScaleOverrides;
 use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::metrics::Summary;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `echelon reproduce`.
 #[derive(Args, Debug)]
@@ -36,6 +35,9 @@ pub struct ReproduceArgs {
     /// Output directory (figures, table2.*, report.*, and runs/NAME/ per configuration).
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
     /// Write every K-th step to each run's timeseries.csv (figures always use every step).
     #[arg(long, default_value_t = 10, value_name = "K")]
     pub record_every: u64,
@@ -215,14 +217,10 @@ fn scenario_of(c: &Config, plant: &str, record_every: u64) -> Result<ValidatedSc
     Ok(draft.validate()?)
 }
 
-fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn run_config(
     c: &Config,
     scenario: &ValidatedScenario,
-    root: &Path,
+    root: &OutputDir,
     primary: bool,
 ) -> anyhow::Result<Outcome> {
     let plant = scenario.plant.name();
@@ -261,11 +259,7 @@ fn run_config(
             .collect(),
         Figures::None => Vec::new(),
     };
-    let fig_dir = if primary {
-        root.to_path_buf()
-    } else {
-        run_dir.clone()
-    };
+    let fig_dir = if primary { root } else { &run_dir };
     let prefix = if primary {
         String::new()
     } else {
@@ -274,8 +268,8 @@ fn run_config(
     let mut refs = Vec::new();
     for f in &chosen {
         let r = plot::render(f)?;
-        write(&fig_dir.join(format!("{}.png", r.name)), &r.png)?;
-        write(&fig_dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())?;
+        fig_dir.write(&format!("{}.png", r.name), &r.png)?;
+        fig_dir.write(&format!("{}.svg", r.name), r.svg.as_bytes())?;
         if c.in_report.contains(&r.name.as_str()) {
             refs.push(FigureRef {
                 file: format!("{prefix}{}.png", r.name),
@@ -329,9 +323,8 @@ fn command_line(args: &ReproduceArgs) -> String {
 fn reproduce(
     args: &ReproduceArgs,
     plan: &[(&Config, ValidatedScenario)],
+    root: &OutputDir,
 ) -> anyhow::Result<Vec<Outcome>> {
-    let root = &args.out;
-    std::fs::create_dir_all(root).with_context(|| format!("cannot create {}", root.display()))?;
     // Configurations are independent: run them on the available cores, keeping their order.
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -368,8 +361,8 @@ fn reproduce(
         anyhow::bail!("no configuration was run");
     };
     let t2_md = table2::markdown(primary, &runs);
-    write(&root.join("table2.md"), t2_md.as_bytes())?;
-    write(&root.join("table2.csv"), table2::csv(&runs).as_bytes())?;
+    root.write("table2.md", t2_md.as_bytes())?;
+    root.write("table2.csv", table2::csv(&runs).as_bytes())?;
     let claims_json: Vec<ClaimsFile<'_>> = outcomes
         .iter()
         .map(|o| ClaimsFile {
@@ -379,8 +372,8 @@ fn reproduce(
             context: &o.context,
         })
         .collect();
-    write(
-        &root.join("claims.json"),
+    root.write(
+        "claims.json",
         (serde_json::to_string_pretty(&claims_json)? + "\n").as_bytes(),
     )?;
     let (yaw, thrust) = calibrated_triggers();
@@ -414,12 +407,9 @@ fn reproduce(
         table2_md: t2_md,
     };
     let blocks = report::build(&input);
-    write(
-        &root.join("report.md"),
-        report::to_markdown(&blocks).as_bytes(),
-    )?;
-    write(
-        &root.join("report.html"),
+    root.write("report.md", report::to_markdown(&blocks).as_bytes())?;
+    root.write(
+        "report.html",
         report::to_html(&blocks, &report::title(&input)).as_bytes(),
     )?;
     Ok(outcomes)
@@ -429,7 +419,8 @@ fn reproduce(
 /// recorded up to the stop.
 pub fn run(args: &ReproduceArgs) -> CliResult {
     let plan = plan(args)?;
-    let outcomes = reproduce(args, &plan)?;
+    let root = args.force.open(&args.out, "reproduce", args.quiet)?;
+    let outcomes = reproduce(args, &plan, &root)?;
     if !args.quiet {
         if let Some(o) = outcomes.first() {
             println!("configuration `{}` (plant {}):", o.name, args.plant);
@@ -496,6 +487,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         let args = ReproduceArgs {
             out: dir.clone(),
+            force: ForceArg::default(),
             record_every: 10,
             primary_only: true,
             plant: "fixed_wing".into(),
@@ -508,7 +500,8 @@ mod tests {
         s.time.horizon = 4.0;
         s.divergence.max_position_error = 80.0;
         plan[0].1 = s.validated().unwrap();
-        let outcomes = reproduce(&args, &plan).unwrap();
+        let root = args.force.open(&args.out, "reproduce", true).unwrap();
+        let outcomes = reproduce(&args, &plan, &root).unwrap();
         let d = outcomes[0].summary.divergence.clone().expect("it diverges");
         assert!(d.t < 4.0);
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();

@@ -4,6 +4,7 @@ use crate::common::console::{fleet_report, report, FLEET_REPORT_ABOVE};
 use crate::common::execute::{execute_with, RunOptions};
 use crate::common::exit::{CliResult, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
+use crate::common::output_dir::ForceArg;
 use crate::common::threads::ThreadsArg;
 use clap::Args;
 use std::path::PathBuf;
@@ -14,9 +15,12 @@ pub struct RunArgs {
     /// The scenario file, presets and settings.
     #[command(flatten)]
     pub input: ScenarioArgs,
-    /// Output directory.
+    /// Output directory (see docs/outputs.md for what it holds).
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
     /// What timeseries.csv holds.
     #[command(flatten)]
     pub record: RecordArgs,
@@ -54,10 +58,11 @@ pub fn run(args: &RunArgs) -> CliResult {
         progress: !args.quiet,
         explicit_formation: args.explicit,
     };
+    let out = args.force.open(&args.out, "run", args.quiet)?;
     let started = std::time::Instant::now();
     let summary = args
         .threads
-        .install(|| execute_with(&scenario, &args.out, &options, &mut []))??;
+        .install(|| execute_with(&scenario, &out, &options, &mut []))??;
     if !args.quiet {
         if summary.agents.len() > FLEET_REPORT_ABOVE {
             print!("{}", fleet_report(&summary));

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | 0 | the command completed (and, with `--require-bounds`, the bounds held) |
 //! | 1 | an I/O error: a file could not be read or written (the message names it) |
-//! | 2 | the scenario or the command line is invalid (the message names the field) |
+//! | 2 | the scenario or the command line is invalid (the message names the field), or `--out` holds files no echelon manifest lists |
 //! | 3 | a run diverged; what was recorded up to the divergence is written |
 //! | 4 | `--require-bounds` was given and a follower left its bound |
 

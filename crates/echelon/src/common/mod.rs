@@ -1,5 +1,5 @@
 //! What every command shares: loading the scenario (`input`), running it into an output
-//! directory (`execute`, `output`, `progress`), the printed report (`console`), the worker
+//! directory (`execute`, `output`, `output_dir`, `progress`), the printed report (`console`), the worker
 //! threads (`threads`) and the exit statuses and error type (`exit`). Commands
 //! (`crate::commands`) use these and nothing of each other.
 
@@ -8,5 +8,6 @@ pub mod execute;
 pub mod exit;
 pub mod input;
 pub mod output;
+pub mod output_dir;
 pub mod progress;
 pub mod threads;
