@@ -493,6 +493,19 @@ impl Scenario {
         toml::to_string(&self.resolved_explicit()).expect("a scenario always serialises")
     }
 
+    /// Whether the paper's reported values (Table 2, the trigger ratios, the settle times of
+    /// §16) describe a run of this scenario: the proposed controller on the point mass (§4.1),
+    /// a Table 1 formation (§15.3, any sign reading), the paper's leader and reference (§15.2)
+    /// and its 100 s horizon. Gains, triggers, faults and disturbances may differ: the paper's
+    /// values are then what it reports for the same task.
+    pub fn in_papers_setting(&self) -> bool {
+        self.plant.is_point_mass()
+            && matches!(self.formation, FormationSpec::Table1 { .. })
+            && self.leader == LeaderParams::default()
+            && self.time.horizon == TimeParams::default().horizon
+            && self.controller.name() == ControllerSpec::default().name()
+    }
+
     /// The communication graph of the followers (§5).
     pub fn graph(&self) -> Result<CommGraph, ConfigError> {
         let neighbours: Vec<usize> = self.followers().iter().map(|f| f.neighbour).collect();

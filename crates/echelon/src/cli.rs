@@ -64,3 +64,64 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     ExitCode::from(dispatch(&cli.command))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every subcommand's long help, with its name.
+    fn helps() -> Vec<(String, String, clap::Command)> {
+        let mut root = Cli::command();
+        root.build();
+        let mut out = vec![(
+            "echelon".to_string(),
+            root.render_long_help().to_string(),
+            root.clone(),
+        )];
+        for sub in root.get_subcommands_mut() {
+            let name = sub.get_name().to_string();
+            out.push((name, sub.render_long_help().to_string(), sub.clone()));
+        }
+        out
+    }
+
+    /// The help is text, not rustdoc: no escaped brackets or backticks, no intra-doc links
+    /// (`[`Item`]`), no leftover `\` of any kind.
+    #[test]
+    fn help_texts_carry_no_markup_escapes() {
+        for (name, help, _) in helps() {
+            for bad in ["\\[", "\\]", "\\`", "[`", "`]"] {
+                assert!(
+                    !help.contains(bad),
+                    "`echelon {name} --help` shows {bad:?}:\n{help}"
+                );
+            }
+            assert!(
+                !help.contains('\\'),
+                "`echelon {name} --help` shows a backslash:\n{help}"
+            );
+        }
+    }
+
+    /// Every `--flag` a subcommand's help mentions is one it accepts (the help once listed
+    /// `--plant` for `fidelity`, which refused it).
+    #[test]
+    fn every_flag_a_help_mentions_is_accepted() {
+        for (name, help, cmd) in helps().into_iter().skip(1) {
+            let accepted: Vec<String> = cmd
+                .get_arguments()
+                .filter_map(|a| a.get_long().map(str::to_string))
+                .chain(["help".to_string()])
+                .collect();
+            for word in help.split(|c: char| !(c.is_ascii_alphanumeric() || c == '-')) {
+                if let Some(flag) = word.strip_prefix("--") {
+                    assert!(
+                        accepted.iter().any(|a| a == flag),
+                        "`echelon {name} --help` mentions --{flag}, which it does not accept"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -349,3 +349,50 @@ fn the_example_scenarios_run() {
         ]
     );
 }
+
+/// The paper's values are printed beside ours only in its setting (Table 1 on the point mass,
+/// its reference, 100 s, the proposed law): not beside a shorter run, a swarm-like generated
+/// formation or the aircraft.
+#[test]
+fn the_papers_values_are_shown_only_where_they_apply() {
+    let dir = scratch("cli", "paper-values");
+    for (k, extra) in [
+        &["--horizon", "20"][..],
+        &["--agents", "3", "--horizon", "100"][..],
+        &["--plant", "fixed_wing", "--horizon", "1"][..],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = dir.join(k.to_string());
+        let mut args = vec!["run", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = echelon(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            !text.contains("(0.124)") && !text.contains("(28)") && !text.contains("(8.2)"),
+            "paper values beside {extra:?}:\n{text}"
+        );
+        assert!(text.contains("not the paper's setting"), "{text}");
+    }
+}
+
+/// A closed stdout (`echelon run | head -1`) is no panic: the command finishes its files and
+/// exits 0, with nothing about a panic on stderr.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let dir = scratch("cli", "closed-stdout");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_echelon"))
+        .args(["run", "--horizon", "1", "--out"])
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert!(dir.join("out/summary.json").is_file());
+}

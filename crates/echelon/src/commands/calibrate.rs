@@ -1,6 +1,7 @@
 //! `echelon calibrate`: runs the trigger calibration of `echelon_study::calibration` on the
 //! paper-faithful default and prints (and optionally writes) what it found.
 
+use crate::common::console::{out, outln};
 use crate::common::exit::{CliError, CliResult, EXIT_IO, EXIT_OK};
 use crate::common::output_dir::ForceArg;
 use clap::Args;
@@ -30,21 +31,24 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     let started = std::time::Instant::now();
     let c = search(&base, 2);
     let md = markdown(&c);
-    print!("{md}");
-    println!(
+    out!("{md}");
+    outln!(
         "\n({} runs in {:.1} s)",
         c.evaluations.len(),
         started.elapsed().as_secs_f64()
     );
-    println!("\nFor crates/echelon-scenario/src/presets.rs:");
+    outln!("\nFor crates/echelon-scenario/src/presets.rs:");
     for (name, ch) in [("CALIBRATED_YAW", c.yaw), ("CALIBRATED_THRUST", c.thrust)] {
-        println!(
+        outln!(
             "    {name}: gamma: {:?}, phi: {:?}, robust_gain: {:?}, robust_xi: {:?}",
-            ch.gamma, ch.phi, ch.robust_gain, ch.robust_xi
+            ch.gamma,
+            ch.phi,
+            ch.robust_gain,
+            ch.robust_xi
         );
     }
     let matches = matches_preset(&c);
-    println!(
+    outln!(
         "preset `calibrated_triggers` {} the search result",
         if matches { "matches" } else { "DIFFERS FROM" }
     );

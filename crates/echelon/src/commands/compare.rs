@@ -5,6 +5,7 @@
 //! The controllers are the named entries of [`echelon_scenario::comparison`]; `fixed_time_smc` is
 //! the reconstructed \[48\]-type baseline (§17.2), attributed to no paper.
 
+use crate::common::console::outln;
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
@@ -360,11 +361,11 @@ pub fn run(args: &CompareArgs) -> CliResult {
     let out = args.force.open(&args.out, "compare", args.quiet)?;
     let summaries = args.threads.install(|| compare(&base, &variants, &out))??;
     if !args.quiet {
-        println!(
+        outln!(
             "scenario {} · fleet totals (IAE/ISE in m·s, m²·s)",
             base.name
         );
-        println!(
+        outln!(
             "{:<24} {:>10} {:>10} {:>10} {:>14} {:>10} {:>10} {:>9} {:>9} {:>8}",
             "controller",
             "status",
@@ -379,7 +380,7 @@ pub fn run(args: &CompareArgs) -> CliResult {
         );
         for ((name, _), s) in variants.iter().zip(&summaries) {
             let sum = |f: fn(&AgentSummary) -> f64| s.agents.iter().map(f).sum::<f64>();
-            println!(
+            outln!(
                 "{:<24} {:>10} {:>10} {:>10} {:>14} {:>10} {:>10} {:>9} {:>9} {:>8}",
                 name,
                 s.status,
@@ -393,7 +394,7 @@ pub fn run(args: &CompareArgs) -> CliResult {
                 percent(s.fleet_trigger_ratio_mean),
             );
         }
-        println!(
+        outln!(
             "(fixed_time_smc: reconstructed [48]-type baseline, §17.2) outputs: {}",
             args.out.display()
         );

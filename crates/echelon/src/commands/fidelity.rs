@@ -9,6 +9,7 @@
 //! diverged; everything up to the divergence is written).
 
 use crate::common::console::FLEET_REPORT_ABOVE;
+use crate::common::console::{out, outln};
 use crate::common::execute::{execute_observed, write_figures};
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::{load, RecordArgs, ScaleArgs, ScenarioArgs};
@@ -458,8 +459,8 @@ pub fn run(args: &FidelityArgs) -> CliResult {
         .threads
         .install(|| fidelity(&base, &presets, &variants, &out))??;
     if !args.quiet {
-        print!("{}", printed(&base, &results));
-        println!(
+        out!("{}", printed(&base, &results));
+        outln!(
             "(per follower in fidelity.md) outputs: {}",
             args.out.display()
         );

@@ -9,6 +9,7 @@
 //! and the report says which plant. A configuration that diverges keeps what was recorded up
 //! to the stop, the report says where and why, and the exit status is 3 (as `compare`).
 
+use crate::common::console::outln;
 use crate::common::execute::execute_observed;
 use crate::common::exit::{exit_for_runs, CliError, CliResult};
 use crate::common::input::plant_parser;
@@ -423,12 +424,12 @@ pub fn run(args: &ReproduceArgs) -> CliResult {
     let outcomes = reproduce(args, &plan, &root)?;
     if !args.quiet {
         if let Some(o) = outcomes.first() {
-            println!("configuration `{}` (plant {}):", o.name, args.plant);
+            outln!("configuration `{}` (plant {}):", o.name, args.plant);
             for c in &o.claims {
-                println!("  {:<15} {}", c.verdict.label(), c.statement);
+                outln!("  {:<15} {}", c.verdict.label(), c.statement);
             }
         }
-        println!("report: {}", args.out.join("report.html").display());
+        outln!("report: {}", args.out.join("report.html").display());
     }
     Ok(exit_for_runs(
         outcomes.iter().map(|o| (o.name.as_str(), &o.summary)),

@@ -1,6 +1,7 @@
 //! `echelon run`: one scenario, its outputs and a short report beside the paper's values.
 
 use crate::common::console::{fleet_report, report, FLEET_REPORT_ABOVE};
+use crate::common::console::{out, outln};
 use crate::common::execute::{execute_with, RunOptions};
 use crate::common::exit::{CliResult, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
@@ -65,21 +66,21 @@ pub fn run(args: &RunArgs) -> CliResult {
         .install(|| execute_with(&scenario, &out, &options, &mut []))??;
     if !args.quiet {
         if summary.agents.len() > FLEET_REPORT_ABOVE {
-            print!("{}", fleet_report(&summary));
+            out!("{}", fleet_report(&summary));
             let wall = started.elapsed().as_secs_f64();
             let agent_steps = summary.steps_completed as f64 * summary.agents.len() as f64;
-            println!(
+            outln!(
                 "wall time {wall:.2} s ({:.2} M agent-steps/s, {:.0}× real time)",
                 agent_steps / wall / 1e6,
                 summary.steps_completed as f64 * summary.h / wall
             );
         } else {
-            print!("{}", report(&summary));
+            out!("{}", report(&summary, scenario.in_papers_setting()));
             if !scenario.plant.is_point_mass() {
-                println!("plant: {}", scenario.plant.description());
+                outln!("plant: {}", scenario.plant.description());
             }
         }
-        println!("outputs: {}", args.out.display());
+        outln!("outputs: {}", args.out.display());
     }
     if let Some(d) = &summary.divergence {
         eprintln!(

@@ -2,7 +2,26 @@
 //! (§16), or fleet figures for a swarm.
 
 use echelon_scenario::paper;
+
+/// `print!` to stdout that does not panic when stdout is closed early (`echelon run | head`):
+/// what no longer fits is dropped, and the command's files and exit status are unaffected.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+pub(crate) use out;
+
+/// `println!` as [`out!`] is `print!`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
 use echelon_sim::metrics::Summary;
+pub(crate) use outln;
 use std::fmt::Write;
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -12,8 +31,9 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     }
 }
 
-/// Formats the key metrics of `summary`, with the paper's values where it reports them.
-pub fn report(summary: &Summary) -> String {
+/// Formats the key metrics of `summary`; with `beside_paper` (a run in the paper's setting,
+/// `Scenario::in_papers_setting`) the paper's values in parentheses where it reports them.
+pub fn report(summary: &Summary, beside_paper: bool) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -40,9 +60,17 @@ pub fn report(summary: &Summary) -> String {
         "max|e|/b x,y",
         "outside"
     );
+    let settle = |ours: Option<f64>, theirs: f64| {
+        if beside_paper {
+            format!("{} ({theirs})", opt(ours, 1))
+        } else {
+            opt(ours, 1)
+        }
+    };
     for a in &summary.agents {
-        let row = paper::TABLE2.get(a.id.wrapping_sub(1));
-        let ratio = paper::TRIGGER_RATIO.get(a.id.wrapping_sub(1));
+        let index = a.id.wrapping_sub(1);
+        let row = paper::TABLE2.get(index).filter(|_| beside_paper);
+        let ratio = paper::TRIGGER_RATIO.get(index).filter(|_| beside_paper);
         let paired = |ours: Option<f64>, theirs: Option<f64>| match theirs {
             Some(p) => format!("{} ({p:.3})", opt(ours, 3)),
             None => opt(ours, 3),
@@ -57,17 +85,23 @@ pub fn report(summary: &Summary) -> String {
                 Some(p) => format!("{:.1} ({:.1})", 100.0 * a.trigger_ratio_mean, 100.0 * p),
                 None => format!("{:.1}", 100.0 * a.trigger_ratio_mean),
             },
-            format!("{} ({})", opt(a.settle.x, 1), paper::SETTLE_X),
-            format!("{} ({})", opt(a.settle.y, 1), paper::SETTLE_Y),
-            format!("{} ({})", opt(a.settle.speed, 1), paper::SETTLE_SPEED),
-            format!("{} ({})", opt(a.settle.heading, 1), paper::SETTLE_HEADING),
+            settle(a.settle.x, paper::SETTLE_X),
+            settle(a.settle.y, paper::SETTLE_Y),
+            settle(a.settle.speed, paper::SETTLE_SPEED),
+            settle(a.settle.heading, paper::SETTLE_HEADING),
             format!("{:.2},{:.2}", a.bound.max_ratio_x, a.bound.max_ratio_y),
             a.bound.violation_time,
         );
     }
     let _ = writeln!(
         s,
-        "(paper's values in parentheses; settle times in s; see docs/metrics.md for definitions)"
+        "({}settle times in s; see docs/metrics.md for definitions)",
+        if beside_paper {
+            "paper's values in parentheses; "
+        } else {
+            "not the paper's setting (Table 1 on the point mass, its reference, 100 s, the \
+             proposed law), so its values are not shown; "
+        }
     );
     s
 }
