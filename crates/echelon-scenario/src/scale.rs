@@ -109,7 +109,7 @@ impl ScaleOverrides {
             _ if generate => {
                 let count = match self.count {
                     Some(n) => n,
-                    None => scenario.followers().len(),
+                    None => scenario.formation.count(),
                 };
                 let mut g = GeneratedFormation {
                     count,

@@ -198,6 +198,15 @@ impl FormationSpec {
             FormationSpec::Generated(g) => g.followers_for(trajectory),
         }
     }
+
+    /// How many followers [`FormationSpec::followers_for`] gives, without building them.
+    pub fn count(&self) -> usize {
+        match self {
+            FormationSpec::Explicit { followers } => followers.len(),
+            FormationSpec::Table1 { .. } => 3,
+            FormationSpec::Generated(g) => g.count,
+        }
+    }
 }
 
 /// Table 1 under the sign reading `preset` and column reading `mode` (§15.3).
@@ -827,4 +836,30 @@ fn check_distinct_slots(followers: &[FollowerSpec], controlled: bool) -> Result<
         seen.insert(key, k);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod formation_count_tests {
+    use super::*;
+
+    /// `count` is the length of the list `followers_for` builds, for every kind of formation.
+    #[test]
+    fn count_is_the_number_of_followers_built() {
+        let trajectory = Trajectory::default();
+        let mut kinds = vec![
+            FormationSpec::default(),
+            FormationSpec::Explicit {
+                followers: Scenario::paper().followers()[..2].to_vec(),
+            },
+        ];
+        for count in [1, 7, 300] {
+            kinds.push(FormationSpec::Generated(GeneratedFormation {
+                count,
+                ..GeneratedFormation::default()
+            }));
+        }
+        for f in kinds {
+            assert_eq!(f.count(), f.followers_for(&trajectory).len(), "{f:?}");
+        }
+    }
 }

@@ -29,7 +29,20 @@ pub fn run_recorded<W: Write>(
     filter: RecordParams,
     extra: &mut [&mut dyn Observer],
 ) -> Result<RecordedRun<W>, ConfigError> {
-    let mut sim = Simulation::new(scenario)?.with_parallelism(parallelism);
+    run_recorded_with(scenario, parallelism, csv, filter, extra, &mut |_, _| {})
+}
+
+/// [`run_recorded`], telling `setup(built, total)` how the set-up of the agents goes
+/// ([`Simulation::new_with_progress`]); the frames tell the observers how the run goes.
+pub fn run_recorded_with<W: Write>(
+    scenario: &ValidatedScenario,
+    parallelism: Parallelism,
+    csv: W,
+    filter: RecordParams,
+    extra: &mut [&mut dyn Observer],
+    setup: &mut dyn FnMut(usize, usize),
+) -> Result<RecordedRun<W>, ConfigError> {
+    let mut sim = Simulation::new_with_progress(scenario, setup)?.with_parallelism(parallelism);
     let mut recorder = CsvRecorder::new(csv, filter);
     let mut metrics = MetricsObserver::new(scenario);
     let status = {
@@ -37,7 +50,11 @@ pub fn run_recorded<W: Write>(
         observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
         sim.run(&mut observers)
     };
-    let summary = metrics.summary(scenario, &status, &sim.trigger_stats());
+    // The agents are no longer needed: free them before the summary is built (at 10⁶
+    // followers they hold about 5 GB, the summary about half a gigabyte more).
+    let trigger_stats = sim.trigger_stats();
+    drop(sim);
+    let summary = metrics.summary(scenario, &status, &trigger_stats);
     Ok(RecordedRun {
         status,
         summary,

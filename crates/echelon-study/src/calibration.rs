@@ -321,9 +321,29 @@ fn scale_search(
 /// Runs the calibration of the module documentation on `base`, with `rounds` rounds of
 /// (yaw, thrust) (2 for the recorded calibration).
 pub fn search(base: &Scenario, rounds: usize) -> Calibration {
+    search_with_progress(base, rounds, &mut |_, _, _| {})
+}
+
+/// How many stages a search of `rounds` rounds has (for [`search_with_progress`]).
+pub fn stages(rounds: usize) -> usize {
+    1 + rounds * 2 * RATIOS.len()
+}
+
+/// [`search`], telling `progress(stages_done, stages, next_stage)` before each of its stages
+/// (the start, then one per round, channel and ratio of [`RATIOS`]) and once at the end (with
+/// an empty stage name): a search takes seconds.
+pub fn search_with_progress(
+    base: &Scenario,
+    rounds: usize,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Calibration {
+    let stages = stages(rounds);
+    let mut done = 0;
+    progress(done, stages, "start");
     let mut yaw = ChannelChoice::new(YAW_DEFAULT.0, YAW_DEFAULT.1, YAW_DEFAULT);
     let mut thrust = ChannelChoice::new(THRUST_DEFAULT.0, THRUST_DEFAULT.1, THRUST_DEFAULT);
     let mut all = evaluate_all(base, &[(yaw, thrust)], "start");
+    done += 1;
     let start = all[0].clone();
     for round in 1..=rounds {
         for which in [Which::Yaw, Which::Thrust] {
@@ -335,7 +355,9 @@ pub fn search(base: &Scenario, rounds: usize) -> Calibration {
             let mut candidates: Vec<Evaluation> = Vec::new();
             for rho in RATIOS {
                 let stage = format!("round {round} {} ρ={rho}", which.name());
+                progress(done, stages, &stage);
                 let (evals, best) = scale_search(base, which, rho, other, &stage);
+                done += 1;
                 candidates.push(evals[best].clone());
                 all.extend(evals);
             }
@@ -361,6 +383,7 @@ pub fn search(base: &Scenario, rounds: usize) -> Calibration {
             }
         }
     }
+    progress(done, stages, "");
     // Step 6: of every point evaluated, the one whose worse loop is closest to the paper's
     // fleet average (the coordinate stages above leave the other loop slightly off).
     let key = |e: &Evaluation| (e.miss(0).max(e.miss(1)), e.objective);
@@ -597,7 +620,19 @@ mod tests {
         let mut base = base_scenario();
         base.time.horizon = 1.0;
         let a = search(&base, 1);
-        let b = search(&base, 1);
+        let mut calls: Vec<(usize, usize, String)> = Vec::new();
+        let b = search_with_progress(&base, 1, &mut |done, of, stage| {
+            calls.push((done, of, stage.to_string()))
+        });
+        // Progress: once before each of the 1 + 2·|RATIOS| stages, counting up, then at the end.
+        let stages = stages(1);
+        assert_eq!(stages, 1 + 2 * RATIOS.len());
+        assert_eq!(calls.len(), stages + 1);
+        for (k, (done, of, stage)) in calls.iter().enumerate() {
+            assert_eq!((*done, *of), (k, stages), "{calls:?}");
+            assert_eq!(stage.is_empty(), k == stages, "{calls:?}");
+        }
+        assert_eq!(calls[0].2, "start");
         assert_eq!(a.yaw, b.yaw);
         assert_eq!(a.thrust, b.thrust);
         assert_eq!(a.evaluations.len(), b.evaluations.len());

@@ -396,3 +396,50 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
     assert!(dir.join("out/summary.json").is_file());
 }
+
+/// On a pipe (not a terminal) progress is plain lines on stderr, one per interval, for the
+/// set-up of the agents and for the flight, each ending with how long it took;
+/// `ECHELON_PROGRESS=off` and `--quiet` silence them; stdout is the same either way.
+#[test]
+fn progress_on_a_pipe_is_plain_lines() {
+    let dir = scratch("cli", "progress-lines");
+    let run = |vars: &[(&str, &str)], quiet: bool| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_echelon"));
+        cmd.args(["run", "--agents", "20000", "--horizon", "0.05", "--record-every", "5"]);
+        cmd.args(["--record-agents", "1", "--force", "--out"]);
+        cmd.arg(dir.join("out"));
+        if quiet {
+            cmd.arg("-q");
+        }
+        cmd.env_remove("ECHELON_PROGRESS");
+        for (k, v) in vars {
+            cmd.env(k, v);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = run(&[("ECHELON_PROGRESS_EVERY", "0")], false);
+    let err = stderr(&o);
+    for needle in [
+        "setting up 20000 followers: ",
+        "setting up 20000 followers: done in ",
+        "flying: ",
+        "flying: done in ",
+    ] {
+        assert!(err.contains(needle), "no `{needle}` in:\n{err}");
+    }
+    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "terminal codes on a pipe:\n{err}");
+    let quiet_stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    for (vars, quiet) in [(&[("ECHELON_PROGRESS", "off")][..], false), (&[][..], true)] {
+        let o = run(vars, quiet);
+        let err = stderr(&o);
+        assert!(!err.contains("flying") && !err.contains("setting up"), "{err}");
+        if !quiet {
+            let a = quiet_stdout.lines().filter(|l| !l.starts_with("wall time"));
+            let b = String::from_utf8_lossy(&o.stdout).into_owned();
+            let b: Vec<&str> = b.lines().filter(|l| !l.starts_with("wall time")).collect();
+            assert_eq!(a.collect::<Vec<_>>(), b, "progress changed stdout");
+        }
+    }
+}

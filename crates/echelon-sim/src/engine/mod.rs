@@ -157,7 +157,21 @@ impl Simulation {
     /// Builds the agents of a validated scenario. An error here is one only building can
     /// find (an aircraft that cannot be trimmed), named like a validation error.
     pub fn new(scenario: &ValidatedScenario) -> Result<Self, ConfigError> {
+        Self::new_with_progress(scenario, &mut |_, _| {})
+    }
+
+    /// How many agents [`Simulation::new_with_progress`] builds between two progress calls.
+    pub const SETUP_PROGRESS_EVERY: usize = 1 << 14;
+
+    /// [`Simulation::new`], telling `progress(built, total)` how many followers are set up:
+    /// every [`Simulation::SETUP_PROGRESS_EVERY`] and once at the end (a 10⁶-agent set-up
+    /// takes seconds).
+    pub fn new_with_progress(
+        scenario: &ValidatedScenario,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Self, ConfigError> {
         let followers = scenario.followers();
+        let total = followers.len();
         let controlled_leader = scenario.leader.mode == LeaderMode::Controlled;
         // One controller built, then cloned: every agent has its own state and all share the
         // parameters (and the proposed law's RBF basis). A plant that limits what its vehicle
@@ -221,7 +235,11 @@ impl Simulation {
                 source,
                 offset: f.offset,
             });
+            if (k + 1) % Self::SETUP_PROGRESS_EVERY == 0 {
+                progress(k + 1, total);
+            }
         }
+        progress(total, total);
         let frames = vec![AgentFrame::default(); agents.len()];
         let next = states.clone();
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();

@@ -4,8 +4,11 @@
 use crate::common::console::{out, outln};
 use crate::common::exit::{CliError, CliResult, EXIT_IO, EXIT_OK};
 use crate::common::output_dir::ForceArg;
+use crate::common::progress::{Display, Phase};
 use clap::Args;
-use echelon_study::calibration::{base_scenario, markdown, matches_preset, search};
+use echelon_study::calibration::{
+    base_scenario, markdown, matches_preset, search_with_progress, stages,
+};
 use std::path::PathBuf;
 
 /// Arguments of `echelon calibrate`.
@@ -28,8 +31,23 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     let base = base_scenario();
     base.validate()
         .map_err(|e| CliError::Input(e.to_string()))?;
+    // Refuse an unusable --out before the search, not after it.
+    let out = match &args.out {
+        Some(dir) => Some(args.force.open(dir, "calibrate", false)?),
+        None => None,
+    };
     let started = std::time::Instant::now();
-    let c = search(&base, 2);
+    let c = {
+        let rounds = 2;
+        let mut phase = Phase::begin(
+            &Display::for_stderr(false),
+            "calibrating",
+            Some(stages(rounds) as u64),
+        );
+        search_with_progress(&base, rounds, &mut |done, _, stage| {
+            phase.update(done as u64, || format!("next: {stage}"));
+        })
+    };
     let md = markdown(&c);
     out!("{md}");
     outln!(
@@ -37,7 +55,11 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         c.evaluations.len(),
         started.elapsed().as_secs_f64()
     );
-    outln!("\nFor crates/echelon-scenario/src/presets.rs:");
+    outln!(
+        "\nFor crates/echelon-scenario/src/presets.rs, and scenarios/paper.toml ([trigger.yaw], \
+         [trigger.thrust] gamma and phi; [controller.yaw_rate] and [controller.speed] \
+         robust_gain and robust_xi):"
+    );
     for (name, ch) in [("CALIBRATED_YAW", c.yaw), ("CALIBRATED_THRUST", c.thrust)] {
         outln!(
             "    {name}: gamma: {:?}, phi: {:?}, robust_gain: {:?}, robust_xi: {:?}",
@@ -52,11 +74,10 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         "preset `calibrated_triggers` {} the search result",
         if matches { "matches" } else { "DIFFERS FROM" }
     );
-    if let Some(dir) = &args.out {
+    if let Some(out) = &out {
         let json = serde_json::to_string_pretty(&c)
             .map_err(|e| CliError::Io(format!("cannot serialise the calibration: {e}")))?
             + "\n";
-        let out = args.force.open(dir, "calibrate", false)?;
         out.write("calibration.json", json.as_bytes())?;
         out.write("calibration.md", md.as_bytes())?;
     }

@@ -6,6 +6,7 @@ use crate::common::execute::{execute_with, RunOptions};
 use crate::common::exit::{CliResult, EXIT_BOUNDS_VIOLATED, EXIT_DIVERGED, EXIT_OK};
 use crate::common::input::{load, PlantArg, RecordArgs, ScaleArgs, ScenarioArgs};
 use crate::common::output_dir::ForceArg;
+use crate::common::progress::Display;
 use crate::common::threads::ThreadsArg;
 use clap::Args;
 use std::path::PathBuf;
@@ -56,7 +57,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         args.quiet,
     )?;
     let options = RunOptions {
-        progress: !args.quiet,
+        progress: Display::for_stderr(args.quiet),
         explicit_formation: args.explicit,
     };
     let out = args.force.open(&args.out, "run", args.quiet)?;

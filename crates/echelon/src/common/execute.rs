@@ -3,19 +3,20 @@
 //! writing figures.
 
 use super::output_dir::OutputDir;
-use super::progress::ProgressObserver;
+use super::progress::{Display, Phase, ProgressObserver, LONG_SUMMARY_FROM};
 use anyhow::Context;
 use echelon_report::plot::{self, Figure};
 use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::engine::{Observer, Parallelism};
 use echelon_sim::metrics::Summary;
-use echelon_sim::session::run_recorded;
+use echelon_sim::session::run_recorded_with;
+use std::io::Write;
 
 /// How a run is shown and saved.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// Draw a progress bar on stderr (only when it is a terminal and the run is long).
-    pub progress: bool,
+    /// Where its progress is shown (set-up, flying, summary).
+    pub progress: Display,
     /// Write a generated formation into scenario.toml follower by follower instead of as its
     /// generator and seed.
     pub explicit_formation: bool,
@@ -28,7 +29,11 @@ pub fn execute_observed(
     out: &OutputDir,
     extra: &mut [&mut dyn Observer],
 ) -> anyhow::Result<Summary> {
-    execute_with(scenario, out, &RunOptions::default(), extra)
+    let options = RunOptions {
+        progress: Display::Hidden,
+        explicit_formation: false,
+    };
+    execute_with(scenario, out, &options, extra)
 }
 
 /// [`execute_observed`] with every recording option.
@@ -48,27 +53,41 @@ pub fn execute_with(
     };
     out.write("scenario.toml", text.as_bytes())?;
     let (csv, csv_listing) = out.create("timeseries.csv")?;
-    let mut progress = if options.progress {
-        let agents = scenario.followers().len();
-        ProgressObserver::for_run(scenario.time.steps(), agents, scenario.time.horizon)
-    } else {
-        None
-    };
-    let run = {
-        let mut observers: Vec<&mut dyn Observer> = Vec::new();
-        if let Some(p) = progress.as_mut() {
-            observers.push(p);
+    let agents = scenario.formation.count();
+    let display = &options.progress;
+    let mut setup = Some(Phase::begin(
+        display,
+        format!("setting up {agents} followers"),
+        Some(agents as u64),
+    ));
+    let mut setup_progress = |built: usize, total: usize| {
+        if let Some(phase) = setup.as_mut() {
+            phase.update(built as u64, String::new);
         }
+        if built == total {
+            setup = None; // the set-up is over
+        }
+    };
+    let mut flying = ProgressObserver::for_run(
+        display,
+        scenario.time.steps(),
+        agents,
+        scenario.time.horizon,
+    );
+    let run = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut flying];
         observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
-        run_recorded(
+        run_recorded_with(
             scenario,
             Parallelism::Auto,
             csv,
             scenario.record.clone(),
             &mut observers,
+            &mut setup_progress,
         )?
     };
-    drop(progress);
+    // Ends the summary's phase (or a diverged run's flying one).
+    drop(flying);
     // Keep what was recorded whatever the outcome.
     let csv = run
         .recorder
@@ -76,8 +95,16 @@ pub fn execute_with(
         .with_context(|| format!("cannot write {}", csv_listing.path().display()))?;
     out.commit(csv, csv_listing)?;
     let summary = run.summary;
-    let json = serde_json::to_string_pretty(&summary)? + "\n";
-    out.write("summary.json", json.as_bytes())?;
+    // Streamed: a 10⁶-follower summary is 1.6 GB of JSON, which need not be held in memory.
+    let writing =
+        (agents >= LONG_SUMMARY_FROM).then(|| Phase::long(display, "writing summary.json"));
+    let (mut file, listing) = out.create("summary.json")?;
+    serde_json::to_writer_pretty(&mut file, &summary)
+        .map_err(std::io::Error::from)
+        .and_then(|()| file.write_all(b"\n"))
+        .with_context(|| format!("cannot write {}", listing.path().display()))?;
+    out.commit(file, listing)?;
+    drop(writing);
     Ok(summary)
 }
 
