@@ -282,15 +282,18 @@ fn iae_after(s: &Summary) -> f64 {
 /// Under `fault_late` (faults from t_f = 30 s) the proposed law's IAE after the fault is
 /// compared with each ablation's. The horizon is cut to 60 s to keep the test fast.
 ///
-/// Measured (fleet IAE of e_x + e_y after 30 s, m·s; 60 s horizon here, 100 s in brackets):
-/// - paper guidance: proposed 127.4 \[295.0\], no estimates 2142 \[4831\], no adaptation 3764
-///   \[8422\], but **no network 99.6 \[234.4\]**: the proposed law does *not* beat the
-///   no-network ablation. In both runs UAV1 sits in a barrier trap of the printed guidance
-///   (§7.6, A7; |e_x| ≈ 2b with the network, ≈ √2·b without) from before the fault, so the
-///   fault compensation is not what decides that comparison. It is a reported finding
-///   (docs/results.md), not asserted;
-/// - robust guidance (no traps): proposed 0.377 \[0.973\], no network 25.8 \[71.7\], no estimates
-///   7.29 \[17.5\], no adaptation 700 \[2424\]: the proposed law beats every ablation.
+/// Measured on the embedded scenario (calibrated triggers; fleet IAE of e_x + e_y after 30 s,
+/// m·s; 60 s horizon here, 100 s in brackets; `echelon compare --preset fault_late
+/// [--preset robust] --horizon 60|100`):
+/// - paper guidance: proposed 156.3 \[361.8\], no estimates 2146 \[4839\], no adaptation 3868
+///   \[8683\], but **no network 155.5 \[409.0\]**: over 60 s the proposed law does *not* beat
+///   the no-network ablation (it does over 100 s; with the spec's §11.4 triggers it loses over
+///   both, 127.4 against 99.6 and 295.0 against 234.4). UAV1 and UAV2 leave their bounds before
+///   the fault, in a region where the printed guidance's barrier (§7.6, A7) decides the
+///   motion, so the fault compensation is not what decides that comparison. It is a reported
+///   finding (docs/results.md), not asserted;
+/// - robust guidance: proposed 0.638 \[1.561\], no network 89.6 \[273.2\], no estimates 7.13
+///   \[17.2\], no adaptation 726 \[2337\]: the proposed law beats every ablation.
 #[test]
 fn fault_late_proposed_beats_the_ablations_after_the_fault() {
     let mut paper_late = paper(60.0);

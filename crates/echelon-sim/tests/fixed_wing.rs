@@ -60,7 +60,8 @@ fn the_formation_settles_on_six_dof_followers_with_the_robust_preset() {
 }
 
 /// Tail tolerance on |e_x|, |e_y| over the last 20 s \[m\]: a tenth of the terminal bound
-/// b_∞ = 2 m (the run measures 0.027–0.061 m, see docs/results.md, "6-DOF fixed-wing plant").
+/// b_∞ = 2 m (the run measures up to 0.076 m with the embedded scenario's calibrated triggers,
+/// 0.027–0.061 m with the spec's §11.4 ones; docs/results.md, "6-DOF fixed-wing plant").
 const TAIL_TOLERANCE: f64 = 0.2;
 
 /// Asserts a follower's tail max |e_x| and |e_y| are below [`TAIL_TOLERANCE`].
