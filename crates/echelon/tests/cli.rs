@@ -405,7 +405,15 @@ fn progress_on_a_pipe_is_plain_lines() {
     let dir = scratch("cli", "progress-lines");
     let run = |vars: &[(&str, &str)], quiet: bool| {
         let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_echelon"));
-        cmd.args(["run", "--agents", "20000", "--horizon", "0.05", "--record-every", "5"]);
+        cmd.args([
+            "run",
+            "--agents",
+            "20000",
+            "--horizon",
+            "0.05",
+            "--record-every",
+            "5",
+        ]);
         cmd.args(["--record-agents", "1", "--force", "--out"]);
         cmd.arg(dir.join("out"));
         if quiet {
@@ -429,17 +437,44 @@ fn progress_on_a_pipe_is_plain_lines() {
     ] {
         assert!(err.contains(needle), "no `{needle}` in:\n{err}");
     }
-    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "terminal codes on a pipe:\n{err}");
+    assert!(
+        !err.contains('\r') && !err.contains('\u{1b}'),
+        "terminal codes on a pipe:\n{err}"
+    );
     let quiet_stdout = String::from_utf8_lossy(&o.stdout).into_owned();
     for (vars, quiet) in [(&[("ECHELON_PROGRESS", "off")][..], false), (&[][..], true)] {
         let o = run(vars, quiet);
         let err = stderr(&o);
-        assert!(!err.contains("flying") && !err.contains("setting up"), "{err}");
+        assert!(
+            !err.contains("flying") && !err.contains("setting up"),
+            "{err}"
+        );
         if !quiet {
             let a = quiet_stdout.lines().filter(|l| !l.starts_with("wall time"));
             let b = String::from_utf8_lossy(&o.stdout).into_owned();
             let b: Vec<&str> = b.lines().filter(|l| !l.starts_with("wall time")).collect();
             assert_eq!(a.collect::<Vec<_>>(), b, "progress changed stdout");
         }
+    }
+}
+
+/// A misspelt name on the command line gets a suggestion and exit 2: controllers, presets,
+/// plants and formation patterns alike.
+#[test]
+fn misspelt_names_get_a_suggestion() {
+    for (args, meant) in [
+        (&["compare", "--controllers", "propsed"][..], "proposed"),
+        (&["run", "--preset", "robst"][..], "robust"),
+        (&["run", "--plant", "fixed_wnig"][..], "fixed_wing"),
+        (&["run", "--formation", "gird"][..], "grid"),
+        (&["reproduce", "--plant", "point_mas"][..], "point_mass"),
+    ] {
+        let o = echelon(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("'{meant}'")),
+            "{args:?}: no suggestion of {meant}: {}",
+            stderr(&o)
+        );
     }
 }

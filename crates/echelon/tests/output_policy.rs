@@ -173,3 +173,22 @@ fn a_directory_with_foreign_files_is_refused_unless_forced() {
         assert_eq!(files(&out), expected);
     }
 }
+
+/// An output directory that cannot be made is an I/O error (exit 1) that names it.
+#[test]
+fn an_unwritable_out_is_an_io_error_naming_the_path() {
+    let dir = scratch("policy", "unwritable");
+    let file = dir.join("a-file");
+    fs::write(&file, "").unwrap();
+    let out = file.join("out");
+    let o = echelon(&[
+        "run",
+        "-q",
+        "--horizon",
+        "0.1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains(out.to_str().unwrap()), "{}", stderr(&o));
+}
