@@ -6,4 +6,10 @@
 //!   quantiles, success rates, Pareto fronts).
 
 pub mod design;
+pub mod draws;
+pub mod metrics;
+pub mod plan;
+pub mod runner;
+pub mod spec;
 pub mod stats;
+pub mod store;

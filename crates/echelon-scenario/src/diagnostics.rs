@@ -81,8 +81,25 @@ pub struct Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_as(f, "scenario")
+    }
+}
+
+impl Diagnostic {
+    /// The message for a field of a `noun` file (`campaign`): "invalid campaign field `…`".
+    pub fn describe(&self, noun: &str) -> String {
+        struct As<'a>(&'a Diagnostic, &'a str);
+        impl fmt::Display for As<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                self.0.write_as(f, self.1)
+            }
+        }
+        As(self, noun).to_string()
+    }
+
+    fn write_as(&self, f: &mut fmt::Formatter<'_>, noun: &str) -> fmt::Result {
         match &self.field {
-            Some(field) => write!(f, "invalid scenario field `{field}`")?,
+            Some(field) => write!(f, "invalid {noun} field `{field}`")?,
             None => write!(f, "invalid TOML")?,
         }
         match (&self.location, self.in_file, &self.nearest) {

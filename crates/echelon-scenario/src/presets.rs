@@ -183,6 +183,21 @@ impl std::fmt::Display for Preset {
     }
 }
 
+/// A preset is written as its name.
+impl serde::Serialize for Preset {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+/// A preset is read from its name; an unknown name lists the known ones, with a "did you mean".
+impl<'de> serde::Deserialize<'de> for Preset {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        Self::from_name(&name).map_err(|e| serde::de::Error::custom(e.reason))
+    }
+}
+
 impl std::str::FromStr for Preset {
     type Err = ConfigError;
     fn from_str(s: &str) -> Result<Self, ConfigError> {

@@ -3,7 +3,7 @@
 //! formation into a generated or re-wired one, and choose the horizon, the tracking mode and
 //! the plant.
 
-use crate::scenario::{FormationSpec, Scenario};
+use crate::scenario::{FormationSpec, Scenario, TimeseriesFormat};
 use crate::ConfigError;
 use echelon_model::formation::{
     rewire, DesiredMotion, FormationPattern, GeneratedFormation, GraphPattern,
@@ -33,6 +33,8 @@ pub struct ScaleOverrides {
     pub record_every: Option<u64>,
     /// Write only these agents (`record.agents`).
     pub record_agents: Option<Vec<usize>>,
+    /// The time series' file format (`record.format`).
+    pub timeseries: Option<TimeseriesFormat>,
 }
 
 impl ScaleOverrides {
@@ -100,6 +102,9 @@ impl ScaleOverrides {
         }
         if let Some(agents) = &self.record_agents {
             scenario.record.agents.clone_from(agents);
+        }
+        if let Some(format) = self.timeseries {
+            scenario.record.format = format;
         }
         let generate = self.count.is_some() || self.pattern.is_some();
         match &mut scenario.formation {

@@ -322,6 +322,10 @@ pub struct RecordParams {
     pub every: u64,
     /// Only these vertex ids, in any order (empty = all).
     pub agents: Vec<usize>,
+    /// The file: `csv` (`timeseries.csv`, default, not written out) or `parquet`
+    /// (`timeseries.parquet`, the same columns).
+    #[serde(skip_serializing_if = "TimeseriesFormat::is_csv")]
+    pub format: TimeseriesFormat,
 }
 
 impl Default for RecordParams {
@@ -329,6 +333,44 @@ impl Default for RecordParams {
         Self {
             every: 1,
             agents: Vec::new(),
+            format: TimeseriesFormat::Csv,
+        }
+    }
+}
+
+/// The file format of a run's time series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeseriesFormat {
+    /// Text, one row per line (`timeseries.csv`).
+    #[default]
+    Csv,
+    /// Apache Parquet, columnar and compressed (`timeseries.parquet`).
+    Parquet,
+}
+
+impl TimeseriesFormat {
+    /// Every format, in order.
+    pub const ALL: [TimeseriesFormat; 2] = [TimeseriesFormat::Csv, TimeseriesFormat::Parquet];
+
+    /// Whether it is CSV (the default).
+    pub fn is_csv(&self) -> bool {
+        *self == TimeseriesFormat::Csv
+    }
+
+    /// Its name, as in `[record] format`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimeseriesFormat::Csv => "csv",
+            TimeseriesFormat::Parquet => "parquet",
+        }
+    }
+
+    /// The file it is written to.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            TimeseriesFormat::Csv => "timeseries.csv",
+            TimeseriesFormat::Parquet => "timeseries.parquet",
         }
     }
 }

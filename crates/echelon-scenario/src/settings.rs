@@ -63,6 +63,22 @@ impl KeyPath {
         Ok(Self(segments))
     }
 
+    /// The value at this path in `table`, if there is one.
+    pub fn get<'t>(&self, table: &'t toml::Table) -> Option<&'t toml::Value> {
+        let (PathSegment::Key(first), rest) = self.0.split_first()? else {
+            return None;
+        };
+        let mut value = table.get(first)?;
+        for segment in rest {
+            value = match (segment, value) {
+                (PathSegment::Key(k), toml::Value::Table(t)) => t.get(k)?,
+                (PathSegment::Index(i), toml::Value::Array(a)) => a.get(*i)?,
+                _ => return None,
+            };
+        }
+        Some(value)
+    }
+
     /// Whether `field` (a dotted path as errors name it) is this path or lies inside it.
     pub fn covers(&self, field: &str) -> bool {
         let me = self.to_string();
@@ -230,19 +246,56 @@ pub fn apply(
     let Some(first) = settings.first() else {
         return Ok(scenario.clone());
     };
+    let table = toml::Table::try_from(scenario).map_err(|e| SettingError {
+        setting: first.text.clone(),
+        reason: format!("the scenario has no TOML form: {e}"),
+    })?;
+    apply_to_table(&table, settings, base_dir)
+}
+
+/// [`apply`] to a scenario's TOML form (`toml::Table::try_from(&scenario)`), which a caller
+/// applying many sets of settings to one scenario (a campaign) converts once.
+pub fn apply_to_table(
+    base: &toml::Table,
+    settings: &[Setting],
+    base_dir: Option<&Path>,
+) -> Result<Scenario, SettingError> {
     let fail = |s: &Setting, reason: String| SettingError {
         setting: s.text.clone(),
         reason,
     };
-    let mut table = toml::Table::try_from(scenario)
-        .map_err(|e| fail(first, format!("the scenario has no TOML form: {e}")))?;
-    let mut result = scenario.clone();
+    let read = |table: &toml::Table| Scenario::deserialize(toml::Value::Table(table.clone()));
+    // Every setting written, then the result read once: the same scenario as reading back
+    // after each (they all write into the one table), at a fraction of the cost.
+    let mut table = base.clone();
+    let mut written = true;
+    for s in settings {
+        switch_section(&mut table, s);
+        if s.write(&mut table).is_err() {
+            written = false;
+            break;
+        }
+    }
+    if written {
+        if let Ok(mut result) = read(&table) {
+            let last = settings.last();
+            result.plant.resolve(base_dir).map_err(|e| SettingError {
+                setting: last.map(|s| s.text.clone()).unwrap_or_default(),
+                reason: e.within("plant").to_string(),
+            })?;
+            return Ok(result);
+        }
+    }
+    // Something is wrong: again one setting at a time, so the error names the one.
+    let mut table = base.clone();
+    let mut result = read(&table).map_err(|e| SettingError {
+        setting: String::new(),
+        reason: format!("the scenario does not read back: {e}"),
+    })?;
     for s in settings {
         switch_section(&mut table, s);
         s.write(&mut table).map_err(|r| fail(s, r))?;
-        // Read back after each setting, so an error names the setting that caused it.
-        result = Scenario::deserialize(toml::Value::Table(table.clone()))
-            .map_err(|e| fail(s, explain(&e, &s.path)))?;
+        result = read(&table).map_err(|e| fail(s, explain(&e, &s.path)))?;
         result
             .plant
             .resolve(base_dir)
@@ -295,6 +348,28 @@ mod tests {
     use echelon_control::ProposedParams;
 
     /// Paths parse into keys and indices and print back as written.
+    #[test]
+    fn a_path_reads_what_a_setting_writes() {
+        let mut table = toml::Table::try_from(Scenario::paper().resolved()).unwrap();
+        for text in [
+            "formation.followers[2].offset[0]=7.5",
+            "controller.heading.k1=3.0",
+            "name=\"x\"",
+        ] {
+            let s = Setting::parse(text).unwrap();
+            assert_ne!(s.path.get(&table), Some(&s.value), "{text} already set");
+            s.write(&mut table).unwrap();
+            assert_eq!(s.path.get(&table), Some(&s.value), "{text}");
+        }
+        for missing in ["formation.followers[9].offset", "time.nope", "time.h[0]"] {
+            assert_eq!(
+                KeyPath::parse(missing).unwrap().get(&table),
+                None,
+                "{missing}"
+            );
+        }
+    }
+
     #[test]
     fn key_paths_parse_and_print() {
         let p = KeyPath::parse("formation.followers[2].offset[0]").unwrap();

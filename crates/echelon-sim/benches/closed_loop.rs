@@ -110,6 +110,7 @@ fn record_csv(c: &mut Criterion) {
                         RecordParams {
                             every: 1,
                             agents: vec![],
+                            ..RecordParams::default()
                         },
                     );
                     for step in 0..repeats {

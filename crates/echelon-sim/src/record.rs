@@ -73,17 +73,56 @@ fn format_row(buf: &mut String, t: f64, a: &AgentFrame) {
     buf.push('\n');
 }
 
-/// Writes frames as CSV to any writer. An I/O error stops writing and is reported by `finish`.
-pub struct CsvRecorder<W: Write> {
-    out: W,
+/// Which rows of which frames a `[record]` section keeps: every `every`-th step and the final
+/// one, of the agents it lists (all when empty). Shared by every time-series format.
+#[derive(Debug, Clone)]
+pub struct RowSelector {
     filter: RecordParams,
-    error: Option<io::Error>,
-    header_written: bool,
-    rows: u64,
-    /// Frame positions of the agents written (from the first frame; recomputed if the number
+    /// Frame positions of the agents kept (from the first frame; recomputed if the number
     /// of agents changes).
     selected: Vec<usize>,
     selected_for: Option<usize>,
+}
+
+impl RowSelector {
+    /// The selector of `filter`.
+    pub fn new(filter: RecordParams) -> Self {
+        Self {
+            filter,
+            selected: Vec::new(),
+            selected_for: None,
+        }
+    }
+
+    /// The frame positions of the agents kept of `frame`, or `None` when the step is not.
+    pub fn rows(&mut self, frame: &Frame<'_>) -> Option<&[usize]> {
+        let every = self.filter.every.max(1);
+        if !frame.step.is_multiple_of(every) && !frame.is_final {
+            return None;
+        }
+        if self.selected_for != Some(frame.agents.len()) {
+            let mut wanted = self.filter.agents.clone();
+            wanted.sort_unstable();
+            self.selected = frame
+                .agents
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| wanted.is_empty() || wanted.binary_search(&a.id).is_ok())
+                .map(|(i, _)| i)
+                .collect();
+            self.selected_for = Some(frame.agents.len());
+        }
+        Some(&self.selected)
+    }
+}
+
+/// Writes frames as CSV to any writer. An I/O error stops writing and is reported by `finish`.
+pub struct CsvRecorder<W: Write> {
+    out: W,
+    selector: RowSelector,
+    error: Option<io::Error>,
+    header_written: bool,
+    rows: u64,
     /// Text of one recorded step, reused: one buffer per chunk of rows.
     buffers: Vec<String>,
 }
@@ -93,12 +132,10 @@ impl<W: Write> CsvRecorder<W> {
     pub fn new(out: W, filter: RecordParams) -> Self {
         Self {
             out,
-            filter,
+            selector: RowSelector::new(filter),
             error: None,
             header_written: false,
             rows: 0,
-            selected: Vec::new(),
-            selected_for: None,
             buffers: Vec::new(),
         }
     }
@@ -108,26 +145,10 @@ impl<W: Write> CsvRecorder<W> {
         self.rows
     }
 
-    fn select(&mut self, frame: &Frame<'_>) {
-        if self.selected_for == Some(frame.agents.len()) {
-            return;
-        }
-        let mut wanted = self.filter.agents.clone();
-        wanted.sort_unstable();
-        self.selected = frame
-            .agents
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| wanted.is_empty() || wanted.binary_search(&a.id).is_ok())
-            .map(|(i, _)| i)
-            .collect();
-        self.selected_for = Some(frame.agents.len());
-    }
-
-    /// Formats the selected rows of `frame` into `self.buffers` (one per chunk).
-    fn format(&mut self, frame: &Frame<'_>) {
-        let chunks = self.selected.len().div_ceil(ROWS_PER_CHUNK).max(1);
-        self.buffers.resize_with(chunks, String::new);
+    /// Formats the rows `selected` of `frame` into `buffers` (one per chunk).
+    fn format(buffers: &mut Vec<String>, selected: &[usize], frame: &Frame<'_>) {
+        let chunks = selected.len().div_ceil(ROWS_PER_CHUNK).max(1);
+        buffers.resize_with(chunks, String::new);
         let (t, agents) = (frame.t, frame.agents);
         let fill = |buf: &mut String, rows: &[usize]| {
             buf.clear();
@@ -138,20 +159,16 @@ impl<W: Write> CsvRecorder<W> {
         #[cfg(feature = "parallel")]
         if chunks > 1 && rayon::current_num_threads() > 1 {
             use rayon::prelude::*;
-            self.buffers
+            buffers
                 .par_iter_mut()
-                .zip(self.selected.par_chunks(ROWS_PER_CHUNK))
+                .zip(selected.par_chunks(ROWS_PER_CHUNK))
                 .for_each(|(buf, rows)| fill(buf, rows));
             return;
         }
-        if self.selected.is_empty() {
-            self.buffers[0].clear();
+        if selected.is_empty() {
+            buffers[0].clear();
         }
-        for (buf, rows) in self
-            .buffers
-            .iter_mut()
-            .zip(self.selected.chunks(ROWS_PER_CHUNK))
-        {
+        for (buf, rows) in buffers.iter_mut().zip(selected.chunks(ROWS_PER_CHUNK)) {
             fill(buf, rows);
         }
     }
@@ -161,16 +178,14 @@ impl<W: Write> CsvRecorder<W> {
             writeln!(self.out, "{}", header())?;
             self.header_written = true;
         }
-        let every = self.filter.every.max(1);
-        if !frame.step.is_multiple_of(every) && !frame.is_final {
+        let Some(selected) = self.selector.rows(frame) else {
             return Ok(());
-        }
-        self.select(frame);
-        self.format(frame);
+        };
+        Self::format(&mut self.buffers, selected, frame);
+        self.rows += selected.len() as u64;
         for buf in &self.buffers {
             self.out.write_all(buf.as_bytes())?;
         }
-        self.rows += self.selected.len() as u64;
         Ok(())
     }
 
@@ -241,6 +256,7 @@ mod tests {
         let all = RecordParams {
             every: 1,
             agents: vec![],
+            ..RecordParams::default()
         };
         let pool = |n| {
             rayon::ThreadPoolBuilder::new()
@@ -273,6 +289,7 @@ mod tests {
             every: 4,
             // Unknown ids and duplicates are harmless; order follows the frame.
             agents: vec![9, 1, 5, 77, 5],
+            ..RecordParams::default()
         };
         let (text, rows) = record(&frames, filter, 10);
         let got: Vec<(String, usize)> = text

@@ -42,24 +42,41 @@ pub fn run_recorded_with<W: Write>(
     extra: &mut [&mut dyn Observer],
     setup: &mut dyn FnMut(usize, usize),
 ) -> Result<RecordedRun<W>, ConfigError> {
-    let mut sim = Simulation::new_with_progress(scenario, setup)?.with_parallelism(parallelism);
     let mut recorder = CsvRecorder::new(csv, filter);
+    let (status, summary) = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder];
+        observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
+        run_observed(scenario, parallelism, &mut observers, setup)?
+    };
+    Ok(RecordedRun {
+        status,
+        summary,
+        recorder,
+    })
+}
+
+/// The one run every other function here is: `scenario` built (telling `setup(built,
+/// total)`), flown with the metrics and `observers` watching every step, and summarised.
+pub fn run_observed(
+    scenario: &ValidatedScenario,
+    parallelism: Parallelism,
+    observers: &mut [&mut dyn Observer],
+    setup: &mut dyn FnMut(usize, usize),
+) -> Result<(RunStatus, Summary), ConfigError> {
+    let mut sim = Simulation::new_with_progress(scenario, setup)?.with_parallelism(parallelism);
     let mut metrics = MetricsObserver::new(scenario);
     let status = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder, &mut metrics];
-        observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
-        sim.run(&mut observers)
+        let mut all: Vec<&mut dyn Observer> = Vec::with_capacity(observers.len() + 1);
+        all.extend(observers.iter_mut().map(|o| &mut **o as &mut dyn Observer));
+        all.push(&mut metrics);
+        sim.run(&mut all)
     };
     // The agents are no longer needed: free them before the summary is built (at 10⁶
     // followers they hold about 5 GB, the summary about half a gigabyte more).
     let trigger_stats = sim.trigger_stats();
     drop(sim);
     let summary = metrics.summary(scenario, &status, &trigger_stats);
-    Ok(RecordedRun {
-        status,
-        summary,
-        recorder,
-    })
+    Ok((status, summary))
 }
 
 /// [`run_recorded`] into memory with every row recorded: status, summary and CSV bytes.
@@ -70,6 +87,7 @@ pub fn run_in_memory(
     let all = RecordParams {
         every: 1,
         agents: Vec::new(),
+        ..RecordParams::default()
     };
     let run = run_recorded(scenario, parallelism, Vec::new(), all, &mut [])?;
     #[allow(clippy::expect_used)] // a Vec<u8> writer never fails
@@ -78,4 +96,37 @@ pub fn run_in_memory(
         .finish()
         .expect("writing to memory cannot fail");
     Ok((run.status, run.summary, csv))
+}
+
+/// A run with the metrics and nothing recorded (campaigns keep only the summary): status and
+/// summary, with `extra` observers watching the same steps.
+pub fn run_summary(
+    scenario: &ValidatedScenario,
+    parallelism: Parallelism,
+    extra: &mut [&mut dyn Observer],
+) -> Result<(RunStatus, Summary), ConfigError> {
+    run_observed(scenario, parallelism, extra, &mut |_, _| {})
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use echelon_scenario::scenario::Scenario;
+
+    /// A summary-only run gives the summary of a recorded run, for a completed and a
+    /// diverged run alike.
+    #[test]
+    fn a_summary_only_run_summarises_as_a_recorded_one() {
+        let mut s = Scenario::paper();
+        s.time.horizon = 2.0;
+        let mut diverging = s.clone();
+        diverging.divergence.max_position_error = 1.0;
+        for s in [s, diverging] {
+            let v = s.validated().unwrap();
+            let (status, summary, _) = run_in_memory(&v, Parallelism::Serial).unwrap();
+            let (status2, summary2) = run_summary(&v, Parallelism::Serial, &mut []).unwrap();
+            assert_eq!(status, status2);
+            assert_eq!(summary, summary2);
+        }
+    }
 }

@@ -32,6 +32,7 @@ fn run(scenario: &Scenario) -> (RunStatus, Summary, Tape, Vec<u8>) {
     let all = RecordParams {
         every: 1,
         agents: vec![],
+        ..RecordParams::default()
     };
     let run = run_recorded(
         &scenario.clone().validated().unwrap(),

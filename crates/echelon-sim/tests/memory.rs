@@ -62,6 +62,7 @@ fn run_footprint(horizon: f64) -> (usize, usize) {
         RecordParams {
             every: 10,
             agents: vec![],
+            ..RecordParams::default()
         },
     );
     let (allocations, live) = (ALLOCATIONS.load(Relaxed), LIVE.load(Relaxed));

@@ -1,7 +1,7 @@
 //! The command line: subcommands and their dispatch, errors printed and mapped to the exit
 //! statuses of [`crate::common::exit`].
 
-use crate::commands::{calibrate, compare, fidelity, listing, reproduce, run};
+use crate::commands::{calibrate, campaign, compare, fidelity, listing, reproduce, run};
 use crate::common::exit::CliResult;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,6 +33,8 @@ pub enum Command {
     Fidelity(fidelity::FidelityArgs),
     /// Fit the trigger parameters once to the paper's Table 2 (preset `calibrated_triggers`).
     Calibrate(calibrate::CalibrateArgs),
+    /// Sweeps and Monte Carlo studies: run a campaign file into a crash-safe store.
+    Campaign(campaign::CampaignArgs),
     /// List the named presets.
     Presets,
     /// Print the embedded paper scenario as TOML.
@@ -47,6 +49,7 @@ pub fn dispatch(command: &Command) -> u8 {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Fidelity(args) => fidelity::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Campaign(args) => campaign::run(args),
         Command::Presets => listing::presets(),
         Command::DefaultScenario => listing::default_scenario(),
     };

@@ -478,3 +478,52 @@ fn misspelt_names_get_a_suggestion() {
         );
     }
 }
+
+/// `--timeseries parquet` writes timeseries.parquet instead of the CSV, keeps the choice in
+/// scenario.toml (`[record] format`), and a replay of that file writes the same bytes.
+#[test]
+fn a_parquet_time_series_is_kept_by_the_scenario_and_replays() {
+    let dir = scratch("cli", "parquet");
+    let (first, second) = (dir.join("first"), dir.join("second"));
+    let o = echelon(&[
+        "run",
+        "-q",
+        "--horizon",
+        "5",
+        "--timeseries",
+        "parquet",
+        "--out",
+        first.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(first.join("timeseries.parquet").is_file());
+    assert!(!first.join("timeseries.csv").exists());
+    let toml = fs::read_to_string(first.join("scenario.toml")).unwrap();
+    assert!(toml.contains("format = \"parquet\""), "{toml}");
+    let o = echelon(&[
+        "run",
+        "-q",
+        first.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        second.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        fs::read(first.join("timeseries.parquet")).unwrap()
+            == fs::read(second.join("timeseries.parquet")).unwrap(),
+        "the replay wrote other bytes"
+    );
+    // Without the option nothing of it is written into scenario.toml.
+    let third = dir.join("third");
+    let o = echelon(&[
+        "run",
+        "-q",
+        "--horizon",
+        "1",
+        "--out",
+        third.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let toml = fs::read_to_string(third.join("scenario.toml")).unwrap();
+    assert!(!toml.contains("format ="), "{toml}");
+}

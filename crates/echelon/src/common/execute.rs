@@ -2,14 +2,18 @@
 //! and `summary.json`, written atomically, with any extra observers watching the same run; and
 //! writing figures.
 
+use super::output::AtomicFile;
 use super::output_dir::OutputDir;
 use super::progress::{Display, Phase, ProgressObserver, LONG_SUMMARY_FROM};
 use anyhow::Context;
+use echelon_columnar::ParquetRecorder;
 use echelon_report::plot::{self, Figure};
+use echelon_scenario::scenario::TimeseriesFormat;
 use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::engine::{Observer, Parallelism};
 use echelon_sim::metrics::Summary;
-use echelon_sim::session::run_recorded_with;
+use echelon_sim::record::CsvRecorder;
+use echelon_sim::session::run_observed;
 use std::io::Write;
 
 /// How a run is shown and saved.
@@ -52,7 +56,17 @@ pub fn execute_with(
         scenario.to_toml()
     };
     out.write("scenario.toml", text.as_bytes())?;
-    let (csv, csv_listing) = out.create("timeseries.csv")?;
+    let format = scenario.record.format;
+    let (file, series_listing) = out.create(format.file_name())?;
+    let cannot = |e: std::io::Error| {
+        anyhow::Error::new(e).context(format!("cannot write {}", series_listing.path().display()))
+    };
+    let mut series = match format {
+        TimeseriesFormat::Csv => Series::Csv(CsvRecorder::new(file, scenario.record.clone())),
+        TimeseriesFormat::Parquet => Series::Parquet(Box::new(
+            ParquetRecorder::new(file, scenario.record.clone()).map_err(cannot)?,
+        )),
+    };
     let agents = scenario.formation.count();
     let display = &options.progress;
     let mut setup = Some(Phase::begin(
@@ -74,14 +88,12 @@ pub fn execute_with(
         agents,
         scenario.time.horizon,
     );
-    let run = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut flying];
+    let (_, summary) = {
+        let mut observers: Vec<&mut dyn Observer> = vec![series.observer(), &mut flying];
         observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
-        run_recorded_with(
+        run_observed(
             scenario,
             Parallelism::Auto,
-            csv,
-            scenario.record.clone(),
             &mut observers,
             &mut setup_progress,
         )?
@@ -89,12 +101,8 @@ pub fn execute_with(
     // Ends the summary's phase (or a diverged run's flying one).
     drop(flying);
     // Keep what was recorded whatever the outcome.
-    let csv = run
-        .recorder
-        .finish()
-        .with_context(|| format!("cannot write {}", csv_listing.path().display()))?;
-    out.commit(csv, csv_listing)?;
-    let summary = run.summary;
+    let file = series.finish().map_err(cannot)?;
+    out.commit(file, series_listing)?;
     // Streamed: a 10⁶-follower summary is 1.6 GB of JSON, which need not be held in memory.
     let writing =
         (agents >= LONG_SUMMARY_FROM).then(|| Phase::long(display, "writing summary.json"));
@@ -106,6 +114,28 @@ pub fn execute_with(
     out.commit(file, listing)?;
     drop(writing);
     Ok(summary)
+}
+
+/// The time-series recorder of a run, in the scenario's `[record] format`.
+enum Series {
+    Csv(CsvRecorder<AtomicFile>),
+    Parquet(Box<ParquetRecorder<AtomicFile>>),
+}
+
+impl Series {
+    fn observer(&mut self) -> &mut dyn Observer {
+        match self {
+            Series::Csv(r) => r,
+            Series::Parquet(r) => r.as_mut(),
+        }
+    }
+
+    fn finish(self) -> std::io::Result<AtomicFile> {
+        match self {
+            Series::Csv(r) => r.finish(),
+            Series::Parquet(r) => (*r).finish(),
+        }
+    }
 }
 
 /// Renders `figs` and writes each as PNG and SVG into `dir`.

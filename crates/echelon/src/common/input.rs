@@ -10,7 +10,7 @@ use echelon_scenario::load::{ScenarioRequest, ScenarioSource};
 use echelon_scenario::presets::Preset;
 use echelon_scenario::registry;
 use echelon_scenario::scale::ScaleOverrides;
-use echelon_scenario::scenario::{Scenario, ValidatedScenario};
+use echelon_scenario::scenario::{Scenario, TimeseriesFormat, ValidatedScenario};
 use echelon_scenario::settings::Setting;
 use std::path::PathBuf;
 
@@ -68,6 +68,19 @@ pub struct RecordArgs {
     /// Sets `record.agents`.
     #[arg(long, value_delimiter = ',', value_name = "IDS")]
     pub record_agents: Vec<usize>,
+    /// The time series' file: `csv` (timeseries.csv, the default) or `parquet`
+    /// (timeseries.parquet, the same columns, smaller and faster to write). Sets `record.format`.
+    #[arg(long, value_name = "FORMAT", value_parser = timeseries_parser())]
+    pub timeseries: Option<TimeseriesFormat>,
+}
+
+fn timeseries_parser() -> impl TypedValueParser<Value = TimeseriesFormat> {
+    PossibleValuesParser::new(TimeseriesFormat::ALL.map(TimeseriesFormat::name)).map(|s| {
+        TimeseriesFormat::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .unwrap_or_default()
+    })
 }
 
 /// `--plant`: what every agent flies (`run`, `compare`, `reproduce`).
@@ -118,6 +131,7 @@ impl ScaleArgs {
             plant: plant.map(str::to_string),
             record_every: record.record_every,
             record_agents: (!record.record_agents.is_empty()).then(|| record.record_agents.clone()),
+            timeseries: record.timeseries,
         }
     }
 }

@@ -1,0 +1,249 @@
+//! `echelon campaign` end to end: a campaign killed (SIGKILL) at random moments and resumed
+//! ends with a store whose metric rows are bit-identical to an uninterrupted campaign's, for
+//! any job count; a changed campaign is refused; a diverging run is stored with its reason and
+//! the campaign goes on; the example campaigns plan.
+
+// Tests and benchmarks unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+use common::*;
+use echelon_campaign::store::{RunOutcome, Store};
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A small campaign: 2 controllers × 3 trigger factors × 4 replicates of a 3 s run, with
+/// random starts; one factor (the smallest divergence limit) makes some runs diverge.
+const CAMPAIGN: &str = r#"
+name = "small"
+seed = 11
+replicates = 4
+
+[base]
+set = ["time.horizon=3"]
+
+[[axes]]
+key = "controller"
+values = ["proposed", "time_triggered"]
+
+[[axes]]
+key = ["trigger.yaw.gamma", "trigger.thrust.gamma", "controller.yaw_rate.robust_gain", "controller.speed.robust_gain"]
+multiply = true
+values = [0.5, 1.0, 2.0]
+
+[[axes]]
+key = "divergence.max_position_error"
+values = [1000.0, 45.0]
+
+[[draws]]
+key = "formation.followers[*].initial.x"
+distribution = "uniform"
+low = -1.0
+high = 1.0
+relative = true
+"#;
+
+fn write_campaign(dir: &Path, text: &str) -> std::path::PathBuf {
+    let path = dir.join("c.toml");
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// A metric row: run, agent, metric and the value's bits.
+type Row = (u64, usize, String, Option<u64>);
+
+/// Every metric row of a store, values as bits, and every run's identity and outcome.
+fn contents(dir: &Path) -> (Vec<Row>, Vec<String>) {
+    let s = Store::open(&dir.join("campaign.sqlite")).unwrap();
+    let m = s
+        .metrics()
+        .unwrap()
+        .into_iter()
+        .map(|(run, r)| (run, r.agent, r.metric, r.value.map(f64::to_bits)))
+        .collect();
+    let runs = s
+        .runs()
+        .unwrap()
+        .into_iter()
+        .map(|r| {
+            format!(
+                "{} {} {} {} {} {:?} {:?} {:?} {}",
+                r.run,
+                r.point,
+                r.replicate,
+                r.seed,
+                r.scenario_hash,
+                r.outcome,
+                r.reason,
+                r.divergence,
+                r.values
+            )
+        })
+        .collect();
+    (m, runs)
+}
+
+fn campaign(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "campaign",
+        "run",
+        file.to_str().unwrap(),
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    echelon(&args)
+}
+
+#[test]
+fn a_killed_campaign_resumes_to_the_uninterrupted_store() {
+    let dir = scratch("campaign", "kill");
+    let file = write_campaign(&dir, CAMPAIGN);
+    let whole = dir.join("whole");
+    let o = campaign(&file, &whole, &["--jobs", "1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let reference = contents(&whole);
+    assert_eq!(reference.1.len(), 48, "2 × 3 × 2 points × 4 replicates");
+    // Some runs diverged (the 45 m limit) and are data with their reason.
+    let s = Store::open(&whole.join("campaign.sqlite")).unwrap();
+    let runs = s.runs().unwrap();
+    let diverged: Vec<_> = runs
+        .iter()
+        .filter(|r| r.outcome == RunOutcome::Diverged)
+        .collect();
+    assert!(
+        !diverged.is_empty() && diverged.len() < runs.len(),
+        "{} diverged",
+        diverged.len()
+    );
+    assert!(diverged
+        .iter()
+        .all(|r| r.reason.is_some() && r.divergence.is_some()));
+
+    // Killed at pseudo-random moments, then resumed, with two jobs.
+    let killed = dir.join("killed");
+    let mut delays = [120u64, 35, 260, 75, 500].into_iter();
+    let mut kills = 0;
+    loop {
+        let mut child = ChildGuard::spawn(
+            Command::new(env!("CARGO_BIN_EXE_echelon"))
+                .args([
+                    "campaign",
+                    "run",
+                    file.to_str().unwrap(),
+                    "-q",
+                    "--jobs",
+                    "2",
+                    "--out",
+                ])
+                .arg(&killed)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null()),
+        );
+        let Some(delay) = delays.next() else {
+            let status = child.child().wait().unwrap();
+            assert!(status.success(), "the last resume failed: {status}");
+            break;
+        };
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_millis(delay) {
+            if child.child().try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if child.child().try_wait().unwrap().is_none() {
+            kills += 1;
+        }
+        child.kill_and_wait();
+    }
+    assert!(kills > 0, "the campaign was never killed mid-way");
+    let resumed = contents(&killed);
+    assert_eq!(
+        resumed.1, reference.1,
+        "runs differ after kills and resumes"
+    );
+    assert!(
+        resumed.0 == reference.0,
+        "metric rows differ after kills and resumes"
+    );
+}
+
+#[test]
+fn a_changed_campaign_is_refused_unless_forced_new() {
+    let dir = scratch("campaign", "changed");
+    let file = write_campaign(&dir, &CAMPAIGN.replace("replicates = 4", "replicates = 1"));
+    let out = dir.join("out");
+    assert_eq!(campaign(&file, &out, &[]).status.code(), Some(0));
+    // The same campaign again: nothing to do, the store untouched.
+    let before = contents(&out);
+    let o = campaign(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(contents(&out), before);
+    // A changed one: refused, naming the directory and --force-new.
+    write_campaign(
+        &dir,
+        &CAMPAIGN
+            .replace("replicates = 4", "replicates = 1")
+            .replace("low = -1.0", "low = -2.0"),
+    );
+    let o = campaign(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--force-new") && stderr(&o).contains(out.to_str().unwrap()),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        contents(&out),
+        before,
+        "a refused campaign touched the store"
+    );
+    let o = campaign(&file, &out, &["--force-new"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_ne!(contents(&out).1, before.1);
+}
+
+#[test]
+fn a_bad_campaign_names_its_field_line_and_column() {
+    let dir = scratch("campaign", "bad");
+    let text = CAMPAIGN.replace("\"time_triggered\"", "\"time_trigered\"");
+    let line = 1 + text
+        .lines()
+        .position(|l| l.contains("time_trigered"))
+        .unwrap();
+    let file = write_campaign(&dir, &text);
+    let o = campaign(&file, &dir.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("`axes[0].values[1]`") && e.contains(&format!("line {line},")),
+        "{e}"
+    );
+    assert!(e.contains("did you mean `time_triggered`"), "{e}");
+    assert!(!dir.join("out").exists(), "a refused campaign wrote");
+}
+
+#[test]
+fn the_example_campaigns_plan() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns");
+    let mut n = 0;
+    for entry in fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let plan = echelon_campaign::plan::Plan::load(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(
+                plan.run_count() >= 100,
+                "{}: {} runs",
+                path.display(),
+                plan.run_count()
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 3, "{n} example campaigns");
+}
