@@ -13,3 +13,4 @@ pub mod runner;
 pub mod spec;
 pub mod stats;
 pub mod store;
+pub mod table;

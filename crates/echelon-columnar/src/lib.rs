@@ -1,19 +1,22 @@
 //! Columnar outputs: a run's time series as Apache Parquet (`timeseries.parquet`), with the
 //! columns of `timeseries.csv` (`echelon_sim::record::COLUMNS`), the same rows (the scenario's
-//! `[record]`), and the same values, bit for bit.
+//! `[record]`), and the same values, bit for bit; and a campaign's results table
+//! ([`write_table`]).
 //!
 //! Every column is a required DOUBLE but `agent` (INT64), Snappy-compressed, in row groups of
 //! [`ROW_GROUP`] rows; pandas, polars, DuckDB and Arrow read it as they are. A leaf crate: the
 //! `parquet` dependency (without Arrow) stays out of the engine.
 
+use echelon_campaign::table::{ColumnData, Table};
 use echelon_scenario::scenario::RecordParams;
 use echelon_sim::engine::{Frame, Observer};
 use echelon_sim::record::{RowSelector, COLUMNS};
-use parquet::basic::Compression;
-use parquet::data_type::{DoubleType, Int64Type};
+use parquet::basic::{Compression, ConvertedType, Repetition, Type as PhysicalType};
+use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::parser::parse_message_type;
+use parquet::schema::types::Type;
 use std::io::{self, Write};
 use std::sync::Arc;
 
@@ -58,13 +61,7 @@ impl<W: Write + Send> ParquetRecorder<W> {
     pub fn with_row_group(out: W, filter: RecordParams, rows: usize) -> io::Result<Self> {
         let group = rows.max(1);
         let schema = Arc::new(parse_message_type(&schema()).map_err(io_error)?);
-        let props = Arc::new(
-            WriterProperties::builder()
-                .set_compression(Compression::SNAPPY)
-                .set_created_by(format!("echelon {}", env!("CARGO_PKG_VERSION")))
-                .build(),
-        );
-        let writer = SerializedFileWriter::new(out, schema, props).map_err(io_error)?;
+        let writer = SerializedFileWriter::new(out, schema, properties()).map_err(io_error)?;
         Ok(Self {
             writer: Some(writer),
             selector: RowSelector::new(filter),
@@ -164,6 +161,110 @@ impl<W: Write + Send> Observer for ParquetRecorder<W> {
     }
 }
 
+/// Writer properties of every file: Snappy, and echelon as the creator.
+fn properties() -> Arc<WriterProperties> {
+    Arc::new(
+        WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_created_by(format!("echelon {}", env!("CARGO_PKG_VERSION")))
+            .build(),
+    )
+}
+
+/// The Parquet type of a table column: unsigned and signed INT64, optional DOUBLE, optional
+/// UTF-8 text.
+fn column_type(name: &str, data: &ColumnData) -> Result<Type, parquet::errors::ParquetError> {
+    let (physical, repetition, converted) = match data {
+        ColumnData::U64(_) => (
+            PhysicalType::INT64,
+            Repetition::REQUIRED,
+            ConvertedType::UINT_64,
+        ),
+        ColumnData::I64(_) => (
+            PhysicalType::INT64,
+            Repetition::REQUIRED,
+            ConvertedType::NONE,
+        ),
+        ColumnData::F64(_) => (
+            PhysicalType::DOUBLE,
+            Repetition::OPTIONAL,
+            ConvertedType::NONE,
+        ),
+        ColumnData::Str(_) => (
+            PhysicalType::BYTE_ARRAY,
+            Repetition::OPTIONAL,
+            ConvertedType::UTF8,
+        ),
+    };
+    Type::primitive_type_builder(name, physical)
+        .with_repetition(repetition)
+        .with_converted_type(converted)
+        .build()
+}
+
+/// The present values of an optional column and its definition levels (1 present, 0 not).
+fn optional<T: Clone>(values: &[Option<T>]) -> (Vec<T>, Vec<i16>) {
+    let present = values.iter().flatten().cloned().collect();
+    let levels = values.iter().map(|v| i16::from(v.is_some())).collect();
+    (present, levels)
+}
+
+/// Writes `table` to `out` as one Parquet file (one row group) and returns the writer.
+pub fn write_table<W: Write + Send>(table: &Table, out: W) -> io::Result<W> {
+    let fields = table
+        .columns
+        .iter()
+        .map(|c| column_type(&c.name, &c.data).map(Arc::new))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(io_error)?;
+    let schema = Type::group_type_builder("campaign")
+        .with_fields(fields)
+        .build()
+        .map_err(io_error)?;
+    let mut writer =
+        SerializedFileWriter::new(out, Arc::new(schema), properties()).map_err(io_error)?;
+    let mut group = writer.next_row_group().map_err(io_error)?;
+    let mut columns = table.columns.iter();
+    while let Some(mut writer) = group.next_column().map_err(io_error)? {
+        let Some(column) = columns.next() else {
+            return Err(io::Error::other(
+                "the Parquet schema has more columns than the table",
+            ));
+        };
+        match &column.data {
+            ColumnData::U64(v) => {
+                // UINT_64 is stored in INT64's bits.
+                let bits: Vec<i64> = v
+                    .iter()
+                    .map(|&x| i64::from_ne_bytes(x.to_ne_bytes()))
+                    .collect();
+                writer.typed::<Int64Type>().write_batch(&bits, None, None)
+            }
+            ColumnData::I64(v) => writer.typed::<Int64Type>().write_batch(v, None, None),
+            ColumnData::F64(v) => {
+                let (present, levels) = optional(v);
+                writer
+                    .typed::<DoubleType>()
+                    .write_batch(&present, Some(&levels), None)
+            }
+            ColumnData::Str(v) => {
+                let (present, levels) = optional(v);
+                let bytes: Vec<ByteArray> = present
+                    .iter()
+                    .map(|s| ByteArray::from(s.as_str()))
+                    .collect();
+                writer
+                    .typed::<ByteArrayType>()
+                    .write_batch(&bytes, Some(&levels), None)
+            }
+        }
+        .map_err(io_error)?;
+        writer.close().map_err(io_error)?;
+    }
+    group.close().map_err(io_error)?;
+    writer.into_inner().map_err(io_error)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,5 +349,52 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A table written as Parquet reads back with its names, types, missing values and text.
+    #[test]
+    fn a_table_reads_back_whole() {
+        use echelon_campaign::table::Column;
+        let table = Table {
+            columns: vec![
+                Column {
+                    name: "run".into(),
+                    data: ColumnData::U64(vec![0, u64::MAX]),
+                },
+                Column {
+                    name: "agent".into(),
+                    data: ColumnData::I64(vec![0, 3]),
+                },
+                Column {
+                    name: "value.controller".into(),
+                    data: ColumnData::Str(vec![Some("a,b".into()), None]),
+                },
+                Column {
+                    name: "settle.y".into(),
+                    data: ColumnData::F64(vec![None, Some(1.5)]),
+                },
+            ],
+        };
+        let bytes = write_table(&table, Vec::new()).unwrap();
+        let path =
+            std::env::temp_dir().join(format!("echelon-table-{}.parquet", std::process::id()));
+        std::fs::write(&path, bytes).unwrap();
+        let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let rows: Vec<String> = reader
+            .get_row_iter(None)
+            .unwrap()
+            .map(|r| r.unwrap().to_string())
+            .collect();
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(
+            rows,
+            [
+                "{run: 0, agent: 0, value.controller: \"a,b\", settle.y: null}",
+                &format!(
+                    "{{run: {}, agent: 3, value.controller: null, settle.y: 1.5}}",
+                    u64::MAX
+                ),
+            ]
+        );
     }
 }

@@ -247,3 +247,54 @@ fn the_example_campaigns_plan() {
     }
     assert!(n >= 3, "{n} example campaigns");
 }
+
+/// `campaign export` writes one row per run and agent, as CSV and as Parquet, with the
+/// store's own values.
+#[test]
+fn export_writes_the_stores_rows() {
+    let dir = scratch("campaign", "export");
+    let file = write_campaign(&dir, &CAMPAIGN.replace("replicates = 4", "replicates = 1"));
+    let out = dir.join("out");
+    assert_eq!(campaign(&file, &out, &[]).status.code(), Some(0));
+    let s = Store::open(&out.join("campaign.sqlite")).unwrap();
+    let runs = s.runs().unwrap();
+    let metrics = s.metrics().unwrap();
+    let o = echelon(&[
+        "campaign",
+        "export",
+        out.to_str().unwrap(),
+        "--format",
+        "csv",
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = fs::read_to_string(out.join("export/results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // 3 followers and the fleet per run (no run here is invalid).
+    assert_eq!(rows.len(), runs.len() * 4);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (run, agent, iae) = (col("run"), col("agent"), col("tracking.iae_y"));
+    for (r, m) in metrics.iter().filter(|(_, m)| m.metric == "tracking.iae_y") {
+        let row = rows
+            .iter()
+            .find(|row| row[run] == r.to_string() && row[agent] == m.agent.to_string())
+            .unwrap();
+        let cell: Option<f64> = row[iae].parse().ok();
+        assert_eq!(cell, m.value, "run {r} agent {}", m.agent);
+    }
+    let pq = dir.join("pq");
+    let o = echelon(&[
+        "campaign",
+        "export",
+        out.to_str().unwrap(),
+        "-q",
+        "--out",
+        pq.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let bytes = fs::read(pq.join("results.parquet")).unwrap();
+    assert_eq!(&bytes[..4], b"PAR1");
+    assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
+}

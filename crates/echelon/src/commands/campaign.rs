@@ -4,10 +4,13 @@
 use crate::common::console::outln;
 use crate::common::exit::{CliError, CliResult, EXIT_OK};
 use crate::common::output::write_atomic;
+use crate::common::output_dir::ForceArg;
 use crate::common::progress::{Display, Phase};
 use clap::{Args, Subcommand};
 use echelon_campaign::plan::Plan;
 use echelon_campaign::runner::{self, CampaignError, Options, STORE_FILE};
+use echelon_campaign::store::Store;
+use echelon_campaign::table;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
@@ -29,6 +32,37 @@ pub struct CampaignArgs {
 pub enum CampaignCommand {
     /// Run a campaign file's runs into its store; rerun the same command to resume.
     Run(RunArgs),
+    /// Write a campaign's results as one table (a row per run and agent) for pandas, polars
+    /// or DuckDB.
+    Export(ExportArgs),
+}
+
+/// The formats of `echelon campaign export`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// Apache Parquet (results.parquet).
+    Parquet,
+    /// Comma-separated text (results.csv).
+    Csv,
+}
+
+/// Arguments of `echelon campaign export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// The campaign's directory (holding campaign.sqlite).
+    pub dir: PathBuf,
+    /// The file format.
+    #[arg(long, value_enum, default_value = "parquet")]
+    pub format: ExportFormat,
+    /// Output directory; default DIR/export.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Writing into a directory that holds other files.
+    #[command(flatten)]
+    pub force: ForceArg,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Arguments of `echelon campaign run`.
@@ -58,6 +92,7 @@ pub struct RunArgs {
 pub fn run(args: &CampaignArgs) -> CliResult {
     match &args.command {
         CampaignCommand::Run(a) => run_campaign(a),
+        CampaignCommand::Export(a) => export(a),
     }
 }
 
@@ -184,6 +219,49 @@ fn run_campaign(args: &RunArgs) -> CliResult {
             p.stored, p.total
         );
         return Ok(EXIT_INTERRUPTED);
+    }
+    Ok(EXIT_OK)
+}
+
+/// Opens the store of the campaign in `dir`.
+fn open_store(dir: &Path) -> Result<Store, CliError> {
+    let path = dir.join(STORE_FILE);
+    if !path.is_file() {
+        return Err(CliError::Io(format!(
+            "{} holds no campaign store ({STORE_FILE}); run `echelon campaign run FILE --out {}` first",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    Store::open(&path).map_err(|e| CliError::Io(e.to_string()))
+}
+
+fn export(args: &ExportArgs) -> CliResult {
+    let store = open_store(&args.dir)?;
+    let results = table::results(&store).map_err(|e| CliError::Io(e.to_string()))?;
+    let dir = args.out.clone().unwrap_or_else(|| args.dir.join("export"));
+    let out = args.force.open(&dir, "campaign export", args.quiet)?;
+    let name = match args.format {
+        ExportFormat::Csv => {
+            out.write("results.csv", results.to_csv().as_bytes())?;
+            "results.csv"
+        }
+        ExportFormat::Parquet => {
+            let (file, listing) = out.create("results.parquet")?;
+            let file = echelon_columnar::write_table(&results, file).map_err(|e| {
+                CliError::Io(format!("cannot write {}: {e}", listing.path().display()))
+            })?;
+            out.commit(file, listing)?;
+            "results.parquet"
+        }
+    };
+    if !args.quiet {
+        outln!(
+            "{} rows ({} columns): {}",
+            results.rows(),
+            results.columns.len(),
+            dir.join(name).display()
+        );
     }
     Ok(EXIT_OK)
 }
