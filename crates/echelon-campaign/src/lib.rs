@@ -13,4 +13,5 @@ pub mod runner;
 pub mod spec;
 pub mod stats;
 pub mod store;
+pub mod summary;
 pub mod table;

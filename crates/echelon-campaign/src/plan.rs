@@ -381,7 +381,7 @@ impl Plan {
                         &field,
                         format!(
                             "{} = {v} makes the scenario invalid: `{}` {}",
-                            a.key.label(),
+                            a.label(),
                             e.field,
                             e.reason
                         ),
@@ -452,7 +452,7 @@ impl Plan {
         let mut m = serde_json::Map::new();
         for (a, v) in self.spec.axes.iter().zip(&point.values) {
             m.insert(
-                a.key.label(),
+                a.label(),
                 serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
             );
         }

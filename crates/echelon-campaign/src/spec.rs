@@ -26,6 +26,7 @@
 //!
 //! [[axes]]              # several keys moved together, as factors of their base values
 //! key = ["fault.thrust.effectiveness", "fault.torque.effectiveness"]
+//! name = "effectiveness"  # its name in tables and figures (default: the keys)
 //! values = [1.0, 0.5]
 //! multiply = true
 //!
@@ -138,6 +139,13 @@ pub enum Keys {
     Many(Vec<String>),
 }
 
+impl AxisSpec {
+    /// The axis's name in tables, figures and the stored values: `name`, else its keys.
+    pub fn label(&self) -> String {
+        self.name.clone().unwrap_or_else(|| self.key.label())
+    }
+}
+
 impl Keys {
     /// The keys.
     pub fn list(&self) -> Vec<&str> {
@@ -159,6 +167,9 @@ impl Keys {
 pub struct AxisSpec {
     /// The scenario key (as `--set` names it), or a list of keys that take the same value.
     pub key: Keys,
+    /// The axis's name in tables and figures; default its keys, comma-separated.
+    #[serde(default)]
+    pub name: Option<String>,
     /// The axis's values are factors: each key takes the base scenario's value times the
     /// axis's (e.g. both channels' trigger thresholds scaled together). Default false.
     #[serde(default)]

@@ -97,13 +97,16 @@ impl Table {
 /// the metric columns (`tracking.iae_y`).
 pub const VALUE_PREFIX: &str = "value.";
 
+/// One run's metrics: agent → metric → value.
+type RunValues = BTreeMap<usize, BTreeMap<String, Option<f64>>>;
+
 /// The store's results as one table: `run`, `point`, `replicate`, `seed`, `status`, `agent`,
 /// then `value.KEY` for every key a run sets (numbers, or text), then every metric.
 pub fn results(store: &Store) -> Result<Table, StoreError> {
     let runs = store.runs()?;
     let metrics = store.metrics()?;
     // Per run: agent → metric → value.
-    let mut by_run: BTreeMap<u64, BTreeMap<usize, BTreeMap<String, Option<f64>>>> = BTreeMap::new();
+    let mut by_run: BTreeMap<u64, RunValues> = BTreeMap::new();
     let mut metric_names: Vec<String> = Vec::new();
     for (run, row) in metrics {
         if !metric_names.contains(&row.metric) {

@@ -48,6 +48,9 @@ pub enum Style {
     Bars(f64),
     /// A translucent band between each point's y (lower) and `upper` at the same index.
     Band(Vec<f64>),
+    /// A vertical error bar from each point's y (lower) to `upper` at the same index, with
+    /// short caps (confidence intervals).
+    ErrorBars(Vec<f64>),
 }
 
 /// One data series of a panel.
@@ -432,6 +435,23 @@ fn draw_panel<DB: DrawingBackend>(
                         )
                     }))
                     .map_err(err)?
+            }
+            Style::ErrorBars(upper) => {
+                let style = ShapeStyle::from(color).stroke_width(2);
+                // Caps: a fiftieth of the x range on each side.
+                let cap = (x1 - x0).abs() / 100.0;
+                let mut lines = Vec::new();
+                for (&(x, lo), &hi) in s.points.iter().zip(upper) {
+                    if x < x0 || x > x1 || !lo.is_finite() || !hi.is_finite() {
+                        continue;
+                    }
+                    let (lo, hi) = (lo.clamp(y0, y1), hi.clamp(y0, y1));
+                    lines.push(PathElement::new(vec![(x, lo), (x, hi)], style));
+                    for y in [lo, hi] {
+                        lines.push(PathElement::new(vec![(x - cap, y), (x + cap, y)], style));
+                    }
+                }
+                chart.draw_series(lines).map_err(err)?
             }
             Style::Band(upper) => {
                 let mut poly: Vec<(f64, f64)> = s

@@ -298,3 +298,85 @@ fn export_writes_the_stores_rows() {
     assert_eq!(&bytes[..4], b"PAR1");
     assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
 }
+
+/// `campaign report` describes each point by the store's own rows (a mean and a rate
+/// recomputed here from the store agree with points.csv and points.json), draws its figures,
+/// and its report.html opens in a real browser with every figure decoded.
+#[test]
+fn the_report_carries_the_stores_statistics_and_opens_in_a_browser() {
+    let dir = scratch("campaign", "report");
+    let file = write_campaign(&dir, CAMPAIGN);
+    let out = dir.join("out");
+    assert_eq!(campaign(&file, &out, &[]).status.code(), Some(0));
+    let o = echelon(&["campaign", "report", out.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report = out.join("report");
+    let s = Store::open(&out.join("campaign.sqlite")).unwrap();
+    let runs = s.runs().unwrap();
+    let metrics = s.metrics().unwrap();
+    let points: serde_json::Value = json(&report.join("points.json"));
+    let points = points.as_array().unwrap();
+    assert_eq!(points.len(), 12);
+    for p in points {
+        let point = p["point"].as_u64().unwrap();
+        let of: Vec<u64> = runs
+            .iter()
+            .filter(|r| r.point == point)
+            .map(|r| r.run)
+            .collect();
+        // The fleet's IAE: its mean over the point's runs, recomputed from the rows.
+        let values: Vec<f64> = metrics
+            .iter()
+            .filter(|(run, m)| of.contains(run) && m.agent == 0 && m.metric == "tracking.iae_y")
+            .filter_map(|(_, m)| m.value)
+            .collect();
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let stats = p["metrics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["metric"] == "tracking.iae_y" && m["agent"] == 0)
+            .unwrap();
+        assert_eq!(stats["n"].as_u64().unwrap() as usize, values.len());
+        let got = stats["stats"]["mean"].as_f64().unwrap();
+        assert!(
+            (got - mean).abs() <= 1e-9 * mean.abs(),
+            "point {point}: {got} vs {mean}"
+        );
+        let held = metrics
+            .iter()
+            .filter(|(run, m)| of.contains(run) && m.agent == 0 && m.metric == "bounds_held")
+            .filter(|(_, m)| m.value == Some(1.0))
+            .count() as u64;
+        assert_eq!(
+            p["bounds_held"]["successes"].as_u64().unwrap(),
+            held,
+            "point {point}"
+        );
+        let diverged = runs
+            .iter()
+            .filter(|r| r.point == point && r.outcome == RunOutcome::Diverged)
+            .count() as u64;
+        assert_eq!(p["diverged"].as_u64().unwrap(), diverged);
+    }
+    let csv = fs::read_to_string(report.join("points.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count() - 1,
+        points
+            .iter()
+            .map(|p| p["metrics"].as_array().unwrap().len())
+            .sum::<usize>()
+    );
+    let figures = ["campaign_tradeoff", "campaign_bounds_held"];
+    for f in figures {
+        for ext in ["png", "svg"] {
+            assert!(report.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
+        }
+    }
+    common::browser::check_page(
+        &report.join("report.html"),
+        figures.len(),
+        "the_report_carries_the_stores_statistics_and_opens_in_a_browser",
+        &dir,
+    );
+}

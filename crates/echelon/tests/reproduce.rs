@@ -13,6 +13,9 @@ use std::sync::OnceLock;
 
 use echelon_report::figures::PAPER_FIGURES as FIGURES;
 
+mod common;
+use common::browser::{self, decode_png, find_browser, grey_std, is_ci};
+
 /// Runs the reproduction once for all tests of this file.
 fn out_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -35,43 +38,6 @@ fn read(name: &str) -> String {
 
 fn summary() -> Summary {
     serde_json::from_str(&read("runs/paper/summary.json")).expect("summary.json parses")
-}
-
-fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
-    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
-        .read_info()
-        .expect("PNG header");
-    let mut buf = vec![0; reader.output_buffer_size().expect("sized")];
-    let info = reader.next_frame(&mut buf).expect("PNG frame");
-    buf.truncate(info.buffer_size());
-    let channels = info.color_type.samples();
-    if channels == 3 {
-        return (info.width, info.height, buf);
-    }
-    // Normalise to RGB.
-    let rgb = buf
-        .chunks(channels)
-        .flat_map(|p| {
-            if channels >= 3 {
-                [p[0], p[1], p[2]]
-            } else {
-                [p[0], p[0], p[0]]
-            }
-        })
-        .collect();
-    (info.width, info.height, rgb)
-}
-
-/// Standard deviation of the grey level of an RGB image (every 7th pixel: this runs in debug).
-fn grey_std(rgb: &[u8]) -> f64 {
-    let (mut n, mut s, mut s2) = (0.0, 0.0, 0.0);
-    for p in rgb.chunks_exact(3).step_by(7) {
-        n += 1.0;
-        let g = (f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2])) / 3.0;
-        s += g;
-        s2 += g * g;
-    }
-    (s2 / n - (s / n).powi(2)).max(0.0).sqrt()
 }
 
 #[test]
@@ -672,67 +638,6 @@ fn reproduce_refuses_an_unknown_plant() {
     assert!(!dir.exists());
 }
 
-/// Browser executables looked up on `PATH`, in this order.
-const BROWSERS: [&str; 3] = ["chromium", "chromium-browser", "google-chrome"];
-
-/// Whether `CI` (as returned by `var`) marks a CI run: set, non-empty and not "false" or "0".
-fn is_ci(var: Option<&str>) -> bool {
-    var.is_some_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
-}
-
-/// Whether `p` is a file with an execute bit.
-fn is_executable(p: &Path) -> bool {
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::metadata(p).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
-}
-
-/// The browser to use, given the values of `ECHELON_CHROMIUM` and `PATH`: the former if set
-/// (a path, or a name looked up on `PATH`), else the first of [`BROWSERS`] on `PATH`.
-/// `Err` says what was looked for.
-fn find_browser(
-    explicit: Option<&std::ffi::OsStr>,
-    path: Option<&std::ffi::OsStr>,
-) -> Result<PathBuf, String> {
-    let on_path = |name: &std::ffi::OsStr| {
-        path.into_iter()
-            .flat_map(std::env::split_paths)
-            .map(|d| d.join(name))
-            .find(|p| is_executable(p))
-    };
-    match explicit.filter(|e| !e.is_empty()) {
-        Some(e) if Path::new(e).components().count() > 1 => {
-            let p = PathBuf::from(e);
-            if is_executable(&p) {
-                Ok(p)
-            } else {
-                Err(format!(
-                    "ECHELON_CHROMIUM={} is not an executable file",
-                    p.display()
-                ))
-            }
-        }
-        Some(e) => on_path(e)
-            .ok_or_else(|| format!("ECHELON_CHROMIUM={} is not on PATH", e.to_string_lossy())),
-        None => BROWSERS
-            .iter()
-            .find_map(|b| on_path(b.as_ref()))
-            .ok_or_else(|| {
-                format!(
-                    "none of {} is on PATH and ECHELON_CHROMIUM is not set",
-                    BROWSERS.join(", ")
-                )
-            }),
-    }
-}
-
-/// The browser of this environment (`ECHELON_CHROMIUM`, else `PATH`).
-fn chromium() -> Result<PathBuf, String> {
-    find_browser(
-        std::env::var_os("ECHELON_CHROMIUM").as_deref(),
-        std::env::var_os("PATH").as_deref(),
-    )
-}
-
 /// The browser lookup: `ECHELON_CHROMIUM` wins (as a path or a name on `PATH`), then
 /// chromium, chromium-browser, google-chrome on `PATH` in that order (executables only); a
 /// missing browser is an error naming what was looked for; and `CI` counts as set unless
@@ -793,87 +698,16 @@ fn the_browser_is_found_by_env_var_or_on_path_and_ci_is_recognised() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
-fn headless(profile: &Path) -> Command {
-    let mut c = Command::new(chromium().expect("a browser"));
-    c.args([
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--enable-logging=stderr",
-        "--v=0",
-    ])
-    .arg(format!("--user-data-dir={}", profile.display()));
-    c
-}
-
 /// report.html loads in headless Chromium with every image decoded (the page's own check),
-/// no script or resource error, and a screenshot that is not blank. Without a browser the test
-/// fails under CI (`CI` set, see [`is_ci`]) or when `ECHELON_CHROMIUM` names a browser that is
-/// not there, and is skipped with a SKIPPED line otherwise.
+/// no script or resource error, and a screenshot that is not blank (`common::browser`).
 #[test]
 fn the_html_report_opens_in_a_real_browser_without_errors() {
-    if let Err(why) = chromium() {
-        let ci = std::env::var("CI").ok();
-        assert!(
-            !is_ci(ci.as_deref()),
-            "no browser for the_html_report_opens_in_a_real_browser_without_errors: {why}; \
-             CI={} is set, so this test may not be skipped: install chromium (.ci/run does: \
-             apt-get install chromium) or set ECHELON_CHROMIUM to the browser",
-            ci.as_deref().unwrap_or_default()
-        );
-        assert!(
-            std::env::var_os("ECHELON_CHROMIUM").is_none_or(|v| v.is_empty()),
-            "no browser for the_html_report_opens_in_a_real_browser_without_errors: {why}"
-        );
-        // Straight to the process's stderr, past the test harness's capture: a skip is seen.
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED the_html_report_opens_in_a_real_browser_without_errors: {why} (install \
-             chromium or set ECHELON_CHROMIUM; under CI this fails)"
-        );
-        return;
-    }
-    let dir = out_dir();
-    let url = format!(
-        "file://{}",
-        dir.join("report.html").canonicalize().unwrap().display()
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reproduce-browser");
+    let _ = std::fs::create_dir_all(&scratch);
+    browser::check_page(
+        &out_dir().join("report.html"),
+        FIGURES.len(),
+        "the_html_report_opens_in_a_real_browser_without_errors",
+        &scratch,
     );
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let profile = tmp.join("chromium-profile");
-    let _ = std::fs::remove_dir_all(&profile);
-    let shot = tmp.join("report-screenshot.png");
-    let _ = std::fs::remove_file(&shot);
-    // One load: the screenshot is taken after the load event, when the page's own check script
-    // has logged how many images decoded; script errors are logged as "Uncaught …".
-    let out = headless(&profile)
-        .arg("--window-size=1280,1600")
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(&url)
-        .output()
-        .expect("chromium runs");
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "chromium failed:\n{log}");
-    let images = FIGURES.len();
-    assert!(
-        log.contains(&format!("report check: {images} images, 0 broken")),
-        "the page's check did not report {images} decoded images:\n{log}"
-    );
-    for bad in [
-        "Uncaught",
-        "ERROR:CONSOLE",
-        "Failed to load resource",
-        "net::ERR",
-    ] {
-        assert!(!log.contains(bad), "browser log has `{bad}`:\n{log}");
-    }
-    // The screenshot of the top of the page is not blank.
-    let (w, h, rgb) = decode_png(&std::fs::read(&shot).expect("screenshot written"));
-    assert_eq!((w, h), (1280, 1600));
-    assert!(grey_std(&rgb) > 15.0, "the screenshot looks blank");
 }

@@ -2,6 +2,8 @@
 //! read stderr and JSON outputs, and keep a spawned child from outliving its test.
 #![allow(dead_code)] // each test file uses a different subset
 
+pub mod browser;
+
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output};

@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
+pub mod report;
+
 /// The exit status of a campaign stopped by Ctrl-C (128 + SIGINT), after storing its runs in
 /// flight.
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -32,6 +34,8 @@ pub struct CampaignArgs {
 pub enum CampaignCommand {
     /// Run a campaign file's runs into its store; rerun the same command to resume.
     Run(RunArgs),
+    /// The statistics of a campaign per design point, with figures and an HTML report.
+    Report(report::ReportArgs),
     /// Write a campaign's results as one table (a row per run and agent) for pandas, polars
     /// or DuckDB.
     Export(ExportArgs),
@@ -92,6 +96,7 @@ pub struct RunArgs {
 pub fn run(args: &CampaignArgs) -> CliResult {
     match &args.command {
         CampaignCommand::Run(a) => run_campaign(a),
+        CampaignCommand::Report(a) => report::run(a),
         CampaignCommand::Export(a) => export(a),
     }
 }
@@ -224,7 +229,7 @@ fn run_campaign(args: &RunArgs) -> CliResult {
 }
 
 /// Opens the store of the campaign in `dir`.
-fn open_store(dir: &Path) -> Result<Store, CliError> {
+pub(crate) fn open_store(dir: &Path) -> Result<Store, CliError> {
     let path = dir.join(STORE_FILE);
     if !path.is_file() {
         return Err(CliError::Io(format!(
