@@ -326,8 +326,10 @@ impl Plan {
             let dims = ranges.len();
             let seed = self.spec.seed;
             match self.spec.design.kind {
-                DesignKind::Random => design::random_unit(n, dims, seed),
-                DesignKind::LatinHypercube => design::latin_hypercube(n, dims, seed),
+                DesignKind::Random => design::random_unit(n, dims, seed).map_err(design_err)?,
+                DesignKind::LatinHypercube => {
+                    design::latin_hypercube(n, dims, seed).map_err(design_err)?
+                }
                 DesignKind::Sobol => design::sobol(n, dims).map_err(design_err)?,
                 DesignKind::Grid => vec![Vec::new()],
             }
@@ -595,6 +597,50 @@ relative = true
         // The same run twice is the same scenario; another replicate draws anew.
         assert_eq!(p.scenario(id).1, values);
         assert_ne!(p.scenario(p.run_id(16)).1, values);
+    }
+
+    /// A sampled design samples its range axes inside every cell of its categorical ones: a
+    /// Latin hypercube of 8 points over two ranges, crossed with two controllers, puts one point
+    /// in each eighth of each range, per controller.
+    #[test]
+    fn a_sampled_design_crosses_its_categorical_axes() {
+        let text = r#"
+name = "s"
+seed = 4
+[base]
+set = ["time.horizon=1"]
+[design]
+kind = "latin_hypercube"
+samples = 8
+[[axes]]
+key = "controller"
+values = ["proposed", "time_triggered"]
+[[axes]]
+key = "trigger.yaw.gamma"
+range = { from = 0.1, to = 0.5 }
+[[axes]]
+key = "disturbance.amplitude_scale"
+range = { from = 0.05, to = 0.4, scale = "log" }
+"#;
+        let e = Plan::from_text(text, "s.toml", None).unwrap_err().to_string();
+        assert!(e.contains("axes[2]"), "a key the scenario lacks: {e}");
+        let text = text.replace("disturbance.amplitude_scale", "trigger.thrust.phi");
+        let p = Plan::from_text(&text, "s.toml", None).unwrap();
+        assert_eq!(p.points.len(), 16);
+        for (c, controller) in ["proposed", "time_triggered"].iter().enumerate() {
+            let cell = &p.points[c * 8..(c + 1) * 8];
+            assert!(cell.iter().all(|q| q.values[0].as_str() == Some(*controller)));
+            let mut strata: Vec<usize> = cell
+                .iter()
+                .map(|q| ((q.values[1].as_float().unwrap() - 0.1) / 0.4 * 8.0) as usize)
+                .collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..8).collect::<Vec<_>>());
+            for q in cell {
+                let phi = q.values[2].as_float().unwrap();
+                assert!((0.05..=0.4).contains(&phi), "{phi}");
+            }
+        }
     }
 
     #[test]

@@ -365,7 +365,7 @@ impl CampaignSpec {
                     }
                 }
                 (None, Some(r)) => {
-                    r.check()
+                    r.validate()
                         .map_err(|e| ConfigError::new(at("range"), e.to_string()))?;
                     match (sampled, a.count) {
                         (false, None) => {

@@ -7,12 +7,12 @@
 //! the same bits on any machine and any thread count (sums run left to right, sorts use
 //! [`f64::total_cmp`]).
 //!
-//! The Student-t distribution is written here rather than taken from a crate. `statrs` (with
-//! `default-features = false` it is light: approx, num-traits) was measured first and its
-//! `StudentsT::inverse_cdf` is not accurate for many degrees of freedom: at 0.975 it returns
-//! 1.95998 for 10⁵ dof (scipy: 1.959988, relative error 3·10⁻⁶), 1.95985 for 10⁶ and 1.8266 for
-//! 10⁷ (true 1.959964), and it did not return within minutes for 10⁸, while a campaign's
-//! pooled runs can have that many. What is needed is small: the regularised incomplete beta
+//! The Student-t distribution is written here rather than taken from a crate. `statrs` 0.19
+//! (light with `default-features = false`: approx and num-traits) was tried first, and its
+//! `StudentsT::inverse_cdf` is not accurate for many degrees of freedom: at p = 0.975 it
+//! returns 1.95998 for 10⁵ dof (scipy: 1.959988, a relative error of 3·10⁻⁶), 1.95985 for 10⁶,
+//! 1.8266 for 10⁷ (true 1.959964), and did not return within minutes for 10⁸; the pooled runs
+//! of a large campaign reach 10⁵ dof. What is needed is small: the regularised incomplete beta
 //! function by its continued fraction (Lentz), a log-gamma by Stirling's series, and a
 //! bracketed Newton iteration; they are below, each with the reason for its form.
 
@@ -131,10 +131,12 @@ const DOF_CAP: f64 = 1e20;
 /// The quantile t with P(T ≤ t) = `p` of Student's t distribution with `dof` degrees of
 /// freedom (any real dof > 0; +∞ gives the standard normal).
 ///
-/// −∞ for p = 0, +∞ for p = 1, NaN for p outside \[0, 1\] or dof ≤ 0 or NaN. Accurate to a few
-/// ulps of the upper tail probability's inverse: it solves P(T > t) = min(p, 1 − p) by a
-/// bracketed Newton iteration on the logarithm of the tail, whose continued fraction keeps
-/// its relative accuracy far into the tails.
+/// −∞ for p = 0, +∞ for p = 1 (and for a p so far in a tail of a small dof that |t| exceeds
+/// the largest double), NaN for p outside \[0, 1\] or dof ≤ 0 or NaN. It solves
+/// P(T > t) = min(p, 1 − p) by a bracketed Newton iteration on the logarithm of the tail.
+/// The tests hold it to 10⁻¹² relative against scipy, closed forms and its own CDF; against
+/// 60-digit mpmath it was measured within 4·10⁻¹⁴ for dof from 0.05 to 10²⁰ and p from
+/// 10⁻³⁰⁰ to 1 − 10⁻⁶.
 pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
     if !(0.0..=1.0).contains(&p) || dof.is_nan() || dof <= 0.0 {
         return f64::NAN;
@@ -301,8 +303,8 @@ fn initial_guess(q: f64, nu: f64) -> f64 {
 ///
 /// The continued fraction (Numerical Recipes §6.4, evaluated by the modified Lentz method)
 /// converges fast for x < (a + 1)/(a + b + 2); beyond it the symmetry
-/// I_x(a, b) = 1 − I_y(b, a) is used. For the t distribution (b = ½) it takes at most ~50
-/// terms for any ν up to the cap.
+/// I_x(a, b) = 1 − I_y(b, a) is used. For the t distribution (b = ½) it converges within 81
+/// steps (measured for ν from 0.01 to 10²⁰ and t from 10⁻³ to 10⁶).
 fn ln_beta_regularized(a: f64, b: f64, x: f64, y: f64, ln_x: f64, ln_y: f64) -> f64 {
     // x or y may have underflowed to 0 while their logarithms are finite: the front factor
     // is formed from the logarithms, and the fraction at x = 0 is exactly 1.
@@ -323,7 +325,8 @@ fn ln_beta_regularized(a: f64, b: f64, x: f64, y: f64, ln_x: f64, ln_y: f64) -> 
         ln_front + (beta_continued_fraction(a, b, x, y) / a).ln()
     } else {
         // 1 − I_y(b, a): I_x(a, b) is past its mean here, so the difference keeps its digits
-        (-(ln_front.exp() * beta_continued_fraction(b, a, y, x) / b)).ln_1p()
+        let complement = ln_front.exp() * beta_continued_fraction(b, a, y, x) / b;
+        (-complement.min(1.0)).ln_1p()
     }
 }
 
@@ -507,4 +510,468 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
         start = end;
     }
     front
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use echelon_model::random::SplitMix64;
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs()
+    }
+
+    /// The classic data set 2, 4, 4, 4, 5, 5, 7, 9: mean 5, Σ(x − 5)² = 32, so s = √(32/7);
+    /// type-7 quantiles at h = 7p; t₀.₉₇₅,₇ = 2.3646243 (published tables).
+    #[test]
+    fn describe_matches_closed_forms() {
+        let d = describe(&[5.0, 2.0, 4.0, 9.0, 4.0, 7.0, 4.0, 5.0]).unwrap();
+        assert_eq!((d.n, d.skipped), (8, 0));
+        assert_eq!(d.mean, 5.0);
+        assert!(close(d.std, (32.0f64 / 7.0).sqrt(), 1e-15));
+        let half = 2.364_624_3 * d.std / 8f64.sqrt();
+        assert!(close(d.ci95_high - d.mean, half, 1e-7));
+        assert!(close(d.mean - d.ci95_low, half, 1e-7));
+        assert_eq!((d.min, d.max, d.median), (2.0, 9.0, 4.5));
+        // 2 + 0.35·(4 − 2) and 7 + 0.65·(9 − 7); numpy gives 2.7 and 8.299999999999999
+        assert!(close(d.q05, 2.7, 1e-15));
+        assert!(close(d.q95, 8.3, 1e-15));
+    }
+
+    #[test]
+    fn describe_skips_non_finite_values() {
+        let d = describe(&[1.0, f64::NAN, 3.0, f64::INFINITY, f64::NEG_INFINITY]).unwrap();
+        assert_eq!((d.n, d.skipped), (2, 3));
+        assert_eq!((d.mean, d.min, d.max), (2.0, 1.0, 3.0));
+        assert!(close(d.std, 2f64.sqrt(), 1e-15));
+        assert_eq!(describe(&[]), None);
+        assert_eq!(describe(&[f64::NAN, f64::INFINITY]), None);
+    }
+
+    #[test]
+    fn describe_of_one_value_is_degenerate() {
+        let d = describe(&[7.5, f64::NAN]).unwrap();
+        assert_eq!((d.n, d.skipped, d.std), (1, 1, 0.0));
+        for v in [
+            d.mean,
+            d.ci95_low,
+            d.ci95_high,
+            d.median,
+            d.q05,
+            d.q95,
+            d.min,
+            d.max,
+        ] {
+            assert_eq!(v, 7.5);
+        }
+    }
+
+    /// 10⁹ + {4, 7, 13, 16} has variance exactly 30; Σx² − n·mean² would lose it to
+    /// cancellation (the squares are ~10¹⁸, past 2⁵³).
+    #[test]
+    fn describe_variance_survives_a_large_offset() {
+        let values: Vec<f64> = [4.0, 7.0, 13.0, 16.0].iter().map(|v| 1e9 + v).collect();
+        let d = describe(&values).unwrap();
+        assert_eq!(d.mean, 1e9 + 10.0);
+        assert!(close(d.std * d.std, 30.0, 1e-12), "{}", d.std);
+    }
+
+    #[test]
+    fn describe_serializes_every_field() {
+        let d = describe(&[1.0, 2.0, 4.0]).unwrap();
+        let json = serde_json::to_value(d).unwrap();
+        for key in [
+            "n",
+            "skipped",
+            "mean",
+            "std",
+            "ci95_low",
+            "ci95_high",
+            "median",
+            "q05",
+            "q95",
+            "min",
+            "max",
+        ] {
+            assert!(json.get(key).is_some(), "{key}");
+        }
+        assert_eq!(json["n"], 3);
+    }
+
+    /// numpy.quantile([1, 3, 3, 6, 8, 10, 14], [0, .1, .25, .5, .9, 1]) =
+    /// [1, 2.2, 3, 6, 11.600000000000001, 14] (its default method is type 7).
+    #[test]
+    fn quantile_is_type_7() {
+        let x = [1.0, 3.0, 3.0, 6.0, 8.0, 10.0, 14.0];
+        let want = [
+            (0.0, 1.0),
+            (0.1, 2.2),
+            (0.25, 3.0),
+            (0.5, 6.0),
+            (0.9, 11.6),
+            (1.0, 14.0),
+        ];
+        for (p, q) in want {
+            assert!(close(quantile(&x, p), q, 1e-15), "{p}: {}", quantile(&x, p));
+        }
+        // monotone in p, between min and max
+        let mut last = f64::NEG_INFINITY;
+        for k in 0..=1000 {
+            let q = quantile(&x, f64::from(k) / 1000.0);
+            assert!(q >= last && (1.0..=14.0).contains(&q));
+            last = q;
+        }
+        assert_eq!(quantile(&[4.0], 0.3), 4.0);
+        assert!(quantile(&[], 0.5).is_nan());
+        assert!(quantile(&x, 1.5).is_nan() && quantile(&x, -0.1).is_nan());
+        assert!(quantile(&x, f64::NAN).is_nan());
+    }
+
+    /// t₀.₉₇₅ from published tables (Abramowitz & Stegun table 26.10 and the usual t tables),
+    /// and for ν = ∞ the normal quantiles z₀.₉₇₅ = 1.959963984540054, z₀.₉₉₅ = 2.5758293035489004.
+    #[test]
+    fn student_t_quantile_matches_published_tables() {
+        let table = [
+            (1.0, 12.706_204_7),
+            (2.0, 4.302_652_7),
+            (5.0, 2.570_581_8),
+            (10.0, 2.228_138_9),
+            (30.0, 2.042_272_5),
+            (1000.0, 1.962_339_1),
+        ];
+        for (dof, t) in table {
+            let got = student_t_quantile(0.975, dof);
+            assert!(close(got, t, 1e-6), "dof {dof}: {got}");
+        }
+        assert!(close(
+            student_t_quantile(0.975, f64::INFINITY),
+            1.959_963_984_540_054,
+            1e-14
+        ));
+        assert!(close(
+            student_t_quantile(0.995, f64::INFINITY),
+            2.575_829_303_548_900_4,
+            1e-14
+        ));
+    }
+
+    /// Values of scipy.stats.t.ppf (scipy 1.17.1; mpmath at 60 digits agrees) where a
+    /// continued fraction written naively in x loses digits: many degrees of freedom, and a far
+    /// tail.
+    #[test]
+    fn student_t_quantile_matches_scipy_at_many_dof_and_in_far_tails() {
+        let cases = [
+            (0.975, 1e5, 1.959_987_707_534_609_5),
+            (0.975, 1e7, 1.959_964_221_767_205),
+            (1e-12, 10.0, -40.532_096_178_662_6),
+            (1e-6, 2.0, -707.105_720_525_933_9),
+        ];
+        for (p, dof, t) in cases {
+            let got = student_t_quantile(p, dof);
+            assert!(close(got, t, 1e-12), "p {p}, dof {dof}: {got}");
+        }
+    }
+
+    /// Closed forms: ν = 1 is the Cauchy, t = tan(π(p − ½)); ν = 2 gives
+    /// t = (2p − 1)/√(2p(1 − p)); ν = 4 gives t = sign(p − ½)·2√(q − 1) with
+    /// q = cos(arccos(√α)/3)/√α, α = 4p(1 − p).
+    #[test]
+    fn student_t_quantile_matches_closed_forms() {
+        for p in [1e-10, 1e-4, 0.01, 0.2, 0.4, 0.55, 0.9, 0.975, 0.999] {
+            // tan(π(p − ½)) = −cot(πp), written so as not to round p − ½ near a pole
+            let cauchy = if p < 0.5 {
+                -1.0 / (std::f64::consts::PI * p).tan()
+            } else {
+                1.0 / (std::f64::consts::PI * (1.0 - p)).tan()
+            };
+            assert!(close(student_t_quantile(p, 1.0), cauchy, 1e-12), "{p}");
+            let two = (2.0 * p - 1.0) / (2.0 * p * (1.0 - p)).sqrt();
+            assert!(close(student_t_quantile(p, 2.0), two, 1e-12), "{p}");
+            let alpha = 4.0 * p * (1.0 - p);
+            let q = (alpha.sqrt().acos() / 3.0).cos() / alpha.sqrt();
+            let four = (p - 0.5).signum() * 2.0 * (q - 1.0).sqrt();
+            assert!(close(student_t_quantile(p, 4.0), four, 1e-10), "{p}");
+        }
+    }
+
+    /// Closed forms of the CDF: ν = 1: ½ + atan(t)/π; ν = 2: ½ + t/(2√(2 + t²));
+    /// ν = 3: ½ + (atan(u) + u/(1 + u²))/π with u = t/√3.
+    #[test]
+    fn student_t_cdf_matches_closed_forms() {
+        let pi = std::f64::consts::PI;
+        for t in [-8.0, -2.5, -1.0, -0.3, 0.0, 0.7, 1.9, 4.0, 12.0] {
+            let one = 0.5 + f64::atan(t) / pi;
+            let two = 0.5 + t / (2.0 * (2.0 + t * t).sqrt());
+            let u = t / 3f64.sqrt();
+            let three = 0.5 + (u.atan() + u / (1.0 + u * u)) / pi;
+            for (dof, want) in [(1.0, one), (2.0, two), (3.0, three)] {
+                let got = student_t_cdf(t, dof);
+                assert!(close(got, want, 1e-14), "dof {dof}, t {t}: {got} {want}");
+            }
+        }
+        // the normal limit: Φ(−1.959963984540054) = 0.025
+        assert!(close(
+            student_t_cdf(-1.959_963_984_540_054, f64::INFINITY),
+            0.025,
+            1e-13
+        ));
+    }
+
+    /// cdf(quantile(p)) = p over dof from 0.5 to 10¹², checked on the tail probability q so
+    /// that it holds to relative accuracy far into the tails (1 − q would round to 1 there).
+    #[test]
+    fn student_t_quantile_inverts_the_cdf() {
+        for dof in [0.5, 1.0, 2.5, 7.0, 30.0, 1e3, 1e6, 1e12] {
+            for q in [1e-100, 1e-12, 1e-6, 1e-3, 0.025, 0.2, 0.4999] {
+                let t = -student_t_quantile(q, dof);
+                assert!(t > 0.0 && t.is_finite(), "dof {dof}, q {q}: {t}");
+                assert!(
+                    close(t_upper_tail(t, dof), q, 1e-12),
+                    "dof {dof}, q {q}: t {t}"
+                );
+                assert!(close(student_t_cdf(-t, dof), q, 1e-12), "dof {dof}, q {q}");
+                // the upper quantile of 1 − q, to the rounding of 1 − q itself
+                let p = 1.0 - q;
+                let back = student_t_cdf(student_t_quantile(p, dof), dof);
+                assert!(
+                    (back - p).abs() <= 8.0 * f64::EPSILON,
+                    "dof {dof}, p {p}: {back}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn student_t_quantile_is_antisymmetric_and_handles_the_edges() {
+        for dof in [0.7, 3.0, 40.0, 1e9] {
+            // dyadic p: 1 − p is exact, so the symmetry is exact
+            for p in [0.5f64.powi(20), 0.125, 0.25, 0.375] {
+                assert_eq!(
+                    student_t_quantile(1.0 - p, dof),
+                    -student_t_quantile(p, dof)
+                );
+            }
+            for p in [0.01, 0.3, 0.45] {
+                let (a, b) = (student_t_quantile(1.0 - p, dof), student_t_quantile(p, dof));
+                assert!(close(a, -b, 1e-14), "{a} {b}");
+            }
+            assert_eq!(student_t_quantile(0.5, dof), 0.0);
+            assert_eq!(student_t_quantile(0.0, dof), f64::NEG_INFINITY);
+            assert_eq!(student_t_quantile(1.0, dof), f64::INFINITY);
+        }
+        // tails of power 1/ν: at ν = 0.05 the 10⁻¹² quantile is −1.0876044676001634·10²³³
+        // (mpmath, 60 digits) and the 10⁻¹⁰⁰ one about −10¹⁹⁹³, beyond any double
+        assert!(close(
+            student_t_quantile(1e-12, 0.05),
+            -1.087_604_467_600_163_4e233,
+            1e-12
+        ));
+        assert_eq!(student_t_quantile(1e-100, 0.05), f64::NEG_INFINITY);
+        for (p, dof) in [
+            (1.2, 3.0),
+            (-0.1, 3.0),
+            (f64::NAN, 3.0),
+            (0.5, 0.0),
+            (0.5, -1.0),
+            (0.5, f64::NAN),
+        ] {
+            assert!(student_t_quantile(p, dof).is_nan(), "{p} {dof}");
+        }
+        assert!(student_t_cdf(f64::NAN, 2.0).is_nan() && student_t_cdf(1.0, 0.0).is_nan());
+    }
+
+    /// ln Γ(n) = ln (n − 1)!, ln Γ(½) = ½ ln π, and the large-argument form of ln B agrees
+    /// with the plain difference of log-gammas where the latter is still accurate.
+    #[test]
+    fn log_gamma_and_log_beta_match_closed_forms() {
+        let mut factorial = 1.0f64;
+        for n in 1..=40 {
+            // absolute: ln Γ(1) = ln Γ(2) = 0
+            assert!(
+                (ln_gamma(f64::from(n)) - factorial.ln()).abs() < 1e-14 * factorial.ln().max(1.0),
+                "{n}"
+            );
+            factorial *= f64::from(n);
+        }
+        assert!(close(ln_gamma(0.5), 0.5 * std::f64::consts::PI.ln(), 1e-14));
+        // B(a, ½) = Γ(a)Γ(½)/Γ(a + ½); at a = 1, B = 2
+        assert!(close(ln_beta(1.0, 0.5), 2f64.ln(), 1e-14));
+        for a in [10.0, 17.5, 60.0, 150.0] {
+            let plain = ln_gamma(a) + ln_gamma(0.5) - ln_gamma(a + 0.5);
+            assert!((ln_beta(a, 0.5) - plain).abs() < 1e-13, "{a}");
+        }
+    }
+
+    /// 2000 samples of size 10 from N(3, 2²): the 95 % Student-t interval covers 3 in a
+    /// fraction within the 99.9 % binomial band around 0.95 (±3.29·√(0.95·0.05/2000)).
+    #[test]
+    fn t_interval_covers_the_mean_95_percent_of_the_time() {
+        let trials = 2000;
+        let mut covered = 0;
+        for trial in 0..trials {
+            let mut g = SplitMix64::stream(2024, trial, 1);
+            let sample: Vec<f64> = (0..10).map(|_| 3.0 + 2.0 * g.next_gaussian()).collect();
+            let d = describe(&sample).unwrap();
+            if d.ci95_low <= 3.0 && 3.0 <= d.ci95_high {
+                covered += 1;
+            }
+        }
+        let coverage = f64::from(covered) / trials as f64;
+        let band = 3.29 * (0.95 * 0.05 / trials as f64).sqrt();
+        assert!((coverage - 0.95).abs() < band, "{coverage}");
+    }
+
+    /// The exact coverage of the Wilson interval for Bernoulli(0.3) at n = 50, summed over
+    /// the binomial distribution, is 0.9567; 2000 simulated trials match it within the
+    /// 99.9 % binomial band.
+    #[test]
+    fn wilson_interval_covers_the_rate() {
+        let (n, p, z) = (50u64, 0.3, 1.959_964);
+        let mut exact = 0.0;
+        let mut log_choose = 0.0f64; // ln C(n, k)
+        for k in 0..=n {
+            if k > 0 {
+                log_choose += ((n - k + 1) as f64).ln() - (k as f64).ln();
+            }
+            let (low, high) = wilson(k, n, z).unwrap();
+            if low <= p && p <= high {
+                exact += (log_choose + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln()).exp();
+            }
+        }
+        assert!((exact - 0.956_66).abs() < 1e-4, "{exact}");
+        let trials = 2000;
+        let mut covered = 0;
+        for trial in 0..trials {
+            let mut g = SplitMix64::stream(77, trial, 2);
+            let k = (0..n).filter(|_| g.next_unit() < p).count() as u64;
+            let (low, high) = wilson(k, n, z).unwrap();
+            if low <= p && p <= high {
+                covered += 1;
+            }
+        }
+        let coverage = f64::from(covered) / trials as f64;
+        let band = 3.29 * (exact * (1.0 - exact) / trials as f64).sqrt();
+        assert!((coverage - exact).abs() < band, "{coverage} vs {exact}");
+        assert!(coverage >= 0.93, "{coverage}");
+    }
+
+    #[test]
+    fn wilson_matches_closed_forms() {
+        let z = 1.959_964;
+        let (low, high) = wilson(5, 10, z).unwrap();
+        assert!(
+            (low - 0.2366).abs() < 1e-4 && (high - 0.7634).abs() < 1e-4,
+            "{low} {high}"
+        );
+        assert!(close(low + high, 1.0, 1e-15), "symmetric about ½");
+        for n in [1u64, 7, 50, 1000] {
+            let nf = n as f64;
+            // none of n: [0, z²/(n + z²)]; all of n: [n/(n + z²), 1]
+            let (low, high) = wilson(0, n, z).unwrap();
+            assert_eq!(low, 0.0);
+            assert!(close(high, z * z / (nf + z * z), 1e-14));
+            let (low, high) = wilson(n, n, z).unwrap();
+            assert_eq!(high, 1.0);
+            assert!(close(low, nf / (nf + z * z), 1e-14));
+        }
+    }
+
+    /// The ends are the roots of (p̂ − p)² = z²·p(1 − p)/n, contain p̂, lie in [0, 1], and
+    /// k of n mirrors n − k of n.
+    #[test]
+    fn wilson_ends_solve_the_score_equation() {
+        for n in [1u64, 2, 9, 40, 333] {
+            for k in 0..=n {
+                for z in [1.0, 1.959_964, 3.29] {
+                    let (low, high) = wilson(k, n, z).unwrap();
+                    let phat = k as f64 / n as f64;
+                    assert!(0.0 <= low && low <= phat && phat <= high && high <= 1.0);
+                    for p in [low, high] {
+                        let residual = (phat - p).powi(2) - z * z * p * (1.0 - p) / n as f64;
+                        assert!(residual.abs() < 1e-14, "{k}/{n} z {z}: {residual}");
+                    }
+                    let (mlow, mhigh) = wilson(n - k, n, z).unwrap();
+                    assert!(
+                        (low - (1.0 - mhigh)).abs() < 1e-15 && (high - (1.0 - mlow)).abs() < 1e-15
+                    );
+                }
+            }
+        }
+        assert_eq!(wilson(0, 0, 1.96), None);
+        assert_eq!(wilson(4, 3, 1.96), None);
+        assert_eq!(wilson(1, 3, f64::NAN), None);
+        assert_eq!(wilson(1, 3, -1.0), None);
+        assert_eq!(wilson(1, 4, 0.0), Some((0.25, 0.25)));
+    }
+
+    /// Front by definition: i is on it when no j is ≤ in both coordinates and < in one;
+    /// sorted by (x, y, index).
+    fn brute_force_front(points: &[(f64, f64)]) -> Vec<usize> {
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        let mut front: Vec<usize> = (0..points.len())
+            .filter(|&i| finite(&points[i]))
+            .filter(|&i| {
+                let (xi, yi) = points[i];
+                !points
+                    .iter()
+                    .filter(|p| finite(p))
+                    .any(|&(xj, yj)| xj <= xi && yj <= yi && (xj < xi || yj < yi))
+            })
+            .collect();
+        front.sort_by(|&a, &b| {
+            let (pa, pb) = (points[a], points[b]);
+            pa.0.partial_cmp(&pb.0)
+                .unwrap()
+                .then(pa.1.partial_cmp(&pb.1).unwrap())
+                .then(a.cmp(&b))
+        });
+        front
+    }
+
+    #[test]
+    fn pareto_front_matches_brute_force() {
+        for seed in 0..40u64 {
+            let mut g = SplitMix64::stream(seed, 0, 9);
+            let n = 1 + (seed as usize * 7) % 120;
+            let points: Vec<(f64, f64)> = (0..n)
+                .map(|_| {
+                    let r = g.next_unit();
+                    if r < 0.05 {
+                        (f64::NAN, g.next_unit())
+                    } else if r < 0.1 {
+                        (g.next_unit(), f64::INFINITY)
+                    } else if seed % 2 == 0 {
+                        // a coarse grid: ties and duplicates
+                        ((g.next_unit() * 6.0).floor(), (g.next_unit() * 6.0).floor())
+                    } else {
+                        (g.next_unit(), g.next_unit())
+                    }
+                })
+                .collect();
+            assert_eq!(
+                pareto_front(&points),
+                brute_force_front(&points),
+                "seed {seed}"
+            );
+        }
+    }
+
+    #[test]
+    fn pareto_front_keeps_ties_and_drops_non_finite_points() {
+        let points = [
+            (1.0, 5.0),
+            (2.0, 3.0),
+            (3.0, 4.0), // dominated by (2, 3)
+            (2.0, 3.0), // a copy: neither copy dominates the other
+            (4.0, 1.0),
+            (f64::NAN, 0.0),
+            (0.0, 9.0),
+            (-0.0, 9.0), // equal to (0, 9)
+            (1.0, 6.0),  // dominated by (1, 5)
+            (4.0, 3.0),  // dominated by (2, 3) and (4, 1)
+            (5.0, 1.0),  // dominated by (4, 1)
+        ];
+        assert_eq!(pareto_front(&points), vec![6, 7, 0, 1, 3, 4]);
+        assert!(pareto_front(&[]).is_empty());
+    }
 }
