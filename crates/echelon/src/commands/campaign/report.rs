@@ -83,8 +83,10 @@ pub fn run(args: &ReportArgs) -> CliResult {
     if let Some(f) = tradeoff(&points, &name) {
         figures.push(f);
     }
-    if let Some(f) = rates(&points, &name) {
-        figures.push(f);
+    if points.len() > 1 {
+        if let Some(f) = rates(&points, &name) {
+            figures.push(f);
+        }
     }
     if points.len() == 1 {
         if let Some(f) = distributions(&store, &kept, &name).map_err(io)? {
