@@ -622,14 +622,18 @@ range = { from = 0.1, to = 0.5 }
 key = "disturbance.amplitude_scale"
 range = { from = 0.05, to = 0.4, scale = "log" }
 "#;
-        let e = Plan::from_text(text, "s.toml", None).unwrap_err().to_string();
+        let e = Plan::from_text(text, "s.toml", None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("axes[2]"), "a key the scenario lacks: {e}");
         let text = text.replace("disturbance.amplitude_scale", "trigger.thrust.phi");
         let p = Plan::from_text(&text, "s.toml", None).unwrap();
         assert_eq!(p.points.len(), 16);
         for (c, controller) in ["proposed", "time_triggered"].iter().enumerate() {
             let cell = &p.points[c * 8..(c + 1) * 8];
-            assert!(cell.iter().all(|q| q.values[0].as_str() == Some(*controller)));
+            assert!(cell
+                .iter()
+                .all(|q| q.values[0].as_str() == Some(*controller)));
             let mut strata: Vec<usize> = cell
                 .iter()
                 .map(|q| ((q.values[1].as_float().unwrap() - 0.1) / 0.4 * 8.0) as usize)

@@ -227,25 +227,117 @@ fn a_bad_campaign_names_its_field_line_and_column() {
     assert!(!dir.join("out").exists(), "a refused campaign wrote");
 }
 
+/// Every example campaign plans with at least 100 runs, and runs and reports on a reduced
+/// size (one replicate, 2 s runs).
 #[test]
-fn the_example_campaigns_plan() {
+fn the_example_campaigns_plan_run_and_report() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns");
+    let dir = scratch("campaign", "examples");
     let mut n = 0;
     for entry in fs::read_dir(&root).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let plan = echelon_campaign::plan::Plan::load(&path)
-                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert!(
-                plan.run_count() >= 100,
-                "{}: {} runs",
-                path.display(),
-                plan.run_count()
-            );
-            n += 1;
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
         }
+        let plan = echelon_campaign::plan::Plan::load(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            plan.run_count() >= 100,
+            "{}: {} runs",
+            path.display(),
+            plan.run_count()
+        );
+        // Reduced: one replicate of 2 s runs (the file's own horizon setting, if any, goes).
+        let text = fs::read_to_string(&path).unwrap();
+        let mut small: String = text
+            .lines()
+            .map(|l| {
+                if l.starts_with("replicates") {
+                    "replicates = 1".to_string()
+                } else {
+                    l.replace("\"time.horizon=60\", ", "")
+                        .replace("[\"time.horizon=60\"]", "[]")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        small = small.replace("set = [", "set = [\"time.horizon=2\", ");
+        if !small.contains("[base]") {
+            small.push_str("\n[base]\nset = [\"time.horizon=2\"]\n");
+        }
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let file = dir.join(format!("{name}.toml"));
+        fs::write(&file, small.replace(", ]", "]")).unwrap();
+        let out = dir.join(&name);
+        let o = campaign(&file, &out, &[]);
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        let o = echelon(&["campaign", "report", out.to_str().unwrap(), "-q"]);
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        assert!(out.join("report/report.html").is_file(), "{name}");
+        n += 1;
     }
     assert!(n >= 3, "{n} example campaigns");
+}
+
+/// Ctrl-C (SIGINT) lets the runs in flight finish and be stored and exits 130; the same
+/// command then resumes to the uninterrupted campaign's rows.
+#[test]
+fn ctrl_c_stores_the_runs_in_flight_and_exits_130() {
+    let dir = scratch("campaign", "sigint");
+    let text = CAMPAIGN
+        .replace("replicates = 4", "replicates = 40")
+        .replace("time.horizon=3", "time.horizon=10");
+    let file = write_campaign(&dir, &text);
+    let whole = dir.join("whole");
+    assert_eq!(
+        campaign(&file, &whole, &["--jobs", "2"]).status.code(),
+        Some(0)
+    );
+    let out = dir.join("out");
+    let mut child = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_echelon"))
+            .args([
+                "campaign",
+                "run",
+                file.to_str().unwrap(),
+                "-q",
+                "--jobs",
+                "2",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    // Wait until some runs are stored, then interrupt.
+    let start = Instant::now();
+    let store = out.join("campaign.sqlite");
+    while start.elapsed() < Duration::from_secs(60) {
+        if store.exists()
+            && Store::open(&store)
+                .and_then(|s| s.finished())
+                .is_ok_and(|f| f.len() >= 5)
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pid = child.child().id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(sent.success());
+    let status = child.child().wait().unwrap();
+    if status.code() == Some(0) {
+        // It finished before the signal arrived: nothing to check about stopping.
+        return;
+    }
+    assert_eq!(status.code(), Some(130), "{status}");
+    let stored = Store::open(&store).unwrap().finished().unwrap().len();
+    assert!(stored >= 5 && stored < 960, "{stored} runs stored");
+    let o = campaign(&file, &out, &["--jobs", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (a, b) = (contents(&whole), contents(&out));
+    assert_eq!(a.1, b.1, "runs differ after Ctrl-C and a resume");
+    assert!(a.0 == b.0, "metric rows differ after Ctrl-C and a resume");
 }
 
 /// `campaign export` writes one row per run and agent, as CSV and as Parquet, with the
