@@ -332,7 +332,7 @@ fn ctrl_c_stores_the_runs_in_flight_and_exits_130() {
     }
     assert_eq!(status.code(), Some(130), "{status}");
     let stored = Store::open(&store).unwrap().finished().unwrap().len();
-    assert!(stored >= 5 && stored < 960, "{stored} runs stored");
+    assert!((5..480).contains(&stored), "{stored} runs stored");
     let o = campaign(&file, &out, &["--jobs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let (a, b) = (contents(&whole), contents(&out));
