@@ -74,8 +74,10 @@ pub struct Options<'a> {
     pub progress: &'a mut dyn FnMut(Progress),
 }
 
-/// The store of the campaign in `dir`, opened (checked against `meta`) or created.
-fn open_store(
+/// The store of the campaign in `dir`, opened (checked against `meta`: a store of another
+/// campaign or code is refused unless `force_new`, which discards it) or created with the
+/// plan's points. Another executor (one that sends runs elsewhere) stores through this too.
+pub fn open_store(
     plan: &Plan,
     dir: &Path,
     meta: &StoreMeta,
@@ -134,8 +136,9 @@ fn open_store(
     Ok(Store::create(&path, meta, &points)?)
 }
 
-/// One run, done: its record and metric rows.
-fn fly(plan: &Plan, id: RunId) -> (RunRecord, Vec<metrics::MetricRow>) {
+/// One run, done: its record and metric rows, ready for [`Store::record`]. A pure function of
+/// the plan and the run's identity (and the code), wherever it runs.
+pub fn fly(plan: &Plan, id: RunId) -> (RunRecord, Vec<metrics::MetricRow>) {
     let started = Instant::now();
     let (scenario, values) = plan.scenario(id);
     let mut record = RunRecord {
