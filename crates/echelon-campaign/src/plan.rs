@@ -93,6 +93,18 @@ impl Plan {
 
     /// Plans campaign `text` (named `origin`; relative paths against `dir`).
     pub fn from_text(text: &str, origin: &str, dir: Option<&Path>) -> Result<Self, SpecError> {
+        Self::from_text_with_base(text, origin, dir, None)
+    }
+
+    /// [`Plan::from_text`], with the text of the base scenario file given as `base_text`
+    /// instead of read from [`Plan::base_file`], so that a machine without the file (a worker
+    /// of a cluster) plans the same campaign. Its messages name the file as reading it would.
+    pub fn from_text_with_base(
+        text: &str,
+        origin: &str,
+        dir: Option<&Path>,
+        base_text: Option<&str>,
+    ) -> Result<Self, SpecError> {
         let spec = CampaignSpec::parse(text, origin)?;
         let fail = |e: ConfigError| SpecError {
             origin: origin.to_string(),
@@ -103,12 +115,22 @@ impl Plan {
             presets: spec.base.presets.clone(),
             ..ScenarioRequest::paper()
         };
-        if let Some(file) = &spec.base.scenario {
-            let file = match dir {
-                Some(d) if file.is_relative() => d.join(file),
-                _ => file.clone(),
+        if let Some(file) = base_file(&spec, dir) {
+            request.source = match base_text {
+                Some(text) => ScenarioSource::Text {
+                    text: text.to_string(),
+                    origin: file.display().to_string(),
+                    // As reading the file would: its directory, `.` for a bare name.
+                    base_dir: file.parent().map(|p| {
+                        if p.as_os_str().is_empty() {
+                            PathBuf::from(".")
+                        } else {
+                            p.to_path_buf()
+                        }
+                    }),
+                },
+                None => ScenarioSource::File(file),
             };
-            request.source = ScenarioSource::File(file);
         }
         for s in &spec.base.set {
             request
@@ -117,7 +139,8 @@ impl Plan {
         }
         let base_dir = match &request.source {
             ScenarioSource::File(f) => f.parent().map(Path::to_path_buf),
-            _ => dir.map(Path::to_path_buf),
+            ScenarioSource::Text { base_dir, .. } => base_dir.clone(),
+            ScenarioSource::Paper => dir.map(Path::to_path_buf),
         };
         let base = request
             .load()
@@ -178,6 +201,12 @@ impl Plan {
         plan.check_axes().map_err(fail)?;
         plan.check_metrics().map_err(fail)?;
         Ok(plan)
+    }
+
+    /// The base scenario file the campaign names (relative to the campaign file's `dir`), or
+    /// `None` for the embedded paper scenario.
+    pub fn base_file(&self, dir: Option<&Path>) -> Option<PathBuf> {
+        base_file(&self.spec, dir)
     }
 
     /// The index of the `controller` axis, if there is one.
@@ -528,6 +557,14 @@ impl Plan {
     }
 }
 
+/// The base scenario file of `spec`, a relative path taken against `dir` (the campaign file's).
+fn base_file(spec: &CampaignSpec, dir: Option<&Path>) -> Option<PathBuf> {
+    spec.base.scenario.as_ref().map(|file| match dir {
+        Some(d) if file.is_relative() => d.join(file),
+        _ => file.clone(),
+    })
+}
+
 /// The code that runs a campaign: echelon's version and a hash of the summary of a short run
 /// of the paper scenario, which moves whenever the numerics do.
 pub fn code_fingerprint() -> String {
@@ -671,6 +708,33 @@ range = { from = 0.05, to = 0.4, scale = "log" }
             assert!(e.contains(&format!("`{field}`")), "{field}: {e}");
             assert!(e.contains("line "), "{field}: {e}");
         }
+    }
+
+    /// A campaign planned with its base scenario's text given (as a cluster's worker plans
+    /// it, without the file) is the campaign planned from the file: the same meta and the same
+    /// runs.
+    #[test]
+    fn a_base_given_as_text_plans_as_the_file() {
+        let dir = std::env::temp_dir().join(format!("echelon-plan-base-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let base = echelon_scenario::scenario::PAPER_SCENARIO_TOML
+            .replace("horizon = 100.0", "horizon = 2.0");
+        std::fs::write(dir.join("base.toml"), &base).unwrap();
+        let text = GRID.replace("[base]\n", "[base]\nscenario = \"base.toml\"\n");
+        let from_file = Plan::from_text(&text, "g.toml", Some(&dir)).unwrap();
+        assert_eq!(from_file.base_file(Some(&dir)), Some(dir.join("base.toml")));
+        std::fs::remove_dir_all(&dir).unwrap();
+        let from_text =
+            Plan::from_text_with_base(&text, "g.toml", Some(&dir), Some(&base)).unwrap();
+        assert_eq!(from_file.meta(), from_text.meta());
+        for run in [0, 7, 23] {
+            let (a, va) = from_file.scenario(from_file.run_id(run));
+            let (b, vb) = from_text.scenario(from_text.run_id(run));
+            assert_eq!(a.unwrap().to_toml(), b.unwrap().to_toml());
+            assert_eq!(va, vb);
+        }
+        // Without the file and without its text, the campaign cannot be planned.
+        assert!(Plan::from_text(&text, "g.toml", Some(&dir)).is_err());
     }
 
     #[test]

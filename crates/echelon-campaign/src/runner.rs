@@ -19,6 +19,25 @@ use std::time::Instant;
 /// The store's file name in a campaign directory.
 pub const STORE_FILE: &str = "campaign.sqlite";
 
+/// The name of a file in `dir` that is not one of a campaign's own (its store, the copy of its
+/// file, its report), if there is one; `None` also when `dir` does not exist. A campaign is
+/// not started in a directory that holds something else (unless forced), whoever starts it.
+pub fn foreign_file(dir: &Path) -> std::io::Result<Option<String>> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    for entry in entries {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        let ours = name.starts_with(STORE_FILE) || name == "campaign.toml" || name == "report";
+        if !ours {
+            return Ok(Some(name));
+        }
+    }
+    Ok(None)
+}
+
 /// Why a campaign could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {

@@ -632,3 +632,109 @@ pub fn config_error(text: Option<&str>, error: &ConfigError) -> Diagnostic {
     }
     d
 }
+
+/// The field and the place a scenario message names, read back from the text that
+/// [`Diagnostic`] (`invalid scenario field `F` at line L, column C: …`, `invalid TOML at …`)
+/// and [`ConfigError`] write, wherever the message embeds it (after `scenario FILE: `):
+/// `(field, location)`. The location is the field's, or that of the nearest entry written in
+/// the file when the field is not (`(not set in the file; `N` is at …)`); `None` when the
+/// message gives none (a field set by `--set`, a value left at its default). For programs
+/// that hand the message on with its parts (the Python package's `ScenarioError`).
+pub fn reported_place(message: &str) -> (Option<String>, Option<Location>) {
+    const FIELD: &str = "invalid scenario field `";
+    const TOML: &str = "invalid TOML";
+    let field_at = message.find(FIELD);
+    let toml_at = message.find(TOML);
+    let (field, rest) = match (field_at, toml_at) {
+        (Some(f), t) if t.is_none_or(|t| f < t) => {
+            let after = &message[f + FIELD.len()..];
+            match after.find('`') {
+                Some(end) => (Some(after[..end].to_string()), &after[end + 1..]),
+                None => return (None, None),
+            }
+        }
+        (_, Some(t)) => (None, &message[t + TOML.len()..]),
+        _ => return (None, None),
+    };
+    let location = if let Some(at) = rest.strip_prefix(" at ") {
+        read_location(at)
+    } else if let Some(near) = rest.strip_prefix(" (not set in the file; `") {
+        near.find("` is at ")
+            .and_then(|i| read_location(&near[i + "` is at ".len()..]))
+    } else {
+        None
+    };
+    (field, location)
+}
+
+/// The [`Location`] at the start of `text` as its `Display` writes it.
+fn read_location(text: &str) -> Option<Location> {
+    let number = |s: &str| -> Option<(usize, usize)> {
+        let digits = s.bytes().take_while(u8::is_ascii_digit).count();
+        s[..digits].parse().ok().map(|n| (n, digits))
+    };
+    let rest = text.strip_prefix("line ")?;
+    let (line, used) = number(rest)?;
+    let rest = rest[used..].strip_prefix(", column ")?;
+    let (column, _) = number(rest)?;
+    Some(Location { line, column })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every form a [`Diagnostic`] writes reads back to its field and place, behind the prefix
+    /// the loader puts before it; a located reason does not count as the field's place.
+    #[test]
+    fn a_written_diagnostic_reads_back_to_its_field_and_place() {
+        let loc = Location {
+            line: 4,
+            column: 12,
+        };
+        let base = Diagnostic {
+            field: Some("formation.followers[2].offset".into()),
+            location: Some(loc),
+            in_file: true,
+            nearest: None,
+            message: "airframe `x` at line 12, column 8: must be > 0".into(),
+            suggestion: Some("offset".into()),
+            excerpt: Some("  4 | offset = 1\n    |          ^".into()),
+        };
+        let not_in_file = Diagnostic {
+            in_file: false,
+            nearest: Some("formation".into()),
+            ..base.clone()
+        };
+        let default = Diagnostic {
+            location: None,
+            in_file: false,
+            ..base.clone()
+        };
+        let toml = Diagnostic {
+            field: None,
+            ..base.clone()
+        };
+        for (d, field, place) in [
+            (&base, base.field.clone(), Some(loc)),
+            (&not_in_file, base.field.clone(), Some(loc)),
+            (&default, base.field.clone(), None),
+            (&toml, None, Some(loc)),
+        ] {
+            let message = format!("scenario /tmp/x.toml (after the presets robust): {d}");
+            assert_eq!(reported_place(&message), (field, place), "{message}");
+        }
+        let set =
+            "scenario paper: invalid scenario field `time.h` (set by --set time.h=-1): must be > 0";
+        assert_eq!(reported_place(set), (Some("time.h".into()), None));
+        let e = ConfigError::new("preset", "unknown preset `robst`");
+        assert_eq!(
+            reported_place(&e.to_string()),
+            (Some("preset".into()), None)
+        );
+        assert_eq!(
+            reported_place("cannot read scenario x: not UTF-8"),
+            (None, None)
+        );
+    }
+}

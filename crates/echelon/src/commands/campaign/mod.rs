@@ -112,23 +112,6 @@ fn stop_flag() -> &'static AtomicBool {
     })
 }
 
-/// Whether `dir` exists and holds anything but a campaign's own files.
-fn holds_other_files(dir: &Path) -> std::io::Result<Option<String>> {
-    let entries = match std::fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(e),
-    };
-    for entry in entries {
-        let name = entry?.file_name().to_string_lossy().into_owned();
-        let ours = name.starts_with(STORE_FILE) || name == "campaign.toml" || name == "report";
-        if !ours {
-            return Ok(Some(name));
-        }
-    }
-    Ok(None)
-}
-
 fn run_campaign(args: &RunArgs) -> CliResult {
     let plan = Plan::load(&args.file).map_err(|e| {
         if e.message.starts_with("cannot read") {
@@ -142,7 +125,7 @@ fn run_campaign(args: &RunArgs) -> CliResult {
         .clone()
         .unwrap_or_else(|| Path::new("out/campaigns").join(&plan.spec.name));
     if !args.force && !dir.join(STORE_FILE).exists() {
-        if let Some(name) = holds_other_files(&dir)
+        if let Some(name) = runner::foreign_file(&dir)
             .map_err(|e| CliError::Io(format!("cannot read {}: {e}", dir.display())))?
         {
             return Err(CliError::Input(format!(
