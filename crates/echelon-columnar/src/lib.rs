@@ -10,7 +10,7 @@
 use echelon_campaign::table::{ColumnData, Table};
 use echelon_scenario::scenario::RecordParams;
 use echelon_sim::engine::{Frame, Observer};
-use echelon_sim::record::{RowSelector, COLUMNS};
+use echelon_sim::record::{Column, RowSelector, COLUMNS};
 use parquet::basic::{Compression, ConvertedType, Repetition, Type as PhysicalType};
 use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::WriterProperties;
@@ -23,11 +23,11 @@ use std::sync::Arc;
 /// Rows per row group: about 20 MB of values in memory at once.
 pub const ROW_GROUP: usize = 1 << 16;
 
-/// The Parquet schema of the time series: `t`, `agent`, then every CSV column.
-pub fn schema() -> String {
+/// The Parquet schema of a time series of `columns`: `t`, `agent`, then every column.
+pub fn schema(columns: &[Column]) -> String {
     let mut s =
         String::from("message timeseries {\n  REQUIRED DOUBLE t;\n  REQUIRED INT64 agent;\n");
-    for (name, _) in COLUMNS {
+    for (name, _) in columns {
         s.push_str(&format!("  REQUIRED DOUBLE {name};\n"));
     }
     s.push('}');
@@ -42,6 +42,7 @@ fn io_error(e: parquet::errors::ParquetError) -> io::Error {
 /// `finish`.
 pub struct ParquetRecorder<W: Write + Send> {
     writer: Option<SerializedFileWriter<W>>,
+    columns_of: Vec<Column>,
     selector: RowSelector,
     t: Vec<f64>,
     agent: Vec<i64>,
@@ -59,15 +60,26 @@ impl<W: Write + Send> ParquetRecorder<W> {
 
     /// [`ParquetRecorder::new`] with row groups of `rows` rows (at least 1).
     pub fn with_row_group(out: W, filter: RecordParams, rows: usize) -> io::Result<Self> {
+        Self::with_columns(out, filter, COLUMNS.to_vec(), rows)
+    }
+
+    /// A recorder of `columns` (`echelon_sim::record::columns_for`), row groups of `rows`.
+    pub fn with_columns(
+        out: W,
+        filter: RecordParams,
+        columns: Vec<Column>,
+        rows: usize,
+    ) -> io::Result<Self> {
         let group = rows.max(1);
-        let schema = Arc::new(parse_message_type(&schema()).map_err(io_error)?);
+        let schema = Arc::new(parse_message_type(&schema(&columns)).map_err(io_error)?);
         let writer = SerializedFileWriter::new(out, schema, properties()).map_err(io_error)?;
         Ok(Self {
             writer: Some(writer),
             selector: RowSelector::new(filter),
             t: Vec::with_capacity(group),
             agent: Vec::with_capacity(group),
-            columns: COLUMNS.iter().map(|_| Vec::with_capacity(group)).collect(),
+            columns: columns.iter().map(|_| Vec::with_capacity(group)).collect(),
+            columns_of: columns,
             error: None,
             rows: 0,
             group,
@@ -123,7 +135,7 @@ impl<W: Write + Send> ParquetRecorder<W> {
             let a = &frame.agents[i];
             self.t.push(frame.t);
             self.agent.push(a.id as i64);
-            for (column, (_, value)) in self.columns.iter_mut().zip(COLUMNS) {
+            for (column, (_, value)) in self.columns.iter_mut().zip(&self.columns_of) {
                 column.push(value(a));
             }
             self.rows += 1;

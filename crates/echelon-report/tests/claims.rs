@@ -136,6 +136,7 @@ fn agent(id: usize) -> AgentSummary {
             speed_error: 0.0,
             heading_error: 0.0,
         },
+        network: None,
     }
 }
 

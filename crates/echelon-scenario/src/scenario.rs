@@ -11,6 +11,7 @@ use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
 use echelon_model::formation::{FollowerSpec, GeneratedFormation, TrackingParams};
 use echelon_model::graph::CommGraph;
+use echelon_model::network::NetworkParams;
 use echelon_model::plant::PointMassState;
 use echelon_model::reference::Trajectory;
 use serde::{Deserialize, Serialize};
@@ -433,6 +434,10 @@ pub struct Scenario {
     /// inline, see `crate::airframe`).
     #[serde(skip_serializing_if = "PlantSpec::is_point_mass")]
     pub plant: PlantSpec,
+    /// The network between the agents (`[network]`, docs/network.md); absent: the paper's
+    /// perfect one, every agent seeing its source's state at every step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<NetworkParams>,
 }
 
 impl Default for Scenario {
@@ -452,6 +457,7 @@ impl Default for Scenario {
             tracking: TrackingParams::default(),
             record: RecordParams::default(),
             plant: PlantSpec::default(),
+            network: None,
         }
     }
 }
@@ -767,6 +773,14 @@ impl Scenario {
             self.check_robust_terms(robust)?;
         }
         self.check_record(followers.len())?;
+        if let Some(net) = &self.network {
+            // Every follower receives an edge, and the controlled leader one from the
+            // reference.
+            let controlled = self.leader.mode == LeaderMode::Controlled;
+            let n = followers.len();
+            let vertex = |v: usize| (1..=n).contains(&v) || (controlled && v == 0);
+            net.validate(h, &vertex).map_err(|e| e.within("network"))?;
+        }
         self.fault.validate().map_err(|e| e.within("fault"))?;
         self.disturbance
             .validate()

@@ -10,7 +10,7 @@
 //! - IAE = Σ|e(t_k)|·h and ISE = Σe(t_k)²·h, rectangle rule over the N steps that drive the
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
-use crate::engine::{AgentFrame, Divergence, Frame, Observer, RunStatus};
+use crate::engine::{AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus};
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
 use echelon_scenario::scenario::{MetricsParams, Scenario};
@@ -375,6 +375,65 @@ pub struct AgentSummary {
     /// Errors at the last recorded step.
     #[serde(rename = "final")]
     pub final_errors: FinalErrors,
+    /// What the network carried for this follower (only with a `[network]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<NetworkSummary>,
+}
+
+/// The network's accounting for one follower: its incoming edge (from the vertex it tracks)
+/// and its actuator channel. Bytes from the documented layouts (`echelon_model::network`:
+/// 28 bytes a state message, 8 an actuator update).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NetworkSummary {
+    /// Messages the sender broadcast on the edge.
+    pub sent: u64,
+    /// Messages delivered and used.
+    pub delivered: u64,
+    /// Messages lost.
+    pub lost: u64,
+    /// Messages that arrived after a newer one and were dropped.
+    pub stale: u64,
+    /// Bytes sent on the edge.
+    pub bytes: u64,
+    /// Share of the every-step broadcasts (one per step) not sent, 1 − sent / steps.
+    pub saved: f64,
+    /// Mean age of information over the steps \[s\].
+    pub age_mean: f64,
+    /// Largest age of information \[s\].
+    pub age_max: f64,
+    /// Updates sent to the yaw-moment actuator.
+    pub actuator_updates_torque: u64,
+    /// Updates sent to the thrust actuator.
+    pub actuator_updates_thrust: u64,
+    /// Bytes sent to the actuators.
+    pub actuator_bytes: u64,
+    /// Actuator updates lost.
+    pub actuator_lost: u64,
+}
+
+impl NetworkSummary {
+    /// The summary of what an agent's network counted.
+    pub fn of(stats: &NetworkStats) -> Self {
+        let l = &stats.link;
+        Self {
+            sent: l.sent,
+            delivered: l.delivered,
+            lost: l.lost,
+            stale: l.stale,
+            bytes: l.bytes(),
+            saved: if l.steps == 0 {
+                0.0
+            } else {
+                1.0 - l.sent as f64 / l.steps as f64
+            },
+            age_mean: l.age_mean(),
+            age_max: l.age_max,
+            actuator_updates_torque: stats.actuator_updates[0],
+            actuator_updates_thrust: stats.actuator_updates[1],
+            actuator_bytes: stats.actuator_bytes,
+            actuator_lost: stats.actuator_lost,
+        }
+    }
 }
 
 /// The machine-readable outcome of a run (summary.json).
@@ -444,12 +503,25 @@ impl MetricsObserver {
         status: &RunStatus,
         stats: &[(usize, TriggerStats, TriggerStats)],
     ) -> Summary {
+        self.summary_with_network(scenario, status, stats, &[])
+    }
+
+    /// [`MetricsObserver::summary`] with what the network counted for each agent (by id).
+    pub fn summary_with_network(
+        &self,
+        scenario: &Scenario,
+        status: &RunStatus,
+        stats: &[(usize, TriggerStats, TriggerStats)],
+        network: &[(usize, NetworkStats)],
+    ) -> Summary {
         let h = self.h;
         // The tail actually observed: a run that stopped before the window began has none.
         let observed_tail =
             (self.last_step as f64 * h - self.tail_start.max(0.0)).clamp(0.0, self.tail_window);
         let by_id: std::collections::HashMap<usize, (TriggerStats, TriggerStats)> =
             stats.iter().map(|(id, y, t)| (*id, (*y, *t))).collect();
+        let network_of: std::collections::HashMap<usize, &NetworkStats> =
+            network.iter().map(|(id, n)| (*id, n)).collect();
         let agents: Vec<AgentSummary> = self
             .followers
             .iter()
@@ -494,6 +566,7 @@ impl MetricsObserver {
                         ..m.integrals
                     },
                     final_errors: m.last,
+                    network: network_of.get(&m.id).map(|n| NetworkSummary::of(n)),
                 }
             })
             .collect();

@@ -50,10 +50,29 @@ pub const COLUMNS: &[Column] = &[
     ("thrust_event", |a| f64::from(u8::from(a.thrust.fired))),
 ];
 
-/// The CSV header line (without newline).
+/// The columns a run with a `[network]` adds after [`COLUMNS`]: the age of information of
+/// the message each agent's desired point rests on \[s\].
+pub const NETWORK_COLUMNS: &[Column] = &[("age", |a| a.network_age)];
+
+/// The columns of a run's time series: [`COLUMNS`], and [`NETWORK_COLUMNS`] with a network
+/// (so a run without one writes exactly the columns it always did).
+pub fn columns_for(network: bool) -> Vec<Column> {
+    let mut c = COLUMNS.to_vec();
+    if network {
+        c.extend_from_slice(NETWORK_COLUMNS);
+    }
+    c
+}
+
+/// The CSV header line (without newline) of [`COLUMNS`].
 pub fn header() -> String {
+    header_of(COLUMNS)
+}
+
+/// The CSV header line (without newline) of `columns`.
+pub fn header_of(columns: &[Column]) -> String {
     let mut h = String::from("t,agent");
-    for (name, _) in COLUMNS {
+    for (name, _) in columns {
         h.push(',');
         h.push_str(name);
     }
@@ -64,10 +83,10 @@ pub fn header() -> String {
 const ROWS_PER_CHUNK: usize = 256;
 
 /// Appends one CSV row (with its newline) to `buf`.
-fn format_row(buf: &mut String, t: f64, a: &AgentFrame) {
+fn format_row(buf: &mut String, columns: &[Column], t: f64, a: &AgentFrame) {
     // Writing to a String cannot fail.
     let _ = write!(buf, "{t},{}", a.id);
-    for (_, value) in COLUMNS {
+    for (_, value) in columns {
         let _ = write!(buf, ",{}", value(a));
     }
     buf.push('\n');
@@ -119,6 +138,7 @@ impl RowSelector {
 /// Writes frames as CSV to any writer. An I/O error stops writing and is reported by `finish`.
 pub struct CsvRecorder<W: Write> {
     out: W,
+    columns: Vec<Column>,
     selector: RowSelector,
     error: Option<io::Error>,
     header_written: bool,
@@ -128,10 +148,16 @@ pub struct CsvRecorder<W: Write> {
 }
 
 impl<W: Write> CsvRecorder<W> {
-    /// A recorder writing to `out`.
+    /// A recorder writing [`COLUMNS`] to `out`.
     pub fn new(out: W, filter: RecordParams) -> Self {
+        Self::with_columns(out, filter, COLUMNS.to_vec())
+    }
+
+    /// A recorder writing `columns` to `out` ([`columns_for`]).
+    pub fn with_columns(out: W, filter: RecordParams, columns: Vec<Column>) -> Self {
         Self {
             out,
+            columns,
             selector: RowSelector::new(filter),
             error: None,
             header_written: false,
@@ -146,14 +172,19 @@ impl<W: Write> CsvRecorder<W> {
     }
 
     /// Formats the rows `selected` of `frame` into `buffers` (one per chunk).
-    fn format(buffers: &mut Vec<String>, selected: &[usize], frame: &Frame<'_>) {
+    fn format(
+        buffers: &mut Vec<String>,
+        columns: &[Column],
+        selected: &[usize],
+        frame: &Frame<'_>,
+    ) {
         let chunks = selected.len().div_ceil(ROWS_PER_CHUNK).max(1);
         buffers.resize_with(chunks, String::new);
         let (t, agents) = (frame.t, frame.agents);
         let fill = |buf: &mut String, rows: &[usize]| {
             buf.clear();
             for &i in rows {
-                format_row(buf, t, &agents[i]);
+                format_row(buf, columns, t, &agents[i]);
             }
         };
         #[cfg(feature = "parallel")]
@@ -175,13 +206,13 @@ impl<W: Write> CsvRecorder<W> {
 
     fn write_frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
         if !self.header_written {
-            writeln!(self.out, "{}", header())?;
+            writeln!(self.out, "{}", header_of(&self.columns))?;
             self.header_written = true;
         }
         let Some(selected) = self.selector.rows(frame) else {
             return Ok(());
         };
-        Self::format(&mut self.buffers, selected, frame);
+        Self::format(&mut self.buffers, &self.columns, selected, frame);
         self.rows += selected.len() as u64;
         for buf in &self.buffers {
             self.out.write_all(buf.as_bytes())?;

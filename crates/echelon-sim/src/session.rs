@@ -42,7 +42,8 @@ pub fn run_recorded_with<W: Write>(
     extra: &mut [&mut dyn Observer],
     setup: &mut dyn FnMut(usize, usize),
 ) -> Result<RecordedRun<W>, ConfigError> {
-    let mut recorder = CsvRecorder::new(csv, filter);
+    let columns = crate::record::columns_for(scenario.network.is_some());
+    let mut recorder = CsvRecorder::with_columns(csv, filter, columns);
     let (status, summary) = {
         let mut observers: Vec<&mut dyn Observer> = vec![&mut recorder];
         observers.extend(extra.iter_mut().map(|o| &mut **o as &mut dyn Observer));
@@ -74,8 +75,9 @@ pub fn run_observed(
     // The agents are no longer needed: free them before the summary is built (at 10⁶
     // followers they hold about 5 GB, the summary about half a gigabyte more).
     let trigger_stats = sim.trigger_stats();
+    let network_stats = sim.network_stats();
     drop(sim);
-    let summary = metrics.summary(scenario, &status, &trigger_stats);
+    let summary = metrics.summary_with_network(scenario, &status, &trigger_stats, &network_stats);
     Ok((status, summary))
 }
 

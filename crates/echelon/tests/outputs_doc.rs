@@ -174,8 +174,13 @@ fn the_summary_table_lists_every_key_of_summary_json() {
         "expected a divergence, got {diverged:?}"
     );
     assert!(stopped.divergence.is_some());
+    // A run with a network fills each follower's `network` object.
+    let (_, networked, _) = short_run(|s| {
+        s.network = Some(echelon_model::network::NetworkParams::default());
+    });
+    assert!(networked.agents.iter().all(|a| a.network.is_some()));
     let mut code = BTreeSet::new();
-    for summary in [&full, &stopped] {
+    for summary in [&full, &stopped, &networked] {
         assert!(!summary.agents.is_empty(), "a run without followers");
         key_paths(&serde_json::to_value(summary).unwrap(), "", &mut code);
     }
@@ -201,4 +206,32 @@ fn the_summary_table_lists_every_key_of_summary_json() {
         "docs/outputs.md documents keys summary.json does not have: {:?}",
         missing(&doc, &code)
     );
+}
+
+/// With a `[network]`, the time series adds the columns of the doc's "with a network"
+/// section, in order, after the others.
+#[test]
+fn the_network_columns_are_documented() {
+    let (_, _, csv) = short_run(|s| {
+        s.network = Some(echelon_model::network::NetworkParams::default());
+    });
+    let header: Vec<String> = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
+    let base = 2 + COLUMNS.len();
+    assert_eq!(header[..base].join(","), header_of_plain());
+    let extra: Vec<String> = echelon_sim::record::NETWORK_COLUMNS
+        .iter()
+        .map(|(n, _)| n.to_string())
+        .collect();
+    assert_eq!(header[base..], extra[..]);
+    assert_eq!(doc_rows("timeseries.csv with a network"), extra);
+}
+
+fn header_of_plain() -> String {
+    header()
 }

@@ -18,6 +18,7 @@ use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, Tri
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
 use echelon_model::formation::DesiredMotion;
+use echelon_model::network::{Channel, CommandLine, LinkStats};
 use echelon_model::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use echelon_model::reference::{ReferenceState, Trajectory};
 use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, ValidatedScenario};
@@ -55,6 +56,21 @@ pub struct AgentFrame {
     pub disturbance: ChannelDisturbance,
     /// True lumped disturbance at t_k.
     pub lumped: LumpedDisturbance,
+    /// Age of the message the desired point rests on \[s\] (0 without a `[network]`).
+    pub network_age: f64,
+}
+
+/// What the network counted for one agent over a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NetworkStats {
+    /// Its incoming edge.
+    pub link: LinkStats,
+    /// Updates sent to its actuators (τ, T).
+    pub actuator_updates: [u64; 2],
+    /// Their bytes.
+    pub actuator_bytes: u64,
+    /// Actuator updates lost.
+    pub actuator_lost: u64,
 }
 
 /// The swarm at one step, as observers see it.
@@ -209,6 +225,8 @@ impl Simulation {
                 fault: FaultSlot::None,
                 source: TargetSource::Reference,
                 offset: [0.0, 0.0],
+                link: None,
+                command_line: None,
             });
         }
         let index_of_vertex = |v: usize| if controlled_leader { v } else { v - 1 };
@@ -234,9 +252,25 @@ impl Simulation {
                 fault,
                 source,
                 offset: f.offset,
+                link: None,
+                command_line: None,
             });
             if (k + 1) % Self::SETUP_PROGRESS_EVERY == 0 {
                 progress(k + 1, total);
+            }
+        }
+        // The network: an edge into every agent from the vertex it tracks, and its actuator
+        // channel; what each receiver knows at the start is its source's state at t = 0.
+        if let Some(net) = &scenario.network {
+            let r0 = scenario.leader.trajectory.at(0.0);
+            let h = scenario.time.h;
+            for a in &mut agents {
+                let initial = match a.source {
+                    TargetSource::Reference => step::reference_snapshot(&r0, 0.0),
+                    TargetSource::Agent(j) => step::state_snapshot(&states[j], 0.0),
+                };
+                a.link = Some(Box::new(Channel::new(net, a.id, h, initial)));
+                a.command_line = Some(Box::new(CommandLine::new(&net.actuator, net.seed, a.id, h)));
             }
         }
         progress(total, total);
@@ -297,6 +331,31 @@ impl Simulation {
     /// Vertex ids of the simulated agents, in frame order.
     pub fn agent_ids(&self) -> Vec<usize> {
         self.agents.iter().map(|a| a.id).collect()
+    }
+
+    /// What the network counted for each agent (its incoming edge and its actuator
+    /// channel), by vertex id; empty without a `[network]`.
+    pub fn network_stats(&self) -> Vec<(usize, NetworkStats)> {
+        self.agents
+            .iter()
+            .filter_map(|a| {
+                let link = a.link.as_ref()?;
+                let (updates, bytes) = a
+                    .command_line
+                    .as_ref()
+                    .map(|c| c.updates())
+                    .unwrap_or_default();
+                Some((
+                    a.id,
+                    NetworkStats {
+                        link: *link.stats(),
+                        actuator_updates: updates,
+                        actuator_bytes: bytes,
+                        actuator_lost: a.command_line.as_ref().map_or(0, |c| c.lost),
+                    },
+                ))
+            })
+            .collect()
     }
 
     /// Trigger statistics (yaw, thrust) of each simulated agent, in frame order.

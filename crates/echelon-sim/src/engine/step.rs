@@ -10,6 +10,7 @@ use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::DesiredMotion;
+use echelon_model::network::{Channel, CommandLine, Snapshot};
 use echelon_model::plant::{ChannelDisturbance, Plant, PlantInput, PointMassState};
 use echelon_model::reference::ReferenceState;
 use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits};
@@ -46,6 +47,10 @@ pub(super) struct Agent {
     pub(super) fault: FaultSlot,
     pub(super) source: TargetSource,
     pub(super) offset: [f64; 2],
+    /// The network edge into this agent from its source (none: the paper's perfect network).
+    pub(super) link: Option<Box<Channel>>,
+    /// The channel from its held commands to its actuators (none: immediate).
+    pub(super) command_line: Option<Box<CommandLine>>,
 }
 
 /// Disturbance samples of one step for the RK4 stages (t, t + h/2, t + h).
@@ -120,6 +125,70 @@ fn target_from_agent(s: &PointMassState, offset: [f64; 2]) -> TargetPoint {
         course_rate: s.r,
         speed: s.u,
     }
+}
+
+/// What a sender at `s` would broadcast at `t`.
+pub(super) fn state_snapshot(s: &PointMassState, t: f64) -> Snapshot {
+    Snapshot {
+        t,
+        x: s.x,
+        y: s.y,
+        psi: s.psi,
+        u: s.u,
+        r: s.r,
+    }
+}
+
+/// What the reference (the virtual leader, or the ground station) would broadcast at `t`.
+pub(super) fn reference_snapshot(r: &ReferenceState, t: f64) -> Snapshot {
+    Snapshot {
+        t,
+        x: r.x,
+        y: r.y,
+        psi: r.course,
+        u: r.speed,
+        r: r.course_rate,
+    }
+}
+
+/// Phase 1 over a network: the agent's estimate of its source at t_k from the edge's latest
+/// message, the desired point and hints from it, and the message's age.
+fn desired_point_over(
+    ctx: &StepContext<'_>,
+    agent: &Agent,
+    link: &mut Channel,
+) -> (TargetPoint, StepHints, f64) {
+    let truth = match agent.source {
+        TargetSource::Reference => reference_snapshot(&ctx.reference, ctx.t),
+        TargetSource::Agent(j) => state_snapshot(&ctx.states[j], ctx.t),
+    };
+    let (e, age) = link.step(ctx.k, ctx.t, &truth);
+    let hints = StepHints {
+        course_sin_cos: Some(e.psi.sin_cos()),
+        ..ctx.reference_hints
+    };
+    let target = match (agent.source, ctx.desired_motion) {
+        (TargetSource::Agent(_), DesiredMotion::Relayed) => {
+            let relayed = ReferenceState {
+                x: e.x,
+                y: e.y,
+                ..ctx.reference
+            };
+            return (
+                target_from_reference(&relayed, agent.offset),
+                ctx.reference_hints,
+                age,
+            );
+        }
+        _ => TargetPoint {
+            x: e.x + agent.offset[0],
+            y: e.y + agent.offset[1],
+            course: e.psi,
+            course_rate: e.r,
+            speed: e.u,
+        },
+    };
+    (target, hints, age)
 }
 
 /// Phase 1: the agent's desired point at t_k and the guidance hints that go with it.
@@ -308,11 +377,26 @@ pub(super) fn step_agent(
     next_trig: &mut (f64, f64),
 ) -> Option<Issue> {
     let s = ctx.states[idx];
-    let (target, hints) = desired_point(ctx, agent);
+    let (target, hints, network_age) = match agent.link.take() {
+        None => {
+            let (target, hints) = desired_point(ctx, agent);
+            (target, hints, 0.0)
+        }
+        Some(mut link) => {
+            let out = desired_point_over(ctx, agent, &mut link);
+            agent.link = Some(link);
+            out
+        }
+    };
     let control = control(ctx, agent, &s, target, hints);
     let mut issue = command_issue(&target, &control);
     let (yaw, thrust) = trigger(ctx, agent, &control);
-    let applied = actuate(ctx, agent, yaw.held, thrust.held);
+    // The actuator channel between the held commands and the actuators (input delay).
+    let [torque_in, thrust_in] = match agent.command_line.as_mut() {
+        None => [yaw.held, thrust.held],
+        Some(line) => line.step(ctx.k, [yaw.held, thrust.held]),
+    };
+    let applied = actuate(ctx, agent, torque_in, thrust_in);
     if issue.is_none() {
         issue = Issue::first_non_finite(&[
             (Signal::AppliedTorque, applied.torque),
@@ -335,6 +419,7 @@ pub(super) fn step_agent(
             thrust: applied.thrust - thrust.held + disturbance.u,
             torque: applied.torque - yaw.held + disturbance.r,
         },
+        network_age,
     };
     if ctx.is_final {
         return issue;

@@ -93,6 +93,9 @@ pub fn report(summary: &Summary, beside_paper: bool) -> String {
             a.bound.violation_time,
         );
     }
+    if let Some(line) = network_line(summary) {
+        let _ = writeln!(s, "{line}");
+    }
     let _ = writeln!(
         s,
         "({}settle times in s; see docs/metrics.md for definitions)",
@@ -104,6 +107,37 @@ pub fn report(summary: &Summary, beside_paper: bool) -> String {
         }
     );
     s
+}
+
+/// The network's totals over the followers' edges and actuator channels, when the run had a
+/// `[network]`: one line.
+pub fn network_line(summary: &Summary) -> Option<String> {
+    let nets: Vec<_> = summary.agents.iter().filter_map(|a| a.network).collect();
+    if nets.is_empty() {
+        return None;
+    }
+    let sum = |f: fn(&echelon_sim::metrics::NetworkSummary) -> u64| nets.iter().map(f).sum::<u64>();
+    let n = nets.len() as f64;
+    let age_mean = nets.iter().map(|x| x.age_mean).sum::<f64>() / n;
+    let age_max = nets.iter().map(|x| x.age_max).fold(0.0, f64::max);
+    let saved = nets.iter().map(|x| x.saved).sum::<f64>() / n;
+    let updates = sum(|x| x.actuator_updates_torque + x.actuator_updates_thrust);
+    Some(format!(
+        "network: {} messages on {} edges ({} delivered, {} lost, {} stale; {:.1} kB; {:.1} % of \
+         every-step broadcasts saved), age of information mean {:.0} ms, max {:.0} ms; \
+         actuators {updates} updates ({:.1} kB, {} lost)",
+        sum(|x| x.sent),
+        nets.len(),
+        sum(|x| x.delivered),
+        sum(|x| x.lost),
+        sum(|x| x.stale),
+        sum(|x| x.bytes) as f64 / 1000.0,
+        100.0 * saved,
+        1000.0 * age_mean,
+        1000.0 * age_max,
+        sum(|x| x.actuator_bytes) as f64 / 1000.0,
+        sum(|x| x.actuator_lost),
+    ))
 }
 
 /// Above this many followers the report shows fleet figures instead of one row per follower.
@@ -167,5 +201,8 @@ pub fn fleet_report(summary: &Summary) -> String {
         events as f64 / n,
         100.0 * summary.fleet_trigger_ratio_mean
     );
+    if let Some(line) = network_line(summary) {
+        let _ = writeln!(s, "{line}");
+    }
     s
 }

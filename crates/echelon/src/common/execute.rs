@@ -12,7 +12,7 @@ use echelon_scenario::scenario::TimeseriesFormat;
 use echelon_scenario::scenario::ValidatedScenario;
 use echelon_sim::engine::{Observer, Parallelism};
 use echelon_sim::metrics::Summary;
-use echelon_sim::record::CsvRecorder;
+use echelon_sim::record::{columns_for, CsvRecorder};
 use echelon_sim::session::run_observed;
 use std::io::Write;
 
@@ -61,11 +61,22 @@ pub fn execute_with(
     let cannot = |e: std::io::Error| {
         anyhow::Error::new(e).context(format!("cannot write {}", series_listing.path().display()))
     };
+    let columns = columns_for(scenario.network.is_some());
     let mut series = match format {
-        TimeseriesFormat::Csv => Series::Csv(CsvRecorder::new(file, scenario.record.clone())),
-        TimeseriesFormat::Parquet => Series::Parquet(Box::new(
-            ParquetRecorder::new(file, scenario.record.clone()).map_err(cannot)?,
+        TimeseriesFormat::Csv => Series::Csv(CsvRecorder::with_columns(
+            file,
+            scenario.record.clone(),
+            columns,
         )),
+        TimeseriesFormat::Parquet => Series::Parquet(
+            ParquetRecorder::with_columns(
+                file,
+                scenario.record.clone(),
+                columns,
+                echelon_columnar::ROW_GROUP,
+            )
+            .map_err(cannot)?,
+        ),
     };
     let agents = scenario.formation.count();
     let display = &options.progress;
@@ -117,23 +128,25 @@ pub fn execute_with(
 }
 
 /// The time-series recorder of a run, in the scenario's `[record] format`.
+// One per run: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum Series {
     Csv(CsvRecorder<AtomicFile>),
-    Parquet(Box<ParquetRecorder<AtomicFile>>),
+    Parquet(ParquetRecorder<AtomicFile>),
 }
 
 impl Series {
     fn observer(&mut self) -> &mut dyn Observer {
         match self {
             Series::Csv(r) => r,
-            Series::Parquet(r) => r.as_mut(),
+            Series::Parquet(r) => r,
         }
     }
 
     fn finish(self) -> std::io::Result<AtomicFile> {
         match self {
             Series::Csv(r) => r.finish(),
-            Series::Parquet(r) => (*r).finish(),
+            Series::Parquet(r) => r.finish(),
         }
     }
 }
