@@ -79,6 +79,23 @@ pub struct CampaignSpec {
     /// What is kept of each run.
     #[serde(default)]
     pub metrics: MetricsSpec,
+    /// What `echelon campaign report` plots.
+    #[serde(default)]
+    pub report: ReportSpec,
+}
+
+/// What `echelon campaign report` plots in its trade-off figure: the fleet's `x` against each
+/// of the fleet's `y` (default: the mean trigger ratio against the steady-state error and the
+/// IAE). Every key is one the campaign keeps (or a run-level metric).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// The x axis's metric.
+    #[serde(default)]
+    pub x: Option<String>,
+    /// The y axes' metrics (one panel each).
+    #[serde(default)]
+    pub y: Option<Vec<String>>,
 }
 
 fn one() -> usize {
@@ -433,6 +450,28 @@ impl CampaignSpec {
                     unused("low", d.low)?;
                     unused("high", d.high)?;
                 }
+            }
+        }
+        let kept = self.metrics.keys();
+        let plotted = self
+            .report
+            .x
+            .iter()
+            .map(|k| ("report.x".to_string(), k))
+            .chain(
+                self.report
+                    .y
+                    .iter()
+                    .flatten()
+                    .enumerate()
+                    .map(|(i, k)| (format!("report.y[{i}]"), k)),
+            );
+        for (field, k) in plotted {
+            if !kept.contains(k) && !crate::metrics::RUN_METRICS.contains(&k.as_str()) {
+                return Err(ConfigError::new(
+                    field,
+                    format!("`{k}` is not a kept metric: add it to metrics.keys"),
+                ));
             }
         }
         for (i, k) in self.metrics.keys().iter().enumerate() {

@@ -73,6 +73,8 @@ struct FollowerAccumulator {
     peak_torque: f64,
     tail_max_ex: f64,
     tail_max_ey: f64,
+    formation_max: f64,
+    formation_tail_max: f64,
     integrals: TrackingIntegrals,
     last: FinalErrors,
     last_step: u64,
@@ -173,9 +175,11 @@ impl FollowerAccumulator {
                 i.iae_y_after += g.e_y.abs() * s.h;
             }
         }
+        m.formation_max = m.formation_max.max(a.formation_error);
         if t >= s.tail_start - 1e-9 * s.h {
             m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
             m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
+            m.formation_tail_max = m.formation_tail_max.max(a.formation_error);
         }
         m.last = FinalErrors {
             t,
@@ -409,11 +413,16 @@ pub struct NetworkSummary {
     pub actuator_bytes: u64,
     /// Actuator updates lost.
     pub actuator_lost: u64,
+    /// Largest distance between the follower and its true desired point (the one the true
+    /// state of its source gives, not the one it estimates from messages) \[m\].
+    pub formation_error_max: f64,
+    /// The same over the tail window (`metrics.tail_window`) \[m\].
+    pub formation_error_tail: f64,
 }
 
 impl NetworkSummary {
     /// The summary of what an agent's network counted.
-    pub fn of(stats: &NetworkStats) -> Self {
+    pub fn of(stats: &NetworkStats, formation: (f64, f64)) -> Self {
         let l = &stats.link;
         Self {
             sent: l.sent,
@@ -432,6 +441,8 @@ impl NetworkSummary {
             actuator_updates_thrust: stats.actuator_updates[1],
             actuator_bytes: stats.actuator_bytes,
             actuator_lost: stats.actuator_lost,
+            formation_error_max: formation.0,
+            formation_error_tail: formation.1,
         }
     }
 }
@@ -566,7 +577,9 @@ impl MetricsObserver {
                         ..m.integrals
                     },
                     final_errors: m.last,
-                    network: network_of.get(&m.id).map(|n| NetworkSummary::of(n)),
+                    network: network_of
+                        .get(&m.id)
+                        .map(|n| NetworkSummary::of(n, (m.formation_max, m.formation_tail_max))),
                 }
             })
             .collect();

@@ -51,8 +51,12 @@ pub const COLUMNS: &[Column] = &[
 ];
 
 /// The columns a run with a `[network]` adds after [`COLUMNS`]: the age of information of
-/// the message each agent's desired point rests on \[s\].
-pub const NETWORK_COLUMNS: &[Column] = &[("age", |a| a.network_age)];
+/// the message each agent's desired point rests on \[s\], and its distance to the true
+/// desired point \[m\].
+pub const NETWORK_COLUMNS: &[Column] = &[
+    ("age", |a| a.network_age),
+    ("formation_error", |a| a.formation_error),
+];
 
 /// The columns of a run's time series: [`COLUMNS`], and [`NETWORK_COLUMNS`] with a network
 /// (so a run without one writes exactly the columns it always did).

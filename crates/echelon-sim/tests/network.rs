@@ -35,7 +35,8 @@ fn the_ideal_network_changes_nothing_for_any_preset() {
         let text = String::from_utf8(net.2).unwrap();
         let mut stripped = String::new();
         for line in text.lines() {
-            let (rest, age) = line.rsplit_once(',').unwrap();
+            let (rest, _formation_error) = line.rsplit_once(',').unwrap();
+            let (rest, age) = rest.rsplit_once(',').unwrap();
             assert!(age == "age" || age == "0", "{preset}: age {age}");
             stripped.push_str(rest);
             stripped.push('\n');
@@ -57,8 +58,9 @@ fn the_ideal_network_changes_nothing_for_any_preset() {
     }
 }
 
-/// One step: its time, every agent's desired point, the reference's position.
-type TargetStep = (f64, Vec<(f64, f64)>, (f64, f64));
+/// One step: its time, every agent's desired point, the reference's position, and every
+/// agent's position and formation error.
+type TargetStep = (f64, Vec<(f64, f64)>, (f64, f64), Vec<(f64, f64, f64)>);
 
 /// Collects, per step, every agent's desired point and the reference.
 #[derive(Default)]
@@ -72,6 +74,10 @@ impl Observer for Targets {
             f.t,
             f.agents.iter().map(|a| (a.target.x, a.target.y)).collect(),
             (f.reference.x, f.reference.y),
+            f.agents
+                .iter()
+                .map(|a| (a.state.x, a.state.y, a.formation_error))
+                .collect(),
         ));
     }
 }
@@ -95,15 +101,21 @@ fn a_constant_delay_of_m_steps_shifts_the_desired_points_by_m_steps() {
     let mut targets = Targets::default();
     let (_, summary) =
         echelon_sim::session::run_summary(&v, Parallelism::Serial, &mut [&mut targets]).unwrap();
-    for (k, (_, points, _)) in targets.steps.iter().enumerate() {
+    let mut lag = 0.0f64;
+    for (k, (_, points, now, agents)) in targets.steps.iter().enumerate() {
         let source = k.saturating_sub(m as usize);
         let r = targets.steps[source].2;
-        for (p, o) in points.iter().zip(&offsets) {
+        for ((p, o), a) in points.iter().zip(&offsets).zip(agents) {
             assert_eq!(*p, (r.0 + o[0], r.1 + o[1]), "step {k}");
+            // The formation error is measured against the true desired point, of step k.
+            let truth = (now.0 + o[0], now.1 + o[1]);
+            assert_eq!(a.2, (a.0 - truth.0).hypot(a.1 - truth.1), "step {k}");
+            lag = lag.max(a.2);
         }
     }
     for a in &summary.agents {
         let n = a.network.unwrap();
+        assert!(n.formation_error_max <= lag && n.formation_error_max > 0.0);
         assert!((n.age_max - m as f64 * h).abs() < 1e-12, "{}", n.age_max);
         assert_eq!(n.delivered, n.sent - m, "the last {m} are still in flight");
     }

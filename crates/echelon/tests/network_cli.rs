@@ -50,7 +50,14 @@ fn the_network_examples_run_without_warnings_and_hold_their_bounds() {
             assert_eq!(n["bytes"].as_u64().unwrap(), 28 * sent, "{name}");
         }
         let header = fs::read_to_string(out.join("timeseries.csv")).unwrap();
-        assert!(header.lines().next().unwrap().ends_with(",age"), "{name}");
+        assert!(
+            header
+                .lines()
+                .next()
+                .unwrap()
+                .ends_with(",age,formation_error"),
+            "{name}"
+        );
         names.push(name);
     }
     names.sort();

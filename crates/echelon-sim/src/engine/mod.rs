@@ -58,6 +58,9 @@ pub struct AgentFrame {
     pub lumped: LumpedDisturbance,
     /// Age of the message the desired point rests on \[s\] (0 without a `[network]`).
     pub network_age: f64,
+    /// Distance from the agent to its true desired point, the one its source's true state
+    /// gives \[m\] (on a perfect network the distance to `target`).
+    pub formation_error: f64,
 }
 
 /// What the network counted for one agent over a run.

@@ -157,11 +157,12 @@ fn desired_point_over(
     ctx: &StepContext<'_>,
     agent: &Agent,
     link: &mut Channel,
-) -> (TargetPoint, StepHints, f64) {
+) -> (TargetPoint, StepHints, f64, (f64, f64)) {
     let truth = match agent.source {
         TargetSource::Reference => reference_snapshot(&ctx.reference, ctx.t),
         TargetSource::Agent(j) => state_snapshot(&ctx.states[j], ctx.t),
     };
+    let true_point = (truth.x + agent.offset[0], truth.y + agent.offset[1]);
     let (e, age) = link.step(ctx.k, ctx.t, &truth);
     let hints = StepHints {
         course_sin_cos: Some(e.psi.sin_cos()),
@@ -178,6 +179,7 @@ fn desired_point_over(
                 target_from_reference(&relayed, agent.offset),
                 ctx.reference_hints,
                 age,
+                true_point,
             );
         }
         _ => TargetPoint {
@@ -188,7 +190,7 @@ fn desired_point_over(
             speed: e.u,
         },
     };
-    (target, hints, age)
+    (target, hints, age, true_point)
 }
 
 /// Phase 1: the agent's desired point at t_k and the guidance hints that go with it.
@@ -377,10 +379,10 @@ pub(super) fn step_agent(
     next_trig: &mut (f64, f64),
 ) -> Option<Issue> {
     let s = ctx.states[idx];
-    let (target, hints, network_age) = match agent.link.take() {
+    let (target, hints, network_age, true_point) = match agent.link.take() {
         None => {
             let (target, hints) = desired_point(ctx, agent);
-            (target, hints, 0.0)
+            (target, hints, 0.0, (target.x, target.y))
         }
         Some(mut link) => {
             let out = desired_point_over(ctx, agent, &mut link);
@@ -420,6 +422,7 @@ pub(super) fn step_agent(
             torque: applied.torque - yaw.held + disturbance.r,
         },
         network_age,
+        formation_error: (s.x - true_point.0).hypot(s.y - true_point.1),
     };
     if ctx.is_final {
         return issue;

@@ -80,7 +80,19 @@ pub fn run(args: &ReportArgs) -> CliResult {
         .map_err(|e| CliError::Io(format!("cannot serialise the statistics: {e}")))?;
     out.write("points.json", (json + "\n").as_bytes())?;
     let mut figures = Vec::new();
-    if let Some(f) = tradeoff(&points, &name) {
+    let plot_x = spec["campaign"]["report"]["x"]
+        .as_str()
+        .unwrap_or("fleet_trigger_ratio_mean")
+        .to_string();
+    let plot_y: Vec<String> = spec["campaign"]["report"]["y"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|k| k.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    if let Some(f) = tradeoff(&points, &name, &plot_x, &plot_y) {
         figures.push(f);
     }
     if points.len() > 1 {
@@ -320,25 +332,33 @@ fn short_label(p: &PointStats) -> String {
 /// The trade-off: the fleet's mean trigger ratio against error measures (one panel each),
 /// each point with its 95 % interval of the error, coloured by controller when there is a
 /// `controller` axis, and the Pareto front (fewest updates, least error) joined.
-fn tradeoff(points: &[PointStats], name: &str) -> Option<Figure> {
+fn tradeoff(points: &[PointStats], name: &str, x: &str, y: &[String]) -> Option<Figure> {
     if points.len() < 2 {
         return None;
     }
-    let metrics: Vec<&str> = TRADEOFF_Y
-        .into_iter()
-        .filter(|m| points.iter().any(|p| p.get(m, FLEET).is_some()))
-        .take(2)
-        .collect();
+    let metrics: Vec<&str> = if y.is_empty() {
+        TRADEOFF_Y
+            .into_iter()
+            .filter(|m| points.iter().any(|p| p.get(m, FLEET).is_some()))
+            .take(2)
+            .collect()
+    } else {
+        y.iter().map(String::as_str).collect()
+    };
     let panels: Vec<Panel> = metrics
         .iter()
-        .filter_map(|m| tradeoff_panel(points, m))
+        .filter_map(|m| tradeoff_panel(points, x, m))
         .collect();
     if panels.is_empty() {
         return None;
     }
     Some(Figure {
         name: "campaign_tradeoff".into(),
-        title: format!("Campaign {name}: actuator updates against tracking error"),
+        title: if x == "fleet_trigger_ratio_mean" {
+            format!("Campaign {name}: actuator updates against tracking error")
+        } else {
+            format!("Campaign {name}: fleet {x} against tracking error")
+        },
         size: (1500, 750),
         grid: (1, panels.len()),
         panels,
@@ -350,13 +370,16 @@ fn tradeoff(points: &[PointStats], name: &str) -> Option<Figure> {
     })
 }
 
-/// One panel of [`tradeoff`]: the fleet's `y_metric` against its trigger ratio.
-fn tradeoff_panel(points: &[PointStats], y_metric: &str) -> Option<Panel> {
+/// One panel of [`tradeoff`]: the fleet's `y_metric` against its `x_metric` (the trigger
+/// ratio in per cent).
+fn tradeoff_panel(points: &[PointStats], x_metric: &str, y_metric: &str) -> Option<Panel> {
+    let percent = x_metric == "fleet_trigger_ratio_mean";
+    let scale = if percent { 100.0 } else { 1.0 };
     // (x, y, y_low, y_high, group, label) per point with both.
     let data: Vec<(f64, f64, f64, f64, String, String)> = points
         .iter()
         .filter_map(|p| {
-            let x = p.get("fleet_trigger_ratio_mean", FLEET)?.stats?;
+            let x = p.get(x_metric, FLEET)?.stats?;
             let y = p.get(y_metric, FLEET)?.stats?;
             let group = p
                 .values
@@ -365,7 +388,7 @@ fn tradeoff_panel(points: &[PointStats], y_metric: &str) -> Option<Panel> {
                 .unwrap_or("")
                 .to_string();
             Some((
-                100.0 * x.mean,
+                scale * x.mean,
                 y.mean,
                 y.ci95_low,
                 y.ci95_high,
@@ -381,7 +404,11 @@ fn tradeoff_panel(points: &[PointStats], y_metric: &str) -> Option<Panel> {
     let y_range = range(data.iter().flat_map(|d| [d.2, d.3]));
     let mut panel = Panel::new(
         format!("fleet {y_metric}"),
-        "fleet mean trigger ratio [% of time-triggered updates]",
+        if percent {
+            "fleet mean trigger ratio [% of time-triggered updates]".to_string()
+        } else {
+            format!("fleet {x_metric} (mean)")
+        },
         format!("{y_metric} (mean, 95 % CI)"),
         x_range,
         y_range,
