@@ -369,9 +369,49 @@ pub enum Estimate {
 impl Estimate {
     /// The estimate at `t` from `message`.
     pub fn of(self, message: &Snapshot, t: f64) -> Snapshot {
+        self.predict(message, message.psi.sin_cos(), t).0
+    }
+
+    /// [`Estimate::of`] from `message` and its heading's `(sin, cos)`, with the estimate's
+    /// heading's `(sin, cos)`: one `sin_cos` per call for dead reckoning (the arc by angle
+    /// addition, within rounding of [`Snapshot::at`]) and none for hold, for a receiver that
+    /// keeps its message's.
+    pub fn predict(
+        self,
+        message: &Snapshot,
+        sin_cos: (f64, f64),
+        t: f64,
+    ) -> (Snapshot, (f64, f64)) {
         match self {
-            Estimate::Hold => Snapshot { t, ..*message },
-            Estimate::DeadReckoning => message.at(t),
+            Estimate::Hold => (Snapshot { t, ..*message }, sin_cos),
+            Estimate::DeadReckoning => {
+                let m = message;
+                let dt = t - m.t;
+                let turn = m.r * dt;
+                let (s0, c0) = sin_cos;
+                let (st, ct) = turn.sin_cos();
+                // sin and cos of ψ + turn.
+                let (s1, c1) = (s0 * ct + c0 * st, c0 * ct - s0 * st);
+                let (x, y) = if turn.abs() < 1e-9 {
+                    // cos and sin of ψ + turn/2, to second order.
+                    let (sh, ch) = (s0 + 0.5 * turn * c0, c0 - 0.5 * turn * s0);
+                    (m.x + m.u * dt * ch, m.y + m.u * dt * sh)
+                } else {
+                    let radius = m.u / m.r;
+                    (m.x + radius * (s1 - s0), m.y + radius * (c0 - c1))
+                };
+                (
+                    Snapshot {
+                        t,
+                        x,
+                        y,
+                        psi: m.psi + turn,
+                        u: m.u,
+                        r: m.r,
+                    },
+                    (s1, c1),
+                )
+            }
         }
     }
 }
@@ -592,10 +632,14 @@ pub struct Channel {
     h: f64,
     /// The sender's last broadcast (what its receivers predict from).
     last_sent: Option<Snapshot>,
-    /// Messages in flight: (delivery step, message), in sending order.
-    in_flight: VecDeque<(u64, Snapshot)>,
-    /// The receiver's latest message.
+    /// Messages in flight: (delivery step, arrival time, message, its heading's (sin, cos)),
+    /// in arrival order.
+    in_flight: VecDeque<(u64, f64, Snapshot, (f64, f64))>,
+    /// The receiver's latest message, and its heading's (sin, cos).
     latest: Snapshot,
+    latest_sin_cos: (f64, f64),
+    /// The heading's (sin, cos) of the last broadcast.
+    last_sent_sin_cos: (f64, f64),
     stats: LinkStats,
 }
 
@@ -627,6 +671,8 @@ impl Channel {
             last_sent: None,
             in_flight: VecDeque::with_capacity(expected.clamp(1.0, 1e6) as usize),
             latest: initial,
+            latest_sin_cos: initial.psi.sin_cos(),
+            last_sent_sin_cos: initial.psi.sin_cos(),
             stats: LinkStats::default(),
         }
     }
@@ -647,7 +693,10 @@ impl Channel {
             } => {
                 // Until its first broadcast the receivers predict from the shared start, which
                 // is then still their latest message (nothing has been sent to replace it).
-                let reference = self.last_sent.unwrap_or(self.latest);
+                let (reference, sin_cos) = match self.last_sent {
+                    Some(m) => (m, self.last_sent_sin_cos),
+                    None => (self.latest, self.latest_sin_cos),
+                };
                 if let Some(m) = self.last_sent {
                     if t - m.t < min_interval - eps {
                         return false;
@@ -657,19 +706,27 @@ impl Channel {
                 if max_interval.is_some_and(|max| since >= max - eps) {
                     return true;
                 }
-                let p = self.estimate.of(&reference, t);
+                let (p, _) = self.estimate.predict(&reference, sin_cos, t);
                 (p.x - now.x).hypot(p.y - now.y) > threshold
             }
         }
     }
 
-    /// Step `k` at time `t`: the sender (whose true state is `sender`) broadcasts or not, the
-    /// link loses or delays it, what is due is delivered, and the receiver's estimate of the
-    /// sender at `t` is returned with the age of the message it rests on.
-    pub fn step(&mut self, k: u64, t: f64, sender: &Snapshot) -> (Snapshot, f64) {
+    /// Step `k` at time `t`: the sender (whose true state is `sender`, heading's (sin, cos)
+    /// `sender_sin_cos`) broadcasts or not, the link loses or delays it, what is due is
+    /// delivered, and the receiver's estimate of the sender at `t` is returned with its
+    /// heading's (sin, cos) and the age of the message it rests on.
+    pub fn step(
+        &mut self,
+        k: u64,
+        t: f64,
+        sender: &Snapshot,
+        sender_sin_cos: (f64, f64),
+    ) -> (Snapshot, (f64, f64), f64) {
         let now = Snapshot { t, ..*sender };
         if self.broadcasts(t, &now) {
             self.last_sent = Some(now);
+            self.last_sent_sin_cos = sender_sin_cos;
             self.stats.sent += 1;
             if self.loss.lose() {
                 self.stats.lost += 1;
@@ -677,31 +734,42 @@ impl Channel {
                 let d = self.delay.draw(&mut self.delays);
                 // The first step at or after t + d (a multiple of h arrives exactly).
                 let steps = (d / self.h - 1e-9).ceil().max(0.0) as u64;
-                self.in_flight.push_back((k + steps, now));
+                let arrival = t + d;
+                // In arrival order (random delays reorder messages; equal arrivals keep
+                // their sending order).
+                // A new message most often arrives after those in flight: look from the back.
+                let mut at = self.in_flight.len();
+                while at > 0 && self.in_flight[at - 1].1 > arrival {
+                    at -= 1;
+                }
+                let entry = (k + steps, arrival, now, sender_sin_cos);
+                if at == self.in_flight.len() {
+                    self.in_flight.push_back(entry);
+                } else {
+                    self.in_flight.insert(at, entry);
+                }
             }
         }
-        // Deliver everything due, in arrival order (random delays may reorder messages).
-        let mut i = 0;
-        while i < self.in_flight.len() {
-            if self.in_flight[i].0 <= k {
-                let Some((_, m)) = self.in_flight.remove(i) else {
-                    break;
-                };
-                if m.t < self.latest.t && self.out_of_order == OutOfOrder::Drop {
-                    self.stats.stale += 1;
-                } else {
-                    self.latest = m;
-                    self.stats.delivered += 1;
-                }
+        // Deliver everything due, in arrival order.
+        while let Some(&(due, _, m, sin_cos)) = self.in_flight.front() {
+            if due > k {
+                break;
+            }
+            self.in_flight.pop_front();
+            if m.t < self.latest.t && self.out_of_order == OutOfOrder::Drop {
+                self.stats.stale += 1;
             } else {
-                i += 1;
+                self.latest = m;
+                self.latest_sin_cos = sin_cos;
+                self.stats.delivered += 1;
             }
         }
         let age = t - self.latest.t;
         self.stats.age_sum += age;
         self.stats.age_max = self.stats.age_max.max(age);
         self.stats.steps += 1;
-        (self.estimate.of(&self.latest, t), age)
+        let (estimate, sin_cos) = self.estimate.predict(&self.latest, self.latest_sin_cos, t);
+        (estimate, sin_cos, age)
     }
 
     /// What the edge counted so far.
@@ -819,7 +887,8 @@ mod tests {
             );
             for k in 0..200u64 {
                 let t = k as f64 * h;
-                let (est, age) = c.step(k, t, &snapshot(t));
+                let snap = snapshot(t);
+                let (est, _, age) = c.step(k, t, &snap, snap.psi.sin_cos());
                 let back = k.saturating_sub(m) as f64 * h;
                 assert_eq!(
                     (est.x, est.y),
@@ -845,7 +914,8 @@ mod tests {
         );
         let n = 100_000u64;
         for k in 0..n {
-            c.step(k, k as f64 * 0.01, &snapshot(k as f64 * 0.01));
+            let snap = snapshot(k as f64 * 0.01);
+            c.step(k, snap.t, &snap, snap.psi.sin_cos());
         }
         let rate = c.stats().lost as f64 / n as f64;
         let band = 3.29 * (p * (1.0 - p) / n as f64).sqrt();
@@ -925,6 +995,33 @@ mod tests {
         assert!((tiny.x - p.x).abs() < 1e-9 && (tiny.y - p.y).abs() < 1e-9);
     }
 
+    /// The receiver's cheap prediction (one sin_cos, angle addition) is the exact arc within
+    /// rounding, and carries the estimate's heading's sin and cos.
+    #[test]
+    fn the_prediction_is_the_arc_within_rounding() {
+        for r in [0.0, 1e-12, 0.02, -0.3, 1.5] {
+            let m = Snapshot {
+                t: 2.0,
+                x: 100.0,
+                y: -40.0,
+                psi: 2.5,
+                u: 21.0,
+                r,
+            };
+            for t in [2.0, 2.01, 2.5, 4.0] {
+                let exact = m.at(t);
+                let (p, (s, c)) = Estimate::DeadReckoning.predict(&m, m.psi.sin_cos(), t);
+                assert!(
+                    (p.x - exact.x).abs() < 1e-9 && (p.y - exact.y).abs() < 1e-9,
+                    "r {r} t {t}"
+                );
+                assert_eq!(p.psi, exact.psi);
+                let (se, ce) = exact.psi.sin_cos();
+                assert!((s - se).abs() < 1e-14 && (c - ce).abs() < 1e-14);
+            }
+        }
+    }
+
     /// Event-triggered broadcasting: never two broadcasts closer than the minimum interval,
     /// and between broadcasts the receivers' prediction is within the threshold, except while
     /// the minimum interval holds a broadcast back.
@@ -955,7 +1052,8 @@ mod tests {
             for k in 0..3000u64 {
                 let t = k as f64 * h;
                 let before = c.stats().sent;
-                let (est, _) = c.step(k, t, &truth(t));
+                let now = truth(t);
+                let (est, _, _) = c.step(k, t, &now, now.psi.sin_cos());
                 let now = truth(t);
                 if c.stats().sent > before {
                     if let Some(l) = last {
@@ -982,7 +1080,8 @@ mod tests {
         let mut c = Channel::new(&p, 2, 0.01, snapshot(0.0));
         for k in 0..50u64 {
             let t = k as f64 * 0.01;
-            let (est, age) = c.step(k, t, &snapshot(t));
+            let snap = snapshot(t);
+            let (est, _, age) = c.step(k, t, &snap, snap.psi.sin_cos());
             assert_eq!(est, snapshot(t));
             assert_eq!(age, 0.0);
         }
@@ -1006,7 +1105,8 @@ mod tests {
             let mut went_back = false;
             for k in 0..2000u64 {
                 let t = k as f64 * h;
-                let (_, age) = c.step(k, t, &snapshot(t));
+                let snap = snapshot(t);
+                let (_, _, age) = c.step(k, t, &snap, snap.psi.sin_cos());
                 let stamp = t - age;
                 went_back |= stamp < newest - 1e-12;
                 newest = newest.max(stamp);

@@ -273,7 +273,10 @@ impl Simulation {
                     TargetSource::Agent(j) => step::state_snapshot(&states[j], 0.0),
                 };
                 a.link = Some(Box::new(Channel::new(net, a.id, h, initial)));
-                a.command_line = Some(Box::new(CommandLine::new(&net.actuator, net.seed, a.id, h)));
+                // An ideal actuator channel passes the commands through: no need to step it
+                // (its accounting is the triggers' events).
+                a.command_line = (!net.actuator.is_ideal())
+                    .then(|| Box::new(CommandLine::new(&net.actuator, net.seed, a.id, h)));
             }
         }
         progress(total, total);
@@ -343,11 +346,21 @@ impl Simulation {
             .iter()
             .filter_map(|a| {
                 let link = a.link.as_ref()?;
-                let (updates, bytes) = a
-                    .command_line
-                    .as_ref()
-                    .map(|c| c.updates())
-                    .unwrap_or_default();
+                // Without an actuator channel every trigger event is an update.
+                let (updates, bytes) =
+                    a.command_line
+                        .as_ref()
+                        .map(|c| c.updates())
+                        .unwrap_or_else(|| {
+                            let events = [
+                                a.yaw_trigger.stats().events,
+                                a.thrust_trigger.stats().events,
+                            ];
+                            (
+                                events,
+                                (events[0] + events[1]) * echelon_model::network::COMMAND_BYTES,
+                            )
+                        });
                 Some((
                     a.id,
                     NetworkStats {

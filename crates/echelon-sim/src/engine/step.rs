@@ -158,14 +158,19 @@ fn desired_point_over(
     agent: &Agent,
     link: &mut Channel,
 ) -> (TargetPoint, StepHints, f64, (f64, f64)) {
-    let truth = match agent.source {
-        TargetSource::Reference => reference_snapshot(&ctx.reference, ctx.t),
-        TargetSource::Agent(j) => state_snapshot(&ctx.states[j], ctx.t),
+    let (truth, truth_sin_cos) = match agent.source {
+        TargetSource::Reference => (
+            reference_snapshot(&ctx.reference, ctx.t),
+            ctx.reference_hints
+                .course_sin_cos
+                .unwrap_or_else(|| ctx.reference.course.sin_cos()),
+        ),
+        TargetSource::Agent(j) => (state_snapshot(&ctx.states[j], ctx.t), ctx.trig[j]),
     };
     let true_point = (truth.x + agent.offset[0], truth.y + agent.offset[1]);
-    let (e, age) = link.step(ctx.k, ctx.t, &truth);
+    let (e, sin_cos, age) = link.step(ctx.k, ctx.t, &truth, truth_sin_cos);
     let hints = StepHints {
-        course_sin_cos: Some(e.psi.sin_cos()),
+        course_sin_cos: Some(sin_cos),
         ..ctx.reference_hints
     };
     let target = match (agent.source, ctx.desired_motion) {
