@@ -64,8 +64,9 @@ class RunResult:
         scenario: the resolved scenario, scenario.toml's text; ``echelon.run(r.scenario)``
             repeats the run bit for bit.
         timeseries: timeseries.csv's columns as NumPy arrays, in its order: ``t`` (float64),
-            ``agent`` (int64), then ``x``, ``y``, ``psi``, … ``thrust_event`` (float64); one
-            element per recorded step and agent, the values the CSV holds.
+            ``agent`` (int64), then ``x``, ``y``, ``psi``, … ``thrust_event`` (float64), and
+            with a ``[network]`` section ``age`` and ``formation_error``; one element per
+            recorded step and agent, the values the CSV holds (:func:`columns` lists them).
     """
 
     __slots__ = ("status", "summary_json", "scenario", "timeseries", "_summary")
@@ -178,9 +179,10 @@ def default_scenario() -> str:
     return _echelon.default_scenario()
 
 
-def columns() -> List[str]:
-    """The time series' column names in order: ``t``, ``agent``, then timeseries.csv's."""
-    return list(_echelon.columns())
+def columns(network: bool = False) -> List[str]:
+    """The time series' column names in order: ``t``, ``agent``, then timeseries.csv's; a run
+    with a ``[network]`` section (``network=True``) adds ``age`` and ``formation_error``."""
+    return list(_echelon.columns(network))
 
 
 from . import campaign  # noqa: E402  (uses the names above)

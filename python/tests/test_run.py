@@ -205,3 +205,27 @@ def test_the_time_series_converts_to_pandas_and_polars() -> None:
     assert np.allclose(b, 2 + 40 * np.exp(-0.2 * t), rtol=1e-12)
     assert math.isclose(result.summary["h"], 0.01)
     assert "rows=303" in repr(result)
+
+
+@pytest.mark.parametrize("name", ["network_delay_loss", "network_event_broadcast"])
+def test_a_run_over_an_imperfect_network_is_the_command_lines(
+    name: str, cli: Path, tmp_path: Path, repo: Path
+) -> None:
+    """The [network] section (random delays and losses drawn from the scenario's seed, dead
+    reckoning, event-triggered broadcasting) flies the same bits from Python, its accounting
+    in the summary and the age of information in the time series."""
+    path = repo / "scenarios" / f"{name}.toml"
+    result = echelon.run(path)
+    assert_same_run(result, cli_run(cli, tmp_path / "cli", path))
+    network = [a["network"] for a in result.summary["agents"] if a.get("network")]
+    assert network, "no agent's network accounting in the summary"
+    assert list(result.timeseries) == echelon.columns(network=True)
+    assert echelon.columns(network=True)[-2:] == ["age", "formation_error"]
+    assert np.isfinite(result.timeseries["age"]).all() and (result.timeseries["age"] > 0).any()
+    # The section as a dict is the same scenario.
+    if sys.version_info >= (3, 11):
+        import tomllib
+
+        as_dict = tomllib.loads(path.read_text())
+        assert "network" in as_dict
+        assert echelon.run(as_dict).summary_json == result.summary_json

@@ -64,7 +64,8 @@ fn run<'py>(
     }
     let flown = detached(py, |stop| {
         let scenario = request.load().map_err(Failed::Load)?;
-        let mut columns = series::ColumnRecorder::new(scenario.record.clone());
+        let mut columns =
+            series::ColumnRecorder::new(scenario.record.clone(), scenario.network.is_some());
         let fly = || {
             let mut stopper = StopWhenAsked(stop);
             let check = StopWhenAsked(stop);
@@ -140,12 +141,18 @@ fn default_scenario() -> &'static str {
     PAPER_SCENARIO_TOML
 }
 
-/// The time series' column names, in order (`t`, `agent`, then timeseries.csv's others).
+/// The time series' column names, in order (`t`, `agent`, then timeseries.csv's others) of a
+/// run without or, `network`, with a `[network]` section (which adds its columns at the end).
 #[pyfunction]
-fn columns() -> Vec<&'static str> {
+#[pyo3(signature = (network=false))]
+fn columns(network: bool) -> Vec<&'static str> {
     ["t", "agent"]
         .into_iter()
-        .chain(echelon_sim::record::COLUMNS.iter().map(|(n, _)| *n))
+        .chain(
+            echelon_sim::record::columns_for(network)
+                .into_iter()
+                .map(|(n, _)| n),
+        )
         .collect()
 }
 
