@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import os
+import secrets
 import sqlite3
 import subprocess
 from pathlib import Path
@@ -14,6 +15,18 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+
+#: The environment of the tests' Ray cluster and of every driver of it, set here because Ray
+#: reads it when first imported: a token of the session's own (Ray refuses a cluster without
+#: one), a single-node cluster whose node address is 127.0.0.1 (otherwise Ray replaces
+#: 127.0.0.1 by the machine's own address, and a driver looks for its node there), no usage
+#: reports.
+RAY_ENV = {
+    "RAY_AUTH_TOKEN": secrets.token_hex(32),
+    "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+    "RAY_USAGE_STATS_ENABLED": "0",
+}
+os.environ.update(RAY_ENV)
 
 
 def _cli_path() -> Path:
