@@ -6,6 +6,7 @@ started again, resumes."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import sqlite3
@@ -149,6 +150,7 @@ class Cluster:
                 except ProcessLookupError:
                     pass
         self.log.close()
+        shutil.rmtree(self.temp, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
