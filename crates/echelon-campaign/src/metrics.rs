@@ -100,6 +100,19 @@ fn lookup(value: &Value, key: &str) -> Result<Option<f64>, ()> {
     })
 }
 
+/// The keys of maxima over the tail window: missing for a follower whose run stopped before
+/// the window began (its summary writes 0 with `tail.window` = 0).
+pub const TAIL_KEYS: [&str; 3] = [
+    "tail.max_abs_e_x",
+    "tail.max_abs_e_y",
+    "network.formation_error_tail",
+];
+
+/// How the campaign metrics are read from a summary; part of the code fingerprint, so a store
+/// whose rows were read otherwise is not resumed. 2: tail maxima of runs that stopped before
+/// the tail window are missing, not 0.
+pub const METRICS_REVISION: u32 = 2;
+
 /// Every numeric (or null, or boolean) leaf key of a follower's summary: the keys a campaign
 /// may keep.
 pub fn available_keys(summary: &Summary) -> BTreeSet<String> {
@@ -142,9 +155,17 @@ pub fn rows(summary: &Summary, keys: &[String]) -> Vec<MetricRow> {
     let mut out = Vec::with_capacity((summary.agents.len() + 1) * keys.len() + RUN_METRICS.len());
     let mut fleet = Vec::with_capacity(keys.len());
     for key in keys {
+        let over_tail = TAIL_KEYS.contains(&key.as_str());
         let values: Vec<Option<f64>> = agents
             .iter()
-            .map(|a| lookup(a, key).ok().flatten())
+            .zip(&summary.agents)
+            .map(|(a, of)| {
+                // A run that stopped before the tail window began has no tail maxima.
+                if over_tail && of.tail.window <= 0.0 {
+                    return None;
+                }
+                lookup(a, key).ok().flatten()
+            })
             .collect();
         fleet.push(MetricRow {
             agent: FLEET,
@@ -263,6 +284,40 @@ mod tests {
             get(FLEET, "fleet_trigger_ratio_mean"),
             Some(s.fleet_trigger_ratio_mean)
         );
+    }
+
+    /// A run that stops before its tail window has no tail maxima (missing, not 0); one that
+    /// reaches the window has its summary's.
+    #[test]
+    fn tail_maxima_are_missing_before_the_tail_window() {
+        let keys: Vec<String> = ["tail.max_abs_e_y", "tracking.iae_y"]
+            .map(String::from)
+            .to_vec();
+        let mut s = Scenario::paper();
+        s.divergence.max_position_error = 40.0; // UAV1 starts 41 m from its desired point
+        let (tail_window, s_horizon) = (s.metrics.tail_window, s.time.horizon);
+        let stopped = run_summary(&s.validated().unwrap(), Parallelism::Serial, &mut [])
+            .unwrap()
+            .1;
+        let d = stopped.divergence.as_ref().expect("diverges at once");
+        assert!(d.t < s_horizon - tail_window, "{} s", d.t);
+        let early = rows(&stopped, &keys);
+        for r in early.iter().filter(|r| r.metric == "tail.max_abs_e_y") {
+            assert_eq!(r.value, None, "agent {}", r.agent);
+        }
+        assert!(early
+            .iter()
+            .any(|r| r.metric == "tracking.iae_y" && r.value.is_some()));
+        let full = summary(20.0);
+        let late = rows(&full, &keys);
+        for a in &full.agents {
+            let v = late
+                .iter()
+                .find(|r| r.agent == a.id && r.metric == "tail.max_abs_e_y")
+                .unwrap()
+                .value;
+            assert_eq!(v, Some(a.tail.max_abs_e_y));
+        }
     }
 
     #[test]

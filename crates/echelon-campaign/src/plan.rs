@@ -528,8 +528,9 @@ impl Plan {
     }
 }
 
-/// The code that runs a campaign: echelon's version and a hash of the summary of a short run
-/// of the paper scenario, which moves whenever the numerics do.
+/// The code that runs a campaign: echelon's version, how metrics are read
+/// ([`crate::metrics::METRICS_REVISION`]) and a hash of the summary of a short run of the paper
+/// scenario, which moves whenever the numerics do.
 pub fn code_fingerprint() -> String {
     let mut s = Scenario::paper();
     s.time.horizon = 1.0;
@@ -540,8 +541,9 @@ pub fn code_fingerprint() -> String {
         .and_then(|(_, summary)| serde_json::to_string(&summary.agents).ok())
         .unwrap_or_default();
     format!(
-        "echelon {} numerics {:016x}",
+        "echelon {} metrics {} numerics {:016x}",
         env!("CARGO_PKG_VERSION"),
+        crate::metrics::METRICS_REVISION,
         fnv1a(&numerics)
     )
 }

@@ -84,9 +84,10 @@ pub struct CampaignSpec {
     pub report: ReportSpec,
 }
 
-/// What `echelon campaign report` plots in its trade-off figure: the fleet's `x` against each
+/// What `echelon campaign report` plots: in its trade-off figure the fleet's `x` against each
 /// of the fleet's `y` (default: the mean trigger ratio against the steady-state error and the
-/// IAE). Every key is one the campaign keeps (or a run-level metric).
+/// IAE; every key one the campaign keeps, or a run-level metric); in its effects figure the
+/// `y` metrics along the axis `along`, a column of panels per value of the axis `facet`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReportSpec {
@@ -96,6 +97,14 @@ pub struct ReportSpec {
     /// The y axes' metrics (one panel each).
     #[serde(default)]
     pub y: Option<Vec<String>>,
+    /// The effects figure's axis along x, by its label (an axis's `name`, else its key);
+    /// default: the axis with the most values, numeric first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub along: Option<String>,
+    /// The effects figure's axis whose values make the columns of panels; default the
+    /// `controller` axis when there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facet: Option<String>,
 }
 
 fn one() -> usize {
@@ -473,6 +482,33 @@ impl CampaignSpec {
                     format!("`{k}` is not a kept metric: add it to metrics.keys"),
                 ));
             }
+        }
+        let labels: Vec<String> = self.axes.iter().map(AxisSpec::label).collect();
+        for (field, axis) in [
+            ("report.along", &self.report.along),
+            ("report.facet", &self.report.facet),
+        ] {
+            if let Some(a) = axis {
+                if !labels.contains(a) {
+                    return Err(ConfigError::new(
+                        field,
+                        format!(
+                            "`{a}` is not an axis of the campaign (its axes: {})",
+                            if labels.is_empty() {
+                                "none".to_string()
+                            } else {
+                                labels.join(", ")
+                            }
+                        ),
+                    ));
+                }
+            }
+        }
+        if self.report.along.is_some() && self.report.along == self.report.facet {
+            return Err(ConfigError::new(
+                "report.facet",
+                "must be another axis than report.along",
+            ));
         }
         for (i, k) in self.metrics.keys().iter().enumerate() {
             if k.is_empty() || k.split('.').any(str::is_empty) {

@@ -276,15 +276,28 @@ impl Store {
 
     /// Every stored run, in run order.
     pub fn runs(&self) -> Result<Vec<RunRecord>, StoreError> {
+        self.select_runs("ORDER BY run", &[])
+    }
+
+    /// Run `run`'s record, if it is stored.
+    pub fn run(&self, run: u64) -> Result<Option<RunRecord>, StoreError> {
+        Ok(self.select_runs("WHERE run = ?1", &[&to_sql(run)])?.pop())
+    }
+
+    fn select_runs(
+        &self,
+        clause: &str,
+        args: &[&dyn rusqlite::ToSql],
+    ) -> Result<Vec<RunRecord>, StoreError> {
         let mut stmt = self
             .conn
-            .prepare(
+            .prepare(&format!(
                 "SELECT run, point, replicate, seed, scenario_hash, status, reason, divergence, wall_s, \"values\"
-                 FROM runs ORDER BY run",
-            )
+                 FROM runs {clause}"
+            ))
             .map_err(|e| self.e(e))?;
         let rows = stmt
-            .query_map([], |r| {
+            .query_map(args, |r| {
                 let status: String = r.get(5)?;
                 Ok(RunRecord {
                     run: from_sql(r.get(0)?),
@@ -297,6 +310,26 @@ impl Store {
                     divergence: r.get(7)?,
                     wall_s: r.get(8)?,
                     values: r.get(9)?,
+                })
+            })
+            .map_err(|e| self.e(e))?;
+        rows.collect::<Result<_, _>>().map_err(|e| self.e(e))
+    }
+
+    /// Run `run`'s metric rows, ordered by agent and metric (none if it is not stored).
+    pub fn run_metrics(&self, run: u64) -> Result<Vec<MetricRow>, StoreError> {
+        let mut stmt = self
+            .conn
+            .prepare(
+                "SELECT agent, metric, value FROM metrics WHERE run = ?1 ORDER BY agent, metric",
+            )
+            .map_err(|e| self.e(e))?;
+        let rows = stmt
+            .query_map([to_sql(run)], |r| {
+                Ok(MetricRow {
+                    agent: r.get::<_, i64>(0)? as usize,
+                    metric: r.get(1)?,
+                    value: r.get(2)?,
                 })
             })
             .map_err(|e| self.e(e))?;

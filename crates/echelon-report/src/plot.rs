@@ -532,19 +532,23 @@ fn draw_figure<DB: DrawingBackend>(
     let root = root
         .titled(&fig.title, (FONT_FAMILY, TITLE_SIZE))
         .map_err(err)?;
-    let (_, h) = root.dim_in_pixel();
+    let (w, h) = root.dim_in_pixel();
     let main = match &fig.note {
         Some(note) => {
-            let (main, footer) = root.split_vertically(h.saturating_sub(28));
-            footer
-                .draw_text(
-                    note,
-                    &(FONT_FAMILY, NOTE_SIZE)
-                        .into_font()
-                        .color(&RGBColor(80, 80, 80)),
-                    (14, 4),
-                )
-                .map_err(err)?;
+            let font = (FONT_FAMILY, NOTE_SIZE)
+                .into_font()
+                .color(&RGBColor(80, 80, 80));
+            let lines = wrap(note, w.saturating_sub(28), |t| {
+                root.estimate_text_size(t, &font).map_or(0, |(w, _)| w)
+            });
+            // One line keeps the footer of 28 px; each further line adds a line's height.
+            let footer_height = 28 + (lines.len() as u32 - 1) * (NOTE_SIZE + 4);
+            let (main, footer) = root.split_vertically(h.saturating_sub(footer_height));
+            for (i, line) in lines.iter().enumerate() {
+                footer
+                    .draw_text(line, &font, (14, 4 + i as i32 * (NOTE_SIZE as i32 + 4)))
+                    .map_err(err)?;
+            }
             main
         }
         None => root,
@@ -554,6 +558,30 @@ fn draw_figure<DB: DrawingBackend>(
         draw_panel(panel, area, raster)?;
     }
     main.present().map_err(err)
+}
+
+/// `text` in lines no wider than `width` by `measure` (words kept whole; a single word wider
+/// than the line gets a line of its own). A text that fits is its one line, unchanged.
+fn wrap(text: &str, width: u32, measure: impl Fn(&str) -> u32) -> Vec<String> {
+    if measure(text) <= width {
+        return vec![text.to_string()];
+    }
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let candidate = if line.is_empty() {
+            word.to_string()
+        } else {
+            format!("{line} {word}")
+        };
+        if line.is_empty() || measure(&candidate) <= width {
+            line = candidate;
+        } else {
+            lines.push(std::mem::replace(&mut line, word.to_string()));
+        }
+    }
+    lines.push(line);
+    lines
 }
 
 /// Draws `fig` as a PNG (RGB, 8 bit) and as an SVG document.
@@ -630,6 +658,24 @@ mod tests {
             (4.0, 0.0),
         ];
         assert_eq!(clip_polyline(&gap, (0.0, 4.0), (-1.0, 1.0)).len(), 2);
+    }
+
+    /// With one unit per character: a text that fits is one line as it is; a longer one is cut
+    /// between words into lines that fit, which joined give the text back.
+    #[test]
+    fn notes_wrap_between_words_into_lines_that_fit() {
+        let measure = |t: &str| t.chars().count() as u32;
+        assert_eq!(wrap("a short note", 12, measure), ["a short note"]);
+        let text = "one two three four five six seven";
+        let lines = wrap(text, 10, measure);
+        assert_eq!(lines, ["one two", "three four", "five six", "seven"]);
+        assert!(lines.iter().all(|l| measure(l) <= 10));
+        assert_eq!(lines.join(" "), text);
+        // A word longer than the line stands alone.
+        assert_eq!(
+            wrap("a verylongword b", 5, measure),
+            ["a", "verylongword", "b"]
+        );
     }
 }
 #[cfg(test)]

@@ -459,7 +459,11 @@ fn the_report_carries_the_stores_statistics_and_opens_in_a_browser() {
             .map(|p| p["metrics"].as_array().unwrap().len())
             .sum::<usize>()
     );
-    let figures = ["campaign_tradeoff", "campaign_bounds_held"];
+    let figures = [
+        "campaign_tradeoff",
+        "campaign_effects",
+        "campaign_bounds_held",
+    ];
     for f in figures {
         for ext in ["png", "svg"] {
             assert!(report.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
@@ -471,4 +475,84 @@ fn the_report_carries_the_stores_statistics_and_opens_in_a_browser() {
         "the_report_carries_the_stores_statistics_and_opens_in_a_browser",
         &dir,
     );
+}
+
+/// `campaign replay` flies a stored run again with every output: its metrics equal the
+/// store's bit for bit (checked by the command, and here against its summary.json), a diverged
+/// run diverges again, a run the store holds differently is reported (exit 5), and a run
+/// outside the campaign is refused.
+#[test]
+fn a_replay_reproduces_its_stored_run_with_its_time_series() {
+    let dir = scratch("campaign", "replay");
+    let file = write_campaign(&dir, &CAMPAIGN.replace("replicates = 4", "replicates = 1"));
+    let out = dir.join("out");
+    assert_eq!(campaign(&file, &out, &[]).status.code(), Some(0));
+    let store = Store::open(&out.join("campaign.sqlite")).unwrap();
+    let runs = store.runs().unwrap();
+    let completed = runs
+        .iter()
+        .find(|r| r.outcome == RunOutcome::Completed)
+        .unwrap();
+    let diverged = runs
+        .iter()
+        .find(|r| r.outcome == RunOutcome::Diverged)
+        .expect("the 45 m divergence limit makes a run diverge");
+    let replay = |run: u64, extra: &[&str]| {
+        let run = run.to_string();
+        let mut args = vec![
+            "campaign",
+            "replay",
+            file.to_str().unwrap(),
+            &run,
+            "--dir",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        echelon(&args)
+    };
+
+    let o = replay(completed.run, &["--record-every", "10"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("reproduces the stored run"), "{text}");
+    let run_dir = out.join("runs").join(completed.run.to_string());
+    let series = fs::read_to_string(run_dir.join("timeseries.csv")).unwrap();
+    // 3 s at h = 0.01 s, every 10th step and the last, for 3 followers.
+    assert_eq!(series.lines().count(), 1 + 3 * 31);
+    // The replay's own summary.json against the store: UAV1's IAE of e_y.
+    let summary = json(&run_dir.join("summary.json"));
+    let iae = summary["agents"][0]["tracking"]["iae_y"].as_f64().unwrap();
+    let stored = store
+        .run_metrics(completed.run)
+        .unwrap()
+        .into_iter()
+        .find(|m| m.agent == 1 && m.metric == "tracking.iae_y")
+        .unwrap();
+    assert_eq!(stored.value.map(f64::to_bits), Some(iae.to_bits()));
+
+    let o = replay(diverged.run, &["--timeseries", "parquet"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("reproduces the stored run"));
+    assert!(out
+        .join("runs")
+        .join(diverged.run.to_string())
+        .join("timeseries.parquet")
+        .is_file());
+
+    // A store that holds the run differently.
+    drop(store);
+    let db = rusqlite::Connection::open(out.join("campaign.sqlite")).unwrap();
+    db.execute(
+        "UPDATE metrics SET value = value * 2 WHERE run = ?1 AND metric = 'tracking.iae_y'",
+        [completed.run as i64],
+    )
+    .unwrap();
+    drop(db);
+    let o = replay(completed.run, &[]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tracking.iae_y"), "{}", stderr(&o));
+
+    let o = replay(runs.len() as u64, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(&format!("has runs 0 to {}", runs.len() - 1)));
 }

@@ -9,7 +9,10 @@ use crate::common::output_dir::ForceArg;
 use crate::common::progress::Display;
 use crate::common::threads::ThreadsArg;
 use clap::Args;
+use echelon_scenario::scenario::ValidatedScenario;
+use echelon_sim::metrics::Summary;
 use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `echelon run`.
 #[derive(Args, Debug)]
@@ -47,6 +50,26 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
+/// Prints a run's console report: the paper-style table for a small formation (the paper's
+/// values beside it in the paper's setting), the fleet's statistics and speed for a swarm.
+pub(crate) fn print_report(summary: &Summary, scenario: &ValidatedScenario, started: Instant) {
+    if summary.agents.len() > FLEET_REPORT_ABOVE {
+        out!("{}", fleet_report(summary));
+        let wall = started.elapsed().as_secs_f64();
+        let agent_steps = summary.steps_completed as f64 * summary.agents.len() as f64;
+        outln!(
+            "wall time {wall:.2} s ({:.2} M agent-steps/s, {:.0}× real time)",
+            agent_steps / wall / 1e6,
+            summary.steps_completed as f64 * summary.h / wall
+        );
+    } else {
+        out!("{}", report(summary, scenario.in_papers_setting()));
+        if !scenario.plant.is_point_mass() {
+            outln!("plant: {}", scenario.plant.description());
+        }
+    }
+}
+
 /// The `run` subcommand.
 pub fn run(args: &RunArgs) -> CliResult {
     let scenario = load(
@@ -61,26 +84,12 @@ pub fn run(args: &RunArgs) -> CliResult {
         explicit_formation: args.explicit,
     };
     let out = args.force.open(&args.out, "run", args.quiet)?;
-    let started = std::time::Instant::now();
+    let started = Instant::now();
     let summary = args
         .threads
         .install(|| execute_with(&scenario, &out, &options, &mut []))??;
     if !args.quiet {
-        if summary.agents.len() > FLEET_REPORT_ABOVE {
-            out!("{}", fleet_report(&summary));
-            let wall = started.elapsed().as_secs_f64();
-            let agent_steps = summary.steps_completed as f64 * summary.agents.len() as f64;
-            outln!(
-                "wall time {wall:.2} s ({:.2} M agent-steps/s, {:.0}× real time)",
-                agent_steps / wall / 1e6,
-                summary.steps_completed as f64 * summary.h / wall
-            );
-        } else {
-            out!("{}", report(&summary, scenario.in_papers_setting()));
-            if !scenario.plant.is_point_mass() {
-                outln!("plant: {}", scenario.plant.description());
-            }
-        }
+        print_report(&summary, &scenario, started);
         outln!("outputs: {}", args.out.display());
     }
     if let Some(d) = &summary.divergence {

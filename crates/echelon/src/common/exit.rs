@@ -21,6 +21,8 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 pub const EXIT_DIVERGED: u8 = 3;
 /// `--require-bounds` failed.
 pub const EXIT_BOUNDS_VIOLATED: u8 = 4;
+/// `campaign replay` flew a run that differs from the one its store holds.
+pub const EXIT_NOT_REPRODUCED: u8 = 5;
 
 /// Why a command stopped before finishing its work.
 #[derive(Debug, thiserror::Error)]

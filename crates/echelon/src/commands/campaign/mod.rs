@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
+pub mod effects;
+pub mod replay;
 pub mod report;
 
 /// The exit status of a campaign stopped by Ctrl-C (128 + SIGINT), after storing its runs in
@@ -39,6 +41,9 @@ pub enum CampaignCommand {
     /// Write a campaign's results as one table (a row per run and agent) for pandas, polars
     /// or DuckDB.
     Export(ExportArgs),
+    /// Fly one run of a campaign again with every output (its time series), checked against
+    /// the stored run.
+    Replay(replay::ReplayArgs),
 }
 
 /// The formats of `echelon campaign export`.
@@ -98,6 +103,7 @@ pub fn run(args: &CampaignArgs) -> CliResult {
         CampaignCommand::Run(a) => run_campaign(a),
         CampaignCommand::Report(a) => report::run(a),
         CampaignCommand::Export(a) => export(a),
+        CampaignCommand::Replay(a) => replay::run(a),
     }
 }
 
@@ -121,7 +127,10 @@ fn holds_other_files(dir: &Path) -> std::io::Result<Option<String>> {
     };
     for entry in entries {
         let name = entry?.file_name().to_string_lossy().into_owned();
-        let ours = name.starts_with(STORE_FILE) || name == "campaign.toml" || name == "report";
+        let ours = name.starts_with(STORE_FILE)
+            || name == "campaign.toml"
+            || name == "report"
+            || name == "runs";
         if !ours {
             return Ok(Some(name));
         }
@@ -129,14 +138,20 @@ fn holds_other_files(dir: &Path) -> std::io::Result<Option<String>> {
     Ok(None)
 }
 
-fn run_campaign(args: &RunArgs) -> CliResult {
-    let plan = Plan::load(&args.file).map_err(|e| {
+/// Reads and plans a campaign file (an unreadable file is an I/O error, a bad one an input
+/// error naming its place).
+pub(crate) fn load_plan(file: &Path) -> Result<Plan, CliError> {
+    Plan::load(file).map_err(|e| {
         if e.message.starts_with("cannot read") {
             CliError::Io(e.to_string())
         } else {
             CliError::Input(e.to_string())
         }
-    })?;
+    })
+}
+
+fn run_campaign(args: &RunArgs) -> CliResult {
+    let plan = load_plan(&args.file)?;
     let dir = args
         .out
         .clone()

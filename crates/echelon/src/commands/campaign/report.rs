@@ -3,6 +3,7 @@
 //! front, success rates with Wilson intervals, distributions), and `report.md` /
 //! self-contained `report.html`, into `DIR/report/`.
 
+use super::effects;
 use crate::common::console::outln;
 use crate::common::exit::{CliError, CliResult, EXIT_OK};
 use crate::common::output_dir::ForceArg;
@@ -93,6 +94,18 @@ pub fn run(args: &ReportArgs) -> CliResult {
         })
         .unwrap_or_default();
     if let Some(f) = tradeoff(&points, &name, &plot_x, &plot_y) {
+        figures.push(f);
+    }
+    let effects_request = effects::EffectsRequest {
+        along: spec["campaign"]["report"]["along"]
+            .as_str()
+            .map(String::from),
+        facet: spec["campaign"]["report"]["facet"]
+            .as_str()
+            .map(String::from),
+        y: plot_y.clone(),
+    };
+    if let Some(f) = effects::effects(&points, &name, &effects_request) {
         figures.push(f);
     }
     if points.len() > 1 {
