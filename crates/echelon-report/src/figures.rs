@@ -195,6 +195,7 @@ pub fn fig03_trajectories(d: &Collected, config: &str) -> Figure {
                 y: leader.1 + lift,
                 text: format!("t = {ts:.0} s"),
                 color: BLACK,
+                centred: false,
             });
         }
         p.legend = LegendAt::LowerRight;
@@ -731,6 +732,7 @@ pub fn fig15_event_counts(d: &Collected, paper_implied: &[[f64; 2]], config: &st
                 y: val + steps * 0.035,
                 text: format!("{val:.0}"),
                 color: BLACK,
+                centred: false,
             });
         }
         if let Some(pi) = paper_implied.get(a.id.wrapping_sub(1)) {
@@ -740,6 +742,7 @@ pub fn fig15_event_counts(d: &Collected, paper_implied: &[[f64; 2]], config: &st
                     y: val + steps * 0.035,
                     text: format!("{val:.0}"),
                     color: GREY,
+                    centred: false,
                 });
             }
         }
@@ -834,6 +837,7 @@ pub fn mark_time(fig: &mut Figure, t: f64, text: &str) {
             y: y1 - 0.02 * (y1 - y0),
             text: format!(" {text}"),
             color: PURPLE,
+            centred: false,
         });
     }
 }

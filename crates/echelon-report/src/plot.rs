@@ -6,6 +6,7 @@
 use crate::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::Once;
 
 /// Name under which the embedded font is registered (and which SVG text refers to).
@@ -51,6 +52,9 @@ pub enum Style {
     /// A vertical error bar from each point's y (lower) to `upper` at the same index, with
     /// short caps (confidence intervals).
     ErrorBars(Vec<f64>),
+    /// A filled rectangle of the given width and height (x and y units) centred on each point:
+    /// a heat map's cells, one series per colour.
+    Cells(f64, f64),
 }
 
 /// One data series of a panel.
@@ -77,6 +81,8 @@ pub struct Label {
     pub text: String,
     /// Colour.
     pub color: Rgb,
+    /// Centred on (x, y) (a heat map's cell values), instead of starting there.
+    pub centred: bool,
 }
 
 /// Where the legend goes.
@@ -113,6 +119,8 @@ pub struct Panel {
     pub legend: LegendAt,
     /// Names of categorical x positions (bar charts): (x, name); empty for numeric axes.
     pub categories: Vec<(f64, String)>,
+    /// Names of categorical y positions (heat maps): (y, name); empty for numeric axes.
+    pub y_categories: Vec<(f64, String)>,
 }
 
 impl Panel {
@@ -134,6 +142,7 @@ impl Panel {
             labels: Vec::new(),
             legend: LegendAt::UpperRight,
             categories: Vec::new(),
+            y_categories: Vec::new(),
         }
     }
 
@@ -309,6 +318,14 @@ fn draw_panel<DB: DrawingBackend>(
             .map(|(_, n)| n.clone())
             .unwrap_or_default()
     };
+    let y_categories = panel.y_categories.clone();
+    let y_category_name = move |y: &f64| {
+        y_categories
+            .iter()
+            .find(|(c, _)| (c - y).abs() < 1e-6)
+            .map(|(_, n)| n.clone())
+            .unwrap_or_default()
+    };
     let numeric = |v: &f64| {
         let a = v.abs();
         // Tick positions are multiples of a step; 1e-17 is a rounding remainder of 0.
@@ -332,6 +349,11 @@ fn draw_panel<DB: DrawingBackend>(
             .bold_line_style(RGBColor(215, 215, 215))
             .light_line_style(RGBColor(242, 242, 242))
             .y_label_formatter(&numeric);
+        if !panel.y_categories.is_empty() {
+            mesh.y_labels(panel.y_categories.len() * 2 + 1)
+                .y_label_formatter(&y_category_name)
+                .disable_y_mesh();
+        }
         if panel.categories.is_empty() {
             mesh.x_label_formatter(&numeric);
             mesh.draw().map_err(err)?;
@@ -436,6 +458,26 @@ fn draw_panel<DB: DrawingBackend>(
                     }))
                     .map_err(err)?
             }
+            Style::Cells(width, height) => {
+                let style = ShapeStyle::from(color).filled();
+                chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .filter(|p| in_box(**p, panel))
+                            .map(|&(x, y)| {
+                                let (w, h) = (width / 2.0, height / 2.0);
+                                Rectangle::new(
+                                    [
+                                        ((x - w).max(x0), (y - h).max(y0)),
+                                        ((x + w).min(x1), (y + h).min(y1)),
+                                    ],
+                                    style,
+                                )
+                            }),
+                    )
+                    .map_err(err)?
+            }
             Style::ErrorBars(upper) => {
                 let style = ShapeStyle::from(color).stroke_width(2);
                 // Caps: a fiftieth of the x range on each side.
@@ -496,7 +538,10 @@ fn draw_panel<DB: DrawingBackend>(
     }
     for l in &panel.labels {
         if in_box((l.x, l.y), panel) {
-            let font = (FONT_FAMILY, TICK_SIZE).into_font().color(&l.color.color());
+            let mut font = (FONT_FAMILY, TICK_SIZE).into_font().color(&l.color.color());
+            if l.centred {
+                font = font.pos(Pos::new(HPos::Center, VPos::Center));
+            }
             chart
                 .draw_series(std::iter::once(Text::new(l.text.clone(), (l.x, l.y), font)))
                 .map_err(err)?;

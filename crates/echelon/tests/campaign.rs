@@ -462,6 +462,7 @@ fn the_report_carries_the_stores_statistics_and_opens_in_a_browser() {
     let figures = [
         "campaign_tradeoff",
         "campaign_effects",
+        "campaign_heatmap",
         "campaign_bounds_held",
     ];
     for f in figures {

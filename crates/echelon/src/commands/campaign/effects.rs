@@ -66,9 +66,9 @@ pub fn value_label(v: &Value) -> String {
 
 /// An axis: its name and its distinct values in order (numbers ascending, others as they
 /// first appear).
-struct Axis {
-    name: String,
-    values: Vec<Value>,
+pub(super) struct Axis {
+    pub(super) name: String,
+    pub(super) values: Vec<Value>,
 }
 
 impl Axis {
@@ -76,7 +76,7 @@ impl Axis {
         self.values.iter().all(Value::is_number)
     }
 
-    fn index(&self, v: &Value) -> Option<usize> {
+    pub(super) fn index(&self, v: &Value) -> Option<usize> {
         self.values.iter().position(|x| x == v)
     }
 }
@@ -114,14 +114,14 @@ fn axes(points: &[PointStats]) -> Vec<Axis> {
 
 /// A panel row: a fleet metric's mean with its 95 % interval, or the bounds-held rate with its
 /// Wilson interval (in per cent).
-enum Row {
+pub(super) enum Row {
     Metric(String),
     BoundsHeld,
 }
 
 impl Row {
     /// (value, low, high) of point `p`.
-    fn of(&self, p: &PointStats) -> Option<(f64, f64, f64)> {
+    pub(super) fn of(&self, p: &PointStats) -> Option<(f64, f64, f64)> {
         match self {
             Row::Metric(m) => {
                 let s = p.get(m, FLEET)?.stats?;
@@ -134,7 +134,7 @@ impl Row {
         }
     }
 
-    fn label(&self) -> String {
+    pub(super) fn label(&self) -> String {
         match self {
             Row::Metric(m) => format!("fleet {m} (mean, 95 % CI)"),
             Row::BoundsHeld => "runs holding every bound [%]".into(),
@@ -143,12 +143,12 @@ impl Row {
 }
 
 /// Which axis goes where: along x, across the panel columns, and into the curves.
-struct Layout<'a> {
-    axes: Vec<Axis>,
+pub(super) struct Layout<'a> {
+    pub(super) axes: Vec<Axis>,
     along: usize,
-    facet: Option<usize>,
+    pub(super) facet: Option<usize>,
     /// The axes of the curves (those neither along nor facet, with two values or more).
-    others: Vec<usize>,
+    pub(super) others: Vec<usize>,
     /// Each curve's values of `others`, as some point has them (at most [`MAX_CURVES`]).
     curves: Vec<Vec<&'a Value>>,
     /// How many combinations there were before the cut to [`MAX_CURVES`].
@@ -156,7 +156,7 @@ struct Layout<'a> {
 }
 
 impl<'a> Layout<'a> {
-    fn new(points: &'a [PointStats], request: &EffectsRequest) -> Option<Self> {
+    pub(super) fn new(points: &'a [PointStats], request: &EffectsRequest) -> Option<Self> {
         let axes = axes(points);
         let along = match &request.along {
             Some(a) => axes.iter().position(|x| &x.name == a)?,
@@ -200,12 +200,12 @@ impl<'a> Layout<'a> {
         })
     }
 
-    fn along(&self) -> &Axis {
+    pub(super) fn along(&self) -> &Axis {
         &self.axes[self.along]
     }
 
     /// The facet values (one `None` without a facet axis).
-    fn facets(&self) -> Vec<Option<&Value>> {
+    pub(super) fn facets(&self) -> Vec<Option<&Value>> {
         match self.facet {
             Some(f) => self.axes[f].values.iter().map(Some).collect(),
             None => vec![None],
@@ -295,7 +295,7 @@ fn y_range(row: &Row, curves: &[(usize, Vec<Dot>)]) -> (f64, f64) {
 
 /// The x ticks (the along values, or their numbers when too long to sit side by side at
 /// about 7 px a character) and whether they were numbered.
-fn ticks(layout: &Layout<'_>, cols: usize) -> (Vec<(f64, String)>, bool) {
+pub(super) fn ticks(layout: &Layout<'_>, cols: usize) -> (Vec<(f64, String)>, bool) {
     let labels: Vec<String> = layout.along().values.iter().map(value_label).collect();
     let n = labels.len().max(1);
     let room = (figure_width(cols) / cols as u32).saturating_sub(110) as usize / n / 7;
@@ -308,9 +308,9 @@ fn ticks(layout: &Layout<'_>, cols: usize) -> (Vec<(f64, String)>, bool) {
     (ticks, numbered)
 }
 
-/// The effects figure, or `None` when there is no axis with two values or nothing to show.
-pub fn effects(points: &[PointStats], name: &str, request: &EffectsRequest) -> Option<Figure> {
-    let layout = Layout::new(points, request)?;
+/// The panel rows: the requested fleet metrics (at most 3; default the first two of
+/// [`EFFECT_Y`] kept), then the bounds-held share when the store has it.
+pub(super) fn rows(points: &[PointStats], request: &EffectsRequest) -> Vec<Row> {
     let mut rows: Vec<Row> = if request.y.is_empty() {
         EFFECT_Y
             .iter()
@@ -324,6 +324,13 @@ pub fn effects(points: &[PointStats], name: &str, request: &EffectsRequest) -> O
     if points.iter().any(|p| p.bounds_held.is_some()) {
         rows.push(Row::BoundsHeld);
     }
+    rows
+}
+
+/// The effects figure, or `None` when there is no axis with two values or nothing to show.
+pub fn effects(points: &[PointStats], name: &str, request: &EffectsRequest) -> Option<Figure> {
+    let layout = Layout::new(points, request)?;
+    let rows = rows(points, request);
     let facets = layout.facets();
     let cols = facets.len();
     let (ticks, numbered) = ticks(&layout, cols);
@@ -425,7 +432,7 @@ fn note(layout: &Layout<'_>, numbered: bool) -> String {
 }
 
 /// The figure's width for `cols` columns of panels \[px\].
-fn figure_width(cols: usize) -> u32 {
+pub(super) fn figure_width(cols: usize) -> u32 {
     (520 * cols as u32 + 120).max(1000)
 }
 

@@ -16,6 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 pub mod effects;
+pub mod heatmap;
 pub mod replay;
 pub mod report;
 

@@ -3,7 +3,7 @@
 //! front, success rates with Wilson intervals, distributions), and `report.md` /
 //! self-contained `report.html`, into `DIR/report/`.
 
-use super::effects;
+use super::{effects, heatmap};
 use crate::common::console::outln;
 use crate::common::exit::{CliError, CliResult, EXIT_OK};
 use crate::common::output_dir::ForceArg;
@@ -106,6 +106,9 @@ pub fn run(args: &ReportArgs) -> CliResult {
         y: plot_y.clone(),
     };
     if let Some(f) = effects::effects(&points, &name, &effects_request) {
+        figures.push(f);
+    }
+    if let Some(f) = heatmap::heatmap(&points, &name, &effects_request) {
         figures.push(f);
     }
     if points.len() > 1 {
@@ -462,6 +465,7 @@ fn tradeoff_panel(points: &[PointStats], x_metric: &str, y_metric: &str) -> Opti
             y: d.1,
             text: d.5.clone(),
             color: Rgb(60, 60, 60),
+            centred: false,
         });
     }
     let front: Vec<(f64, f64)> = pareto_front(&data.iter().map(|d| (d.0, d.1)).collect::<Vec<_>>())
