@@ -20,7 +20,7 @@ use std::time::Instant;
 pub const STORE_FILE: &str = "campaign.sqlite";
 
 /// The name of a file in `dir` that is not one of a campaign's own (its store, the copy of its
-/// file, its report), if there is one; `None` also when `dir` does not exist. A campaign is
+/// file, its report, its replayed runs), if there is one; `None` also when `dir` does not exist. A campaign is
 /// not started in a directory that holds something else (unless forced), whoever starts it.
 pub fn foreign_file(dir: &Path) -> std::io::Result<Option<String>> {
     let entries = match std::fs::read_dir(dir) {
@@ -30,7 +30,10 @@ pub fn foreign_file(dir: &Path) -> std::io::Result<Option<String>> {
     };
     for entry in entries {
         let name = entry?.file_name().to_string_lossy().into_owned();
-        let ours = name.starts_with(STORE_FILE) || name == "campaign.toml" || name == "report";
+        let ours = name.starts_with(STORE_FILE)
+            || name == "campaign.toml"
+            || name == "report"
+            || name == "runs";
         if !ours {
             return Ok(Some(name));
         }
