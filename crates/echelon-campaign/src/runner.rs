@@ -20,8 +20,9 @@ use std::time::Instant;
 pub const STORE_FILE: &str = "campaign.sqlite";
 
 /// The name of a file in `dir` that is not one of a campaign's own (its store, the copy of its
-/// file, its report, its replayed runs), if there is one; `None` also when `dir` does not exist. A campaign is
-/// not started in a directory that holds something else (unless forced), whoever starts it.
+/// file, its report, its replayed runs), if there is one; `None` also when `dir` does not
+/// exist. A campaign is not started in a directory that holds something else (unless forced),
+/// whoever starts it.
 pub fn foreign_file(dir: &Path) -> std::io::Result<Option<String>> {
     let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
