@@ -11,12 +11,12 @@ use echelon_campaign::table::{ColumnData, Table};
 use echelon_scenario::scenario::RecordParams;
 use echelon_sim::engine::{Frame, Observer};
 use echelon_sim::record::{Column, RowSelector, COLUMNS};
-use parquet::basic::{Compression, ConvertedType, Repetition, Type as PhysicalType};
+use parquet::basic::{Compression, ConvertedType, Encoding, Repetition, Type as PhysicalType};
 use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::parser::parse_message_type;
-use parquet::schema::types::Type;
+use parquet::schema::types::{ColumnPath, Type};
 use std::io::{self, Write};
 use std::sync::Arc;
 
@@ -72,7 +72,8 @@ impl<W: Write + Send> ParquetRecorder<W> {
     ) -> io::Result<Self> {
         let group = rows.max(1);
         let schema = Arc::new(parse_message_type(&schema(&columns)).map_err(io_error)?);
-        let writer = SerializedFileWriter::new(out, schema, properties()).map_err(io_error)?;
+        let writer = SerializedFileWriter::new(out, schema, series_properties(&columns))
+            .map_err(io_error)?;
         Ok(Self {
             writer: Some(writer),
             selector: RowSelector::new(filter),
@@ -181,6 +182,25 @@ fn properties() -> Arc<WriterProperties> {
             .set_created_by(format!("echelon {}", env!("CARGO_PKG_VERSION")))
             .build(),
     )
+}
+
+/// Writer properties of a time series: [`properties`], and the state columns (every column
+/// but `t` and `agent`) byte-stream-split without a dictionary. A state changes a little from
+/// step to step, so splitting each double's bytes into their own streams puts the slowly
+/// changing sign, exponent and leading mantissa bytes together, where Snappy finds runs:
+/// measured on a 1000-agent, 10 s run recording every step, 186 MB against 262 MB with the
+/// default (dictionary, then plain) encoding (docs/performance.md).
+fn series_properties(columns: &[Column]) -> Arc<WriterProperties> {
+    let mut builder = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_created_by(format!("echelon {}", env!("CARGO_PKG_VERSION")));
+    for c in columns {
+        let path = ColumnPath::from(c.0);
+        builder = builder
+            .set_column_dictionary_enabled(path.clone(), false)
+            .set_column_encoding(path, Encoding::BYTE_STREAM_SPLIT);
+    }
+    Arc::new(builder.build())
 }
 
 /// The Parquet type of a table column: unsigned and signed INT64, optional DOUBLE, optional

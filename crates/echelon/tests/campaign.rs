@@ -123,9 +123,16 @@ fn a_killed_campaign_resumes_to_the_uninterrupted_store() {
         .iter()
         .all(|r| r.reason.is_some() && r.divergence.is_some()));
 
-    // Killed at pseudo-random moments, then resumed, with two jobs.
+    // Killed (SIGKILL) as its store reaches given counts of runs, then resumed, with two
+    // jobs: the kill lands while runs are in flight, whatever the machine's speed.
     let killed = dir.join("killed");
-    let mut delays = [120u64, 35, 260, 75, 500].into_iter();
+    let stored = |dir: &Path| -> usize {
+        let flags = rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY;
+        rusqlite::Connection::open_with_flags(dir.join("campaign.sqlite"), flags)
+            .and_then(|c| c.query_row("SELECT count(*) FROM runs", [], |r| r.get(0)))
+            .unwrap_or(0)
+    };
+    let mut targets = [3usize, 11, 20, 29, 40].into_iter();
     let mut kills = 0;
     loop {
         let mut child = ChildGuard::spawn(
@@ -143,24 +150,27 @@ fn a_killed_campaign_resumes_to_the_uninterrupted_store() {
                 .stdout(Stdio::null())
                 .stderr(Stdio::null()),
         );
-        let Some(delay) = delays.next() else {
+        let Some(target) = targets.next() else {
             let status = child.child().wait().unwrap();
             assert!(status.success(), "the last resume failed: {status}");
             break;
         };
         let start = Instant::now();
-        while start.elapsed() < Duration::from_millis(delay) {
+        while stored(&killed) < target && start.elapsed() < Duration::from_secs(60) {
             if child.child().try_wait().unwrap().is_some() {
                 break;
             }
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(Duration::from_millis(1));
         }
         if child.child().try_wait().unwrap().is_none() {
             kills += 1;
         }
         child.kill_and_wait();
     }
-    assert!(kills > 0, "the campaign was never killed mid-way");
+    assert!(
+        kills >= 3,
+        "the campaign was killed mid-way only {kills} times"
+    );
     let resumed = contents(&killed);
     assert_eq!(
         resumed.1, reference.1,
