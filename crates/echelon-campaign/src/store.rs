@@ -368,24 +368,38 @@ fn from_sql(v: i64) -> u64 {
     u64::from_ne_bytes(v.to_ne_bytes())
 }
 
+/// Stores for the crate's tests.
 #[cfg(test)]
-mod tests {
+pub(crate) mod testing {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
+    /// A fresh path for a store named `name` in a directory of this process.
+    pub(crate) fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("echelon-store-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir.join("campaign.sqlite")
     }
 
-    fn meta() -> StoreMeta {
+    /// A placeholder identity.
+    pub(crate) fn meta() -> StoreMeta {
         StoreMeta {
             spec: "{}".into(),
             spec_hash: "h".into(),
             code: "c".into(),
         }
     }
+
+    /// A new store named `name` with these design points.
+    pub(crate) fn store(name: &str, points: &[(u64, String)]) -> Store {
+        Store::create(&scratch(name), &meta(), points).unwrap()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::{meta, scratch};
+    use super::*;
 
     fn record(run: u64) -> RunRecord {
         RunRecord {

@@ -174,22 +174,14 @@ impl PointStats {
 mod tests {
     use super::*;
     use crate::metrics::MetricRow;
-    use crate::store::{RunRecord, StoreMeta};
+    use crate::store::RunRecord;
 
     /// The statistics are those of the stored values: counts per outcome, a rate with its
     /// Wilson interval, and each metric described over the point's runs only.
     #[test]
     fn points_describe_their_own_runs() {
-        let dir = std::env::temp_dir().join(format!("echelon-summary-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let meta = StoreMeta {
-            spec: "{}".into(),
-            spec_hash: "h".into(),
-            code: "c".into(),
-        };
         let points = [(0, r#"{"k":1}"#.to_string()), (1, r#"{"k":2}"#.to_string())];
-        let mut s = Store::create(&dir.join("s.sqlite"), &meta, &points).unwrap();
+        let mut s = crate::store::testing::store("summary", &points);
         let outcomes = [
             RunOutcome::Completed,
             RunOutcome::Completed,

@@ -225,7 +225,7 @@ pub fn results(store: &Store) -> Result<Table, StoreError> {
 mod tests {
     use super::*;
     use crate::metrics::MetricRow;
-    use crate::store::{RunOutcome, RunRecord, StoreMeta};
+    use crate::store::{RunOutcome, RunRecord};
 
     #[test]
     fn csv_fields_are_quoted_only_when_needed() {
@@ -238,15 +238,7 @@ mod tests {
     /// has them; an invalid run is one row with its status.
     #[test]
     fn the_table_has_a_row_per_run_and_agent() {
-        let dir = std::env::temp_dir().join(format!("echelon-table-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let meta = StoreMeta {
-            spec: "{}".into(),
-            spec_hash: "h".into(),
-            code: "c".into(),
-        };
-        let mut s = Store::create(&dir.join("s.sqlite"), &meta, &[]).unwrap();
+        let mut s = crate::store::testing::store("table", &[]);
         let record = |run: u64, outcome, values: &str| RunRecord {
             run,
             point: run,

@@ -98,6 +98,35 @@ fn campaign(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     echelon(&args)
 }
 
+/// `echelon campaign run FILE -q --jobs 2 --out OUT` started in the background (killed when
+/// dropped), its output discarded.
+fn spawn_campaign(file: &Path, out: &Path) -> ChildGuard {
+    ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_echelon"))
+            .args([
+                "campaign",
+                "run",
+                file.to_str().unwrap(),
+                "-q",
+                "--jobs",
+                "2",
+                "--out",
+            ])
+            .arg(out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
+}
+
+/// The runs stored in the campaign directory `dir` (0 while it has no store), read beside a
+/// running campaign.
+fn stored_runs(dir: &Path) -> usize {
+    let flags = rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY;
+    rusqlite::Connection::open_with_flags(dir.join("campaign.sqlite"), flags)
+        .and_then(|c| c.query_row("SELECT count(*) FROM runs", [], |r| r.get(0)))
+        .unwrap_or(0)
+}
+
 #[test]
 fn a_killed_campaign_resumes_to_the_uninterrupted_store() {
     let dir = scratch("campaign", "kill");
@@ -126,37 +155,17 @@ fn a_killed_campaign_resumes_to_the_uninterrupted_store() {
     // Killed (SIGKILL) as its store reaches given counts of runs, then resumed, with two
     // jobs: the kill lands while runs are in flight, whatever the machine's speed.
     let killed = dir.join("killed");
-    let stored = |dir: &Path| -> usize {
-        let flags = rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY;
-        rusqlite::Connection::open_with_flags(dir.join("campaign.sqlite"), flags)
-            .and_then(|c| c.query_row("SELECT count(*) FROM runs", [], |r| r.get(0)))
-            .unwrap_or(0)
-    };
     let mut targets = [3usize, 11, 20, 29, 40].into_iter();
     let mut kills = 0;
     loop {
-        let mut child = ChildGuard::spawn(
-            Command::new(env!("CARGO_BIN_EXE_echelon"))
-                .args([
-                    "campaign",
-                    "run",
-                    file.to_str().unwrap(),
-                    "-q",
-                    "--jobs",
-                    "2",
-                    "--out",
-                ])
-                .arg(&killed)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null()),
-        );
+        let mut child = spawn_campaign(&file, &killed);
         let Some(target) = targets.next() else {
             let status = child.child().wait().unwrap();
             assert!(status.success(), "the last resume failed: {status}");
             break;
         };
         let start = Instant::now();
-        while stored(&killed) < target && start.elapsed() < Duration::from_secs(60) {
+        while stored_runs(&killed) < target && start.elapsed() < Duration::from_secs(60) {
             if child.child().try_wait().unwrap().is_some() {
                 break;
             }
@@ -304,32 +313,11 @@ fn ctrl_c_stores_the_runs_in_flight_and_exits_130() {
         Some(0)
     );
     let out = dir.join("out");
-    let mut child = ChildGuard::spawn(
-        Command::new(env!("CARGO_BIN_EXE_echelon"))
-            .args([
-                "campaign",
-                "run",
-                file.to_str().unwrap(),
-                "-q",
-                "--jobs",
-                "2",
-                "--out",
-            ])
-            .arg(&out)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped()),
-    );
+    let mut child = spawn_campaign(&file, &out);
     // Wait until some runs are stored, then interrupt.
     let start = Instant::now();
     let store = out.join("campaign.sqlite");
-    while start.elapsed() < Duration::from_secs(60) {
-        if store.exists()
-            && Store::open(&store)
-                .and_then(|s| s.finished())
-                .is_ok_and(|f| f.len() >= 5)
-        {
-            break;
-        }
+    while stored_runs(&out) < 5 && start.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(10));
     }
     let pid = child.child().id().to_string();
