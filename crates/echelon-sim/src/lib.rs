@@ -4,6 +4,7 @@
 //! standard wiring of both ([`session`]).
 
 pub use echelon_control::config::ConfigError;
+pub mod decimal;
 pub mod engine;
 pub mod metrics;
 pub mod record;

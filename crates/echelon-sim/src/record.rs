@@ -4,9 +4,9 @@
 //! and handed to the writer. With the `parallel` feature, large steps are formatted in chunks
 //! on rayon's pool and written in agent order, so the bytes are the same for any thread count.
 
+use crate::decimal;
 use crate::engine::{AgentFrame, Frame, Observer};
 use echelon_scenario::scenario::RecordParams;
-use std::fmt::Write as _;
 use std::io::{self, Write};
 
 /// A recorded signal: its column name and how to read it from a frame.
@@ -88,10 +88,13 @@ const ROWS_PER_CHUNK: usize = 256;
 
 /// Appends one CSV row (with its newline) to `buf`.
 fn format_row(buf: &mut String, columns: &[Column], t: f64, a: &AgentFrame) {
-    // Writing to a String cannot fail.
-    let _ = write!(buf, "{t},{}", a.id);
+    // The text of `format!("{}")`, written faster (crate::decimal).
+    decimal::push_f64(buf, t);
+    buf.push(',');
+    buf.push_str(itoa::Buffer::new().format(a.id));
     for (_, value) in columns {
-        let _ = write!(buf, ",{}", value(a));
+        buf.push(',');
+        decimal::push_f64(buf, value(a));
     }
     buf.push('\n');
 }
