@@ -42,9 +42,17 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static COUNTING: Counting = Counting;
 
+/// The counters are global: the tests measure one at a time.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// (allocations, peak live bytes above the start) during `run` of a 40-follower chain over
 /// `horizon` seconds, recording every 10th step and keeping the metrics.
 fn run_footprint(horizon: f64) -> (usize, usize) {
+    run_footprint_with(horizon, Parallelism::Serial)
+}
+
+/// [`run_footprint`] with the agents stepped as `parallelism` says.
+fn run_footprint_with(horizon: f64, parallelism: Parallelism) -> (usize, usize) {
     let mut s = Scenario::paper();
     s.formation = FormationSpec::Generated(GeneratedFormation {
         pattern: FormationPattern::Grid,
@@ -55,7 +63,7 @@ fn run_footprint(horizon: f64) -> (usize, usize) {
     s.time.horizon = horizon;
     let mut sim = Simulation::new(&s.clone().validated().unwrap())
         .unwrap()
-        .with_parallelism(Parallelism::Serial);
+        .with_parallelism(parallelism);
     let mut metrics = MetricsObserver::new(&s);
     let mut csv = CsvRecorder::new(
         std::io::sink(),
@@ -81,6 +89,7 @@ fn run_footprint(horizon: f64) -> (usize, usize) {
 
 #[test]
 fn a_run_allocates_nothing_per_step() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (short_allocs, short_peak) = run_footprint(1.0);
     let (long_allocs, long_peak) = run_footprint(8.0);
     // 800 steps × 40 agents: one allocation per agent-step would be 32 000. What is allocated
@@ -95,4 +104,23 @@ fn a_run_allocates_nothing_per_step() {
         long_peak <= short_peak + short_peak / 4,
         "peak {long_peak} B over 800 steps vs {short_peak} B over 100"
     );
+}
+
+/// Stepped by the persistent workers of a parallel run on two threads: what the run
+/// allocates (its threads, once) does not grow with the number of steps either.
+#[test]
+fn a_parallel_run_allocates_nothing_per_step() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let (short, _) = run_footprint_with(1.0, Parallelism::Parallel);
+        let (long, _) = run_footprint_with(8.0, Parallelism::Parallel);
+        assert!(
+            long <= short + 16,
+            "{long} allocations in 800 steps vs {short} in 100"
+        );
+    });
 }

@@ -3,13 +3,15 @@
 //!
 //! Every agent reads the swarm's states at t_k (a read-only snapshot) and writes only its own
 //! controller, triggers, frame and state at t_k+1, so the result does not depend on the order
-//! in which agents are stepped: with the `parallel` feature they are stepped on rayon's thread
-//! pool ([`Parallelism`]), bit-identically to the serial loop for any number of threads.
+//! in which agents are stepped: in parallel ([`Parallelism`]) they are stepped by persistent
+//! workers (`workers.rs`), as many threads as rayon's current pool has, bit-identically to the
+//! serial loop for any number of threads.
 //! Values shared by every agent (reference, disturbances, the scenario fault's onset profile)
 //! are evaluated once per step.
 
 mod issue;
 mod step;
+mod workers;
 
 use crate::ConfigError;
 use echelon_control::controller::ControlOutput;
@@ -24,7 +26,9 @@ use echelon_model::reference::{ReferenceState, Trajectory};
 use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, ValidatedScenario};
 use issue::Issue;
 use serde::Serialize;
+use std::sync::Mutex;
 use step::{Agent, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
+use workers::StepWorkers;
 
 /// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -131,19 +135,25 @@ pub enum RunStatus {
 /// results; only the speed differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Parallelism {
-    /// Parallel on rayon's current thread pool when the pool has more than one thread and the
-    /// swarm has at least [`PARALLEL_MIN_AGENTS`] agents; serial otherwise (default).
+    /// Parallel, on as many threads as rayon's current pool has, when it has more than one
+    /// and the swarm has at least [`PARALLEL_MIN_AGENTS`] agents; serial otherwise (default).
+    /// Even then a step runs on the calling thread alone when timing shows that to be faster
+    /// (another process holding a core).
     #[default]
     Auto,
     /// One thread, the agents in order.
     Serial,
-    /// Always on rayon's current thread pool (serial without the `parallel` feature).
+    /// On as many threads as rayon's current pool has, whatever the swarm's size (serial
+    /// without the `parallel` feature).
     Parallel,
 }
 
 /// Below this many agents [`Parallelism::Auto`] steps serially: the per-step cost of handing
 /// work to other threads (a few µs) exceeds the work itself.
 pub const PARALLEL_MIN_AGENTS: usize = 64;
+
+/// The most chunks a parallel step is cut into (each a slot on the stack).
+const MAX_CHUNKS: usize = 64;
 
 /// One run of a scenario.
 pub struct Simulation {
@@ -396,30 +406,38 @@ impl Simulation {
         }
     }
 
-    /// Whether this step runs on the thread pool.
-    fn parallel_now(&self) -> bool {
+    /// The threads that step the agents: rayon's current pool's size when stepping in
+    /// parallel ([`Parallelism`]), else 1.
+    fn step_threads(&self) -> usize {
         #[cfg(feature = "parallel")]
         {
+            // rayon's pool is asked (and made, the first time) only when it may be used.
             match self.parallelism {
-                Parallelism::Serial => false,
-                Parallelism::Parallel => true,
-                Parallelism::Auto => {
-                    self.agents.len() >= PARALLEL_MIN_AGENTS && rayon::current_num_threads() > 1
+                Parallelism::Serial => 1,
+                Parallelism::Parallel => rayon::current_num_threads(),
+                Parallelism::Auto if self.agents.len() >= PARALLEL_MIN_AGENTS => {
+                    rayon::current_num_threads()
                 }
+                Parallelism::Auto => 1,
             }
         }
         #[cfg(not(feature = "parallel"))]
         {
-            false
+            1
         }
     }
 
     /// Steps every agent at t_k (commands, triggers, faults into `frames`; states at t_k+1
     /// into `next`). Returns the first issue in (kind, frame index) order, so the outcome is
     /// the serial loop's whatever the thread count.
-    fn step_all(&mut self, k: u64, t: f64, reference: ReferenceState) -> Option<(usize, Issue)> {
+    fn step_all(
+        &mut self,
+        k: u64,
+        t: f64,
+        reference: ReferenceState,
+        workers: Option<&mut StepWorkers<'_>>,
+    ) -> Option<(usize, Issue)> {
         let disturbances = self.step_disturbances(t);
-        let parallel = self.parallel_now();
         let fault = SharedFault {
             params: &self.fault,
             thrust: self.fault.thrust.onset_profile(t),
@@ -449,24 +467,54 @@ impl Simulation {
         let frames = &mut self.frames;
         let next = &mut self.next;
         let next_trig = &mut self.next_trig;
-        if parallel {
-            #[cfg(feature = "parallel")]
-            {
-                use rayon::prelude::*;
-                let chunk = (agents.len() / (4 * rayon::current_num_threads())).max(16);
-                return agents
-                    .par_chunks_mut(chunk)
-                    .zip(frames.par_chunks_mut(chunk))
-                    .zip(next.par_chunks_mut(chunk))
-                    .zip(next_trig.par_chunks_mut(chunk))
-                    .enumerate()
-                    .filter_map(|(c, (((a, f), n), nt))| {
-                        step::step_chunk(&ctx, c * chunk, a, f, n, nt)
-                    })
-                    .min_by_key(|(i, x)| (x.kind, *i));
-            }
+        let Some(workers) = workers.filter(|w| w.adaptive.parallel()) else {
+            return step::step_chunk(&ctx, 0, agents, frames, next, next_trig);
+        };
+        // Chunks claimed by whichever thread is free: several per thread, so that a thread
+        // slowed by another process leaves its share to the others; at most MAX_CHUNKS, so
+        // that they fit on the stack (a step allocates nothing).
+        let chunk = (agents.len() / (16 * workers.threads()))
+            .max(agents.len().div_ceil(MAX_CHUNKS))
+            .max(16);
+        // Each chunk's slices behind its own lock (taken once, by the thread that claims the
+        // chunk), with the first issue it found.
+        type Part<'a> = Mutex<(
+            &'a mut [Agent],
+            &'a mut [AgentFrame],
+            &'a mut [PointMassState],
+            &'a mut [(f64, f64)],
+            Option<(usize, Issue)>,
+        )>;
+        let mut parts: [Option<Part<'_>>; MAX_CHUNKS] = std::array::from_fn(|_| None);
+        let mut count = 0;
+        for (slot, (((a, f), n), nt)) in parts.iter_mut().zip(
+            agents
+                .chunks_mut(chunk)
+                .zip(frames.chunks_mut(chunk))
+                .zip(next.chunks_mut(chunk))
+                .zip(next_trig.chunks_mut(chunk)),
+        ) {
+            *slot = Some(Mutex::new((a, f, n, nt, None)));
+            count += 1;
         }
-        step::step_chunk(&ctx, 0, agents, frames, next, next_trig)
+        workers.for_each(count, &|c| {
+            if let Some(part) = &parts[c] {
+                let mut part = part
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                let (a, f, n, nt, issue) = &mut *part;
+                *issue = step::step_chunk(&ctx, c * chunk, a, f, n, nt);
+            }
+        });
+        parts
+            .into_iter()
+            .flatten()
+            .filter_map(|p| {
+                p.into_inner()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .4
+            })
+            .min_by_key(|(i, x)| (x.kind, *i))
     }
 
     /// The divergence report of an issue found at step k.
@@ -475,11 +523,31 @@ impl Simulation {
     }
 
     /// Runs the scenario to the horizon (or to divergence), calling every observer each step.
+    /// In parallel ([`Parallelism`]) the agents are stepped by persistent workers that live for
+    /// the run (`workers.rs`).
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> RunStatus {
+        let threads = self.step_threads();
+        if threads > 1 {
+            StepWorkers::with(threads, |w| self.run_steps(observers, Some(w)))
+        } else {
+            self.run_steps(observers, None)
+        }
+    }
+
+    fn run_steps(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        mut workers: Option<&mut StepWorkers<'_>>,
+    ) -> RunStatus {
         for k in 0..=self.n_steps {
             let t = k as f64 * self.h;
             let reference = self.trajectory.at(t);
-            let issue = self.step_all(k, t, reference);
+            let started = workers.is_some().then(std::time::Instant::now);
+            let parallel = workers.as_ref().is_some_and(|w| w.adaptive.parallel());
+            let issue = self.step_all(k, t, reference, workers.as_deref_mut());
+            if let (Some(w), Some(started)) = (workers.as_deref_mut(), started) {
+                w.adaptive.record(parallel, started.elapsed().as_secs_f64());
+            }
             let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
             let frame = Frame {
                 step: k,

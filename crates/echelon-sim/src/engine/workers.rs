@@ -1,0 +1,443 @@
+//! Persistent step workers: threads that live for a whole run and step chunks of agents each
+//! step, instead of being woken from rayon's pool every step.
+//!
+//! Measured before this (docs/performance.md, "Swarm scale"), handing every step to rayon
+//! cost about 15 % of a 1000-agent step on two threads: its workers sleep between steps and
+//! each step wakes them. Here the workers wait for the next step spinning briefly, then park;
+//! they claim chunks from a shared counter, so a thread that is descheduled (a busy core)
+//! leaves its chunks to the others instead of holding the step up, and the caller claims
+//! chunks too. Which thread steps a chunk never changes a result: every agent writes only
+//! its own data (engine docs), so the outcome is the serial loop's for any thread count.
+//!
+//! No crate offers a scoped pool whose per-call work borrows the caller's stack and whose
+//! wait spins before it parks (rayon's `broadcast` wakes sleeping workers the same way its
+//! `par_iter` does), hence this module. It holds the workspace's second `unsafe`: the
+//! lifetime of the per-step closure is erased to hand it to the workers. Soundness rests on
+//! one protocol, checked by the tests below: a worker calls the closure only for a chunk it
+//! claimed in the closure's own round (round and chunk are one atomic word), and
+//! [`StepWorkers::for_each`] returns only after every claimed chunk of its round is done.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use std::time::{Duration, Instant};
+
+/// How long a waiting thread spins before it parks: long enough to catch the next step of
+/// a busy run (a 1000-agent step is ~0.2 ms per thread), short enough not to starve a
+/// process sharing the core.
+const SPIN: Duration = Duration::from_micros(50);
+
+/// The per-round closure with its lifetime erased (see the module's soundness note).
+#[derive(Clone, Copy)]
+struct Job {
+    f: *const (dyn Fn(usize) + Sync),
+    chunks: usize,
+}
+
+// SAFETY: the closure is `Sync`, so calling it from several threads is allowed; the pointer
+// is only dereferenced while the round that published it is running (module note).
+#[allow(unsafe_code)]
+unsafe impl Send for Job {}
+
+/// What the caller and the workers share.
+struct Shared {
+    /// The round (high 32 bits) and the next unclaimed chunk of it (low 32 bits).
+    claim: AtomicU64,
+    /// The round's closure (valid while the round runs).
+    job: Mutex<Option<Job>>,
+    /// Chunks of the current round done.
+    done: AtomicUsize,
+    /// The payload of a closure that panicked on a worker, re-raised on the caller.
+    panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
+    /// Set to end the workers.
+    stop: AtomicBool,
+    /// Workers parked waiting for a round, and the condition they wait on.
+    parked: AtomicUsize,
+    round_lock: Mutex<()>,
+    round_started: Condvar,
+    /// Whether the caller is parked waiting for the round's end, and its condition.
+    caller_parked: AtomicBool,
+    end_lock: Mutex<()>,
+    round_ended: Condvar,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // A panicking closure poisons nothing we rely on: the data behind the locks is plain.
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl Shared {
+    /// Claims and runs chunks of round `round` until none is left; returns how many it ran.
+    ///
+    /// The job is read once: it was published before the round, and it is replaced only
+    /// after the round ends, which cannot happen while a chunk of it is unclaimed. A job
+    /// read late belongs to a later round, and then the claim below fails on the round.
+    fn work(&self, round: u64) -> usize {
+        let mut ran = 0;
+        let Some(job) = *lock(&self.job) else {
+            return ran;
+        };
+        loop {
+            let current = self.claim.load(Ordering::Acquire);
+            if current >> 32 != round {
+                return ran;
+            }
+            let chunk = (current & 0xffff_ffff) as usize;
+            if chunk >= job.chunks {
+                return ran;
+            }
+            if self
+                .claim
+                .compare_exchange_weak(current, current + 1, Ordering::AcqRel, Ordering::Acquire)
+                .is_err()
+            {
+                continue;
+            }
+            // SAFETY: chunk `chunk` of round `round` is claimed and not yet done, so the
+            // caller is still inside `for_each` of this round and the closure is alive.
+            #[allow(unsafe_code)]
+            let call = || unsafe { (*job.f)(chunk) };
+            // A panic must not leave its chunk undone (the caller would wait for ever): it is
+            // kept and raised again by the caller once the round ends.
+            if let Err(payload) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)) {
+                lock(&self.panic).get_or_insert(payload);
+            }
+            ran += 1;
+            let finished = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+            if finished == job.chunks && self.caller_parked.load(Ordering::SeqCst) {
+                let _g = lock(&self.end_lock);
+                self.round_ended.notify_one();
+            }
+        }
+    }
+
+    /// A worker's life: wait for a round, work on it, until stopped.
+    fn serve(&self) {
+        let mut seen = 0u64;
+        loop {
+            let round = match self.next_round(seen) {
+                Some(r) => r,
+                None => return,
+            };
+            seen = round;
+            self.work(round);
+        }
+    }
+
+    /// Waits (spinning, then parked) for a round after `seen`; `None` once stopped.
+    fn next_round(&self, seen: u64) -> Option<u64> {
+        let fresh = |s: &Self| {
+            let r = s.claim.load(Ordering::SeqCst) >> 32;
+            (r != seen).then_some(r)
+        };
+        let start = Instant::now();
+        let mut spins = 0u32;
+        // The clock is read every 64 spins: reading it is dearer than a look at the round.
+        while !spins.is_multiple_of(64) || start.elapsed() < SPIN {
+            if self.stop.load(Ordering::Acquire) {
+                return None;
+            }
+            if let Some(r) = fresh(self) {
+                return Some(r);
+            }
+            spins = spins.wrapping_add(1);
+            std::hint::spin_loop();
+        }
+        let mut guard = lock(&self.round_lock);
+        // Announced before the last look, so that a round published after the look sees a
+        // parked worker and wakes it (the caller publishes, then reads `parked`).
+        self.parked.fetch_add(1, Ordering::SeqCst);
+        let round = loop {
+            if self.stop.load(Ordering::SeqCst) {
+                break None;
+            }
+            if let Some(r) = fresh(self) {
+                break Some(r);
+            }
+            guard = self
+                .round_started
+                .wait(guard)
+                .unwrap_or_else(PoisonError::into_inner);
+        };
+        self.parked.fetch_sub(1, Ordering::SeqCst);
+        round
+    }
+
+    fn wake_workers(&self) {
+        if self.parked.load(Ordering::SeqCst) > 0 {
+            let _g = lock(&self.round_lock);
+            self.round_started.notify_all();
+        }
+    }
+}
+
+/// A set of persistent worker threads for one run (see the module docs).
+pub(super) struct StepWorkers<'scope> {
+    shared: &'scope Shared,
+    round: u64,
+    threads: usize,
+    /// Whether a step uses the workers or the caller alone.
+    pub(super) adaptive: Adaptive,
+}
+
+impl<'scope> StepWorkers<'scope> {
+    /// Runs `body` with `threads - 1` workers started in `scope` (the caller is the last
+    /// thread); the workers end when `body` returns.
+    pub(super) fn with<R>(threads: usize, body: impl FnOnce(&mut StepWorkers<'_>) -> R) -> R {
+        let shared = Shared {
+            claim: AtomicU64::new(0),
+            job: Mutex::new(None),
+            done: AtomicUsize::new(0),
+            panic: Mutex::new(None),
+            stop: AtomicBool::new(false),
+            parked: AtomicUsize::new(0),
+            round_lock: Mutex::new(()),
+            round_started: Condvar::new(),
+            caller_parked: AtomicBool::new(false),
+            end_lock: Mutex::new(()),
+            round_ended: Condvar::new(),
+        };
+        std::thread::scope(|scope| {
+            for _ in 1..threads.max(1) {
+                scope.spawn(|| shared.serve());
+            }
+            let mut workers = StepWorkers {
+                shared: &shared,
+                round: 0,
+                threads: threads.max(1),
+                adaptive: Adaptive::new(),
+            };
+            // Stops the workers however `body` ends (a panic included), so the scope joins.
+            struct Stop<'a>(&'a Shared);
+            impl Drop for Stop<'_> {
+                fn drop(&mut self) {
+                    self.0.stop.store(true, Ordering::SeqCst);
+                    let _g = lock(&self.0.round_lock);
+                    self.0.round_started.notify_all();
+                }
+            }
+            let _stop = Stop(&shared);
+            body(&mut workers)
+        })
+    }
+
+    /// The threads stepping (the workers and the caller).
+    pub(super) fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Calls `f(c)` once for every chunk `c` in `0..chunks`, on the workers and the calling
+    /// thread, and returns when every call has returned.
+    pub(super) fn for_each(&mut self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
+        if chunks == 0 {
+            return;
+        }
+        let s = self.shared;
+        self.round += 1;
+        let round = self.round;
+        // SAFETY (lifetime erasure): the pointer is used only for chunks of this round,
+        // every one of which is done before this function returns (the wait below).
+        #[allow(unsafe_code)]
+        let f: *const (dyn Fn(usize) + Sync) = unsafe {
+            std::mem::transmute::<&(dyn Fn(usize) + Sync), &'static (dyn Fn(usize) + Sync)>(f)
+        };
+        *lock(&s.job) = Some(Job { f, chunks });
+        s.done.store(0, Ordering::SeqCst);
+        s.claim.store(round << 32, Ordering::SeqCst);
+        s.wake_workers();
+        s.work(round);
+        // Wait for the chunks other threads claimed: spin, then park.
+        let start = Instant::now();
+        let mut spins = 0u32;
+        while s.done.load(Ordering::Acquire) < chunks {
+            spins = spins.wrapping_add(1);
+            if !spins.is_multiple_of(64) || start.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            let mut guard = lock(&s.end_lock);
+            s.caller_parked.store(true, Ordering::SeqCst);
+            while s.done.load(Ordering::SeqCst) < chunks {
+                guard = s
+                    .round_ended
+                    .wait_timeout(guard, Duration::from_millis(1))
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .0;
+            }
+            s.caller_parked.store(false, Ordering::SeqCst);
+        }
+        *lock(&s.job) = None;
+        if let Some(payload) = lock(&s.panic).take() {
+            std::panic::resume_unwind(payload);
+        }
+    }
+}
+
+/// Chooses, step by step, between stepping on every thread and on the caller alone, by
+/// timing both: a few steps of each now and then, the faster for the steps in between.
+/// Either choice gives the same results (the module note); this only keeps a second thread
+/// from costing time when another process holds its core, where waiting for a chunk that a
+/// descheduled thread holds is dearer than the chunks it would have stepped.
+#[derive(Debug, Clone)]
+pub(super) struct Adaptive {
+    /// Steps into the current period.
+    step: u32,
+    /// The period's length: doubled (up to [`Adaptive::LONGEST`]) while the choice holds.
+    period: u32,
+    /// Summed step times of the period's probes (serial, parallel) \[s\].
+    probes: [f64; 2],
+    /// The choice for the rest of the period.
+    parallel: bool,
+}
+
+impl Adaptive {
+    /// Probe steps of each kind per period.
+    const PROBES: u32 = 24;
+    /// The shortest and longest periods \[steps\].
+    const SHORTEST: u32 = 256;
+    const LONGEST: u32 = 4096;
+
+    /// Starts parallel, probing at once.
+    pub(super) fn new() -> Self {
+        Self {
+            step: 0,
+            period: Self::SHORTEST,
+            probes: [0.0; 2],
+            parallel: true,
+        }
+    }
+
+    /// Whether the next step runs on every thread.
+    pub(super) fn parallel(&self) -> bool {
+        match self.step {
+            s if s < Self::PROBES => false,
+            s if s < 2 * Self::PROBES => true,
+            _ => self.parallel,
+        }
+    }
+
+    /// Records how long the step just taken lasted (`parallel` as [`Adaptive::parallel`] said).
+    pub(super) fn record(&mut self, parallel: bool, seconds: f64) {
+        if self.step < 2 * Self::PROBES {
+            self.probes[usize::from(parallel)] += seconds;
+        }
+        self.step += 1;
+        if self.step == 2 * Self::PROBES {
+            let choice = self.probes[1] < self.probes[0];
+            // A choice that holds is probed less often; one that changes, soon again.
+            self.period = if choice == self.parallel {
+                (self.period * 2).min(Self::LONGEST)
+            } else {
+                Self::SHORTEST
+            };
+            self.parallel = choice;
+        }
+        if self.step >= self.period {
+            self.step = 0;
+            self.probes = [0.0; 2];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU32;
+
+    /// Every chunk of every round runs exactly once, whatever the number of threads (more
+    /// threads than cores included, where workers are descheduled mid-round), and a round's
+    /// closure may borrow the caller's stack.
+    #[test]
+    fn every_chunk_runs_once_per_round() {
+        for threads in [1, 2, 3, 8] {
+            StepWorkers::with(threads, |w| {
+                for round in 0..300u32 {
+                    let chunks = (round as usize % 17) + 1;
+                    let counts: Vec<AtomicU32> = (0..chunks).map(|_| AtomicU32::new(0)).collect();
+                    let local = round; // on the caller's stack
+                    w.for_each(chunks, &|c| {
+                        counts[c].fetch_add(local + 1, Ordering::Relaxed);
+                    });
+                    for (c, n) in counts.iter().enumerate() {
+                        assert_eq!(
+                            n.load(Ordering::Relaxed),
+                            round + 1,
+                            "chunk {c}, {threads} threads"
+                        );
+                    }
+                }
+            });
+        }
+    }
+
+    /// The faster kind is chosen after each pair of probes, whichever it is, and a choice
+    /// that holds is probed less and less often.
+    #[test]
+    fn the_faster_stepping_is_chosen() {
+        for (serial, parallel, want) in [(2.0, 1.0, true), (1.0, 1.5, false)] {
+            let mut a = Adaptive::new();
+            let mut chosen = Vec::new();
+            let mut probes = 0;
+            for _ in 0..10_000 {
+                let p = a.parallel();
+                let probing = a.step < 2 * Adaptive::PROBES;
+                if probing {
+                    probes += 1;
+                } else {
+                    chosen.push(p);
+                }
+                a.record(p, if p { parallel } else { serial });
+            }
+            assert!(
+                chosen.iter().all(|&c| c == want),
+                "serial {serial} s, parallel {parallel} s"
+            );
+            // Periods grow to the longest: far fewer probes than one pair per 64 steps.
+            assert!(probes < 10_000 / 256 * 48 / 2, "{probes} probe steps");
+        }
+    }
+
+    /// Rounds far apart in time (the workers park between them) still complete.
+    #[test]
+    fn parked_workers_wake_for_the_next_round() {
+        StepWorkers::with(3, |w| {
+            for _ in 0..5 {
+                std::thread::sleep(Duration::from_millis(5));
+                let sum = AtomicUsize::new(0);
+                w.for_each(40, &|c| {
+                    sum.fetch_add(c, Ordering::Relaxed);
+                });
+                assert_eq!(sum.load(Ordering::Relaxed), 40 * 39 / 2);
+            }
+        });
+    }
+
+    /// A chunk that panics on any thread ends the round with that panic on the caller, and
+    /// the workers still stop (the scope joins).
+    #[test]
+    fn a_panicking_chunk_is_raised_on_the_caller() {
+        let caught = std::panic::catch_unwind(|| {
+            StepWorkers::with(2, |w| {
+                w.for_each(64, &|c| {
+                    if c == 37 {
+                        panic!("chunk 37");
+                    }
+                });
+            })
+        });
+        let payload = caught.expect_err("the panic reaches the caller");
+        assert_eq!(payload.downcast_ref::<&str>(), Some(&"chunk 37"));
+    }
+
+    /// Slow chunks: the caller waits (parks) until the workers' chunks are done.
+    #[test]
+    fn the_caller_waits_for_slow_chunks() {
+        StepWorkers::with(2, |w| {
+            let done = AtomicUsize::new(0);
+            w.for_each(4, &|_| {
+                std::thread::sleep(Duration::from_millis(3));
+                done.fetch_add(1, Ordering::SeqCst);
+            });
+            assert_eq!(done.load(Ordering::SeqCst), 4);
+        });
+    }
+}
