@@ -121,6 +121,7 @@ fn record_csv(c: &mut Criterion) {
                             is_final: false,
                             reference,
                             agents: &last.0,
+                            spread: echelon_sim::engine::Spread::SERIAL,
                         });
                     }
                     black_box(csv.rows())

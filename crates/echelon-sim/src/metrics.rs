@@ -10,7 +10,7 @@
 //! - IAE = Σ|e(t_k)|·h and ISE = Σe(t_k)²·h, rectangle rule over the N steps that drive the
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
-use crate::engine::{AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus};
+use crate::engine::{AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus, MAX_PARTS};
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
 use echelon_scenario::scenario::{MetricsParams, Scenario};
@@ -143,6 +143,7 @@ struct StepInfo {
 }
 
 impl FollowerAccumulator {
+    #[inline]
     fn update(&mut self, s: &StepInfo, a: &AgentFrame) {
         let (p, k, t) = (&s.params, s.k, s.t);
         let m = self;
@@ -192,14 +193,9 @@ impl FollowerAccumulator {
     }
 }
 
-/// Followers updated per parallel task.
-#[cfg(feature = "parallel")]
-const FOLLOWERS_PER_TASK: usize = 1024;
-
-/// Below this many followers the update runs on the calling thread: it takes about 20 ns per
-/// follower, less than handing work to another thread and waiting for it.
-#[cfg(feature = "parallel")]
-const PARALLEL_MIN_FOLLOWERS: usize = 4096;
+/// Below this many followers the update runs on the calling thread: at about 50 ns a
+/// follower, handing fewer to other threads costs more than it saves.
+const SPREAD_MIN_FOLLOWERS: usize = 256;
 
 impl Observer for MetricsObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
@@ -225,14 +221,20 @@ impl Observer for MetricsObserver {
             tail_start: self.tail_start,
         };
         let agents = frame.agents;
-        #[cfg(feature = "parallel")]
-        if self.followers.len() >= PARALLEL_MIN_FOLLOWERS && rayon::current_num_threads() > 1 {
-            use rayon::prelude::*;
-            self.followers
-                .par_iter_mut()
-                .zip(self.frame_index.par_iter())
-                .with_min_len(FOLLOWERS_PER_TASK)
-                .for_each(|(m, &i)| m.update(&info, &agents[i]));
+        let spread = frame.spread;
+        if self.followers.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {
+            // Each follower's accumulator is its own: the parts may be updated anywhere.
+            let chunk = (self.followers.len() / (4 * spread.threads()))
+                .max(self.followers.len().div_ceil(MAX_PARTS));
+            let parts = self
+                .followers
+                .chunks_mut(chunk)
+                .zip(self.frame_index.chunks(chunk));
+            spread.parts(parts, |_, (followers, index)| {
+                for (m, &i) in followers.iter_mut().zip(index.iter()) {
+                    m.update(&info, &agents[i]);
+                }
+            });
             return;
         }
         for (m, &i) in self.followers.iter_mut().zip(&self.frame_index) {
@@ -648,11 +650,7 @@ mod tests {
             })
             .collect();
         let summarise = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            crate::engine::Spread::with_threads(threads, |spread| {
                 let mut obs = MetricsObserver::new(&scenario);
                 for (k, agents) in frames.iter().enumerate() {
                     obs.observe(&Frame {
@@ -662,6 +660,7 @@ mod tests {
                         is_final: k as u64 == n,
                         reference: ReferenceState::default(),
                         agents,
+                        spread,
                     });
                 }
                 obs.summary(&scenario, &RunStatus::Completed, &[])
@@ -718,6 +717,7 @@ mod tests {
                 is_final: k == n,
                 reference: ReferenceState::default(),
                 agents: &agents,
+                spread: crate::engine::Spread::SERIAL,
             });
         }
         let summary = obs.summary(&scenario, &RunStatus::Completed, &[]);

@@ -281,6 +281,7 @@ mod tests {
                 is_final: step == steps,
                 reference: ReferenceState::default(),
                 agents: frames,
+                spread: crate::engine::Spread::SERIAL,
             });
         }
         let rows = rec.rows();

@@ -26,9 +26,9 @@ use echelon_model::reference::{ReferenceState, Trajectory};
 use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, ValidatedScenario};
 use issue::Issue;
 use serde::Serialize;
-use std::sync::Mutex;
 use step::{Agent, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
 use workers::StepWorkers;
+pub use workers::{Parts, Spread, MAX_PARTS};
 
 /// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -95,6 +95,8 @@ pub struct Frame<'a> {
     pub reference: ReferenceState,
     /// Every simulated agent, leader first when it is simulated, then followers by id.
     pub agents: &'a [AgentFrame],
+    /// Spreads an observer's per-agent work over the run's threads.
+    pub spread: Spread<'a>,
 }
 
 /// Something that watches the run: a recorder, metrics, a progress bar. It changes nothing.
@@ -151,9 +153,6 @@ pub enum Parallelism {
 /// Below this many agents [`Parallelism::Auto`] steps serially: the per-step cost of handing
 /// work to other threads (a few µs) exceeds the work itself.
 pub const PARALLEL_MIN_AGENTS: usize = 64;
-
-/// The most chunks a parallel step is cut into (each a slot on the stack).
-const MAX_CHUNKS: usize = 64;
 
 /// One run of a scenario.
 pub struct Simulation {
@@ -471,49 +470,22 @@ impl Simulation {
             return step::step_chunk(&ctx, 0, agents, frames, next, next_trig);
         };
         // Chunks claimed by whichever thread is free: several per thread, so that a thread
-        // slowed by another process leaves its share to the others; at most MAX_CHUNKS, so
-        // that they fit on the stack (a step allocates nothing).
+        // slowed by another process leaves its share to the others.
         let chunk = (agents.len() / (16 * workers.threads()))
-            .max(agents.len().div_ceil(MAX_CHUNKS))
+            .max(agents.len().div_ceil(MAX_PARTS))
             .max(16);
-        // Each chunk's slices behind its own lock (taken once, by the thread that claims the
-        // chunk), with the first issue it found.
-        type Part<'a> = Mutex<(
-            &'a mut [Agent],
-            &'a mut [AgentFrame],
-            &'a mut [PointMassState],
-            &'a mut [(f64, f64)],
-            Option<(usize, Issue)>,
-        )>;
-        let mut parts: [Option<Part<'_>>; MAX_CHUNKS] = std::array::from_fn(|_| None);
-        let mut count = 0;
-        for (slot, (((a, f), n), nt)) in parts.iter_mut().zip(
-            agents
-                .chunks_mut(chunk)
-                .zip(frames.chunks_mut(chunk))
-                .zip(next.chunks_mut(chunk))
-                .zip(next_trig.chunks_mut(chunk)),
-        ) {
-            *slot = Some(Mutex::new((a, f, n, nt, None)));
-            count += 1;
-        }
-        workers.for_each(count, &|c| {
-            if let Some(part) = &parts[c] {
-                let mut part = part
-                    .lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner);
-                let (a, f, n, nt, issue) = &mut *part;
+        let parts = agents
+            .chunks_mut(chunk)
+            .zip(frames.chunks_mut(chunk))
+            .zip(next.chunks_mut(chunk))
+            .zip(next_trig.chunks_mut(chunk))
+            .map(|(((a, f), n), nt)| (a, f, n, nt, None));
+        Spread::on(workers)
+            .parts(parts, |c, (a, f, n, nt, issue)| {
                 *issue = step::step_chunk(&ctx, c * chunk, a, f, n, nt);
-            }
-        });
-        parts
-            .into_iter()
-            .flatten()
-            .filter_map(|p| {
-                p.into_inner()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
-                    .4
             })
+            .into_iter()
+            .filter_map(|p| p.4)
             .min_by_key(|(i, x)| (x.kind, *i))
     }
 
@@ -542,12 +514,10 @@ impl Simulation {
         for k in 0..=self.n_steps {
             let t = k as f64 * self.h;
             let reference = self.trajectory.at(t);
+            // Timed with its observers: the choice of one thread or all holds for both.
             let started = workers.is_some().then(std::time::Instant::now);
             let parallel = workers.as_ref().is_some_and(|w| w.adaptive.parallel());
             let issue = self.step_all(k, t, reference, workers.as_deref_mut());
-            if let (Some(w), Some(started)) = (workers.as_deref_mut(), started) {
-                w.adaptive.record(parallel, started.elapsed().as_secs_f64());
-            }
             let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
             let frame = Frame {
                 step: k,
@@ -556,9 +526,16 @@ impl Simulation {
                 is_final: k == self.n_steps || bad_command.is_some(),
                 reference,
                 agents: &self.frames,
+                spread: match workers.as_deref() {
+                    Some(w) if parallel => Spread::on(w),
+                    _ => Spread::SERIAL,
+                },
             };
             for o in observers.iter_mut() {
                 o.observe(&frame);
+            }
+            if let (Some(w), Some(started)) = (workers.as_deref_mut(), started) {
+                w.adaptive.record(parallel, started.elapsed().as_secs_f64());
             }
             if let Some((idx, x)) = issue {
                 return RunStatus::Diverged(self.divergence(k, idx, x));

@@ -173,7 +173,9 @@ impl Shared {
 /// A set of persistent worker threads for one run (see the module docs).
 pub(super) struct StepWorkers<'scope> {
     shared: &'scope Shared,
-    round: u64,
+    /// The last round started (a cell: rounds are started by the caller alone, one at a
+    /// time, which also keeps the workers' handle on the caller's thread).
+    round: std::cell::Cell<u64>,
     threads: usize,
     /// Whether a step uses the workers or the caller alone.
     pub(super) adaptive: Adaptive,
@@ -202,7 +204,7 @@ impl<'scope> StepWorkers<'scope> {
             }
             let mut workers = StepWorkers {
                 shared: &shared,
-                round: 0,
+                round: std::cell::Cell::new(0),
                 threads: threads.max(1),
                 adaptive: Adaptive::new(),
             };
@@ -227,13 +229,13 @@ impl<'scope> StepWorkers<'scope> {
 
     /// Calls `f(c)` once for every chunk `c` in `0..chunks`, on the workers and the calling
     /// thread, and returns when every call has returned.
-    pub(super) fn for_each(&mut self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
+    pub(super) fn for_each(&self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
         if chunks == 0 {
             return;
         }
         let s = self.shared;
-        self.round += 1;
-        let round = self.round;
+        let round = self.round.get() + 1;
+        self.round.set(round);
         // SAFETY (lifetime erasure): the pointer is used only for chunks of this round,
         // every one of which is done before this function returns (the wait below).
         #[allow(unsafe_code)]
@@ -269,6 +271,85 @@ impl<'scope> StepWorkers<'scope> {
         if let Some(payload) = lock(&s.panic).take() {
             std::panic::resume_unwind(payload);
         }
+    }
+}
+
+/// The most parts a piece of work is cut into (each a slot on the stack, so that spreading
+/// work allocates nothing).
+pub const MAX_PARTS: usize = 64;
+
+/// The parts of a spread piece of work, given back after it (up to [`MAX_PARTS`]).
+pub struct Parts<P>([Option<P>; MAX_PARTS]);
+
+impl<P> IntoIterator for Parts<P> {
+    type Item = P;
+    type IntoIter = std::iter::Flatten<std::array::IntoIter<Option<P>, MAX_PARTS>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.into_iter().flatten()
+    }
+}
+
+/// Spreads per-agent work over a parallel run's step workers: the engine's steps, and any
+/// observer's (each [`super::Frame`] carries one). Outside a parallel run, or for a step the
+/// run chose to take on one thread, the work runs on the calling thread, in order.
+#[derive(Clone, Copy)]
+pub struct Spread<'a> {
+    workers: Option<&'a StepWorkers<'a>>,
+}
+
+impl std::fmt::Debug for Spread<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Spread({} threads)", self.threads())
+    }
+}
+
+impl Spread<'static> {
+    /// Work on the calling thread only.
+    pub const SERIAL: Self = Spread { workers: None };
+}
+
+impl<'a> Spread<'a> {
+    pub(super) fn on(workers: &'a StepWorkers<'a>) -> Self {
+        Self {
+            workers: Some(workers),
+        }
+    }
+
+    /// Runs `body` with a spread over `threads` threads (persistent workers that end when it
+    /// returns): what a parallel run gives its observers, for work outside a run.
+    pub fn with_threads<R>(threads: usize, body: impl FnOnce(Spread<'_>) -> R) -> R {
+        StepWorkers::with(threads, |w| body(Spread::on(w)))
+    }
+
+    /// How many threads share the work.
+    pub fn threads(&self) -> usize {
+        self.workers.map_or(1, |w| w.threads)
+    }
+
+    /// Calls `f(i, part)` for every part (the first [`MAX_PARTS`] of `parts`, the rest
+    /// dropped unused: cut the work into at most that many), each exactly once, on whichever
+    /// thread is free, and gives the parts back in order.
+    pub fn parts<P: Send>(
+        &self,
+        parts: impl IntoIterator<Item = P>,
+        f: impl Fn(usize, &mut P) + Sync,
+    ) -> Parts<P> {
+        let mut slots: [Option<Mutex<P>>; MAX_PARTS] = std::array::from_fn(|_| None);
+        let mut count = 0;
+        for (slot, part) in slots.iter_mut().zip(parts) {
+            *slot = Some(Mutex::new(part));
+            count += 1;
+        }
+        let run = |i: usize| {
+            if let Some(part) = &slots[i] {
+                f(i, &mut lock(part));
+            }
+        };
+        match self.workers {
+            Some(w) if count > 1 => w.for_each(count, &run),
+            _ => (0..count).for_each(run),
+        }
+        Parts(slots.map(|s| s.map(|m| m.into_inner().unwrap_or_else(PoisonError::into_inner))))
     }
 }
 
