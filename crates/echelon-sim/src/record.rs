@@ -5,7 +5,7 @@
 //! on rayon's pool and written in agent order, so the bytes are the same for any thread count.
 
 use crate::decimal;
-use crate::engine::{AgentFrame, Frame, Observer};
+use crate::engine::{AgentFrame, Frame, Observer, MAX_PARTS};
 use echelon_scenario::scenario::RecordParams;
 use std::io::{self, Write};
 
@@ -185,7 +185,9 @@ impl<W: Write> CsvRecorder<W> {
         selected: &[usize],
         frame: &Frame<'_>,
     ) {
-        let chunks = selected.len().div_ceil(ROWS_PER_CHUNK).max(1);
+        // At most MAX_PARTS chunks, so that the run's workers can take them all.
+        let per_chunk = ROWS_PER_CHUNK.max(selected.len().div_ceil(MAX_PARTS));
+        let chunks = selected.len().div_ceil(per_chunk).max(1);
         buffers.resize_with(chunks, String::new);
         let (t, agents) = (frame.t, frame.agents);
         let fill = |buf: &mut String, rows: &[usize]| {
@@ -194,19 +196,15 @@ impl<W: Write> CsvRecorder<W> {
                 format_row(buf, columns, t, &agents[i]);
             }
         };
-        #[cfg(feature = "parallel")]
-        if chunks > 1 && rayon::current_num_threads() > 1 {
-            use rayon::prelude::*;
-            buffers
-                .par_iter_mut()
-                .zip(selected.par_chunks(ROWS_PER_CHUNK))
-                .for_each(|(buf, rows)| fill(buf, rows));
-            return;
-        }
         if selected.is_empty() {
             buffers[0].clear();
         }
-        for (buf, rows) in buffers.iter_mut().zip(selected.chunks(ROWS_PER_CHUNK)) {
+        let parts = buffers.iter_mut().zip(selected.chunks(per_chunk));
+        if chunks > 1 && frame.spread.threads() > 1 {
+            frame.spread.parts(parts, |_, (buf, rows)| fill(buf, rows));
+            return;
+        }
+        for (buf, rows) in parts {
             fill(buf, rows);
         }
     }
@@ -272,6 +270,15 @@ mod tests {
     }
 
     fn record(frames: &[AgentFrame], filter: RecordParams, steps: u64) -> (String, u64) {
+        record_on(frames, filter, steps, crate::engine::Spread::SERIAL)
+    }
+
+    fn record_on(
+        frames: &[AgentFrame],
+        filter: RecordParams,
+        steps: u64,
+        spread: crate::engine::Spread<'_>,
+    ) -> (String, u64) {
         let mut rec = CsvRecorder::new(Vec::new(), filter);
         for step in 0..=steps {
             rec.observe(&Frame {
@@ -281,7 +288,7 @@ mod tests {
                 is_final: step == steps,
                 reference: ReferenceState::default(),
                 agents: frames,
-                spread: crate::engine::Spread::SERIAL,
+                spread,
             });
         }
         let rows = rec.rows();
@@ -297,15 +304,19 @@ mod tests {
             agents: vec![],
             ..RecordParams::default()
         };
-        let pool = |n| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .unwrap()
-        };
-        let one = pool(1).install(|| record(&frames, all.clone(), 2));
-        let three = pool(3).install(|| record(&frames, all.clone(), 2));
+        let one = record(&frames, all.clone(), 2);
+        let three = crate::engine::Spread::with_threads(3, |spread| {
+            record_on(&frames, all.clone(), 2, spread)
+        });
         assert!(one == three);
+        // 100 000 rows a step: more chunks of 256 than a spread takes, so fewer, longer ones.
+        let many = agents(100_000);
+        let serial = record(&many, all.clone(), 0);
+        let spread = crate::engine::Spread::with_threads(2, |spread| {
+            record_on(&many, all.clone(), 0, spread)
+        });
+        assert_eq!(serial.1, 100_000);
+        assert!(serial == spread);
         // Header plus 3 steps × 1000 agents, in agent order within each step.
         let lines: Vec<&str> = one.0.lines().collect();
         assert_eq!(lines.len(), 1 + 3000);
