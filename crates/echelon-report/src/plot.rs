@@ -310,22 +310,16 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(72)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    let categories = panel.categories.clone();
-    let category_name = move |x: &f64| {
+    // The name of the category at a tick (none between categories).
+    let named = |categories: &[(f64, String)], at: f64| {
         categories
             .iter()
-            .find(|(c, _)| (c - x).abs() < 1e-6)
+            .find(|(c, _)| (c - at).abs() < 1e-6)
             .map(|(_, n)| n.clone())
             .unwrap_or_default()
     };
-    let y_categories = panel.y_categories.clone();
-    let y_category_name = move |y: &f64| {
-        y_categories
-            .iter()
-            .find(|(c, _)| (c - y).abs() < 1e-6)
-            .map(|(_, n)| n.clone())
-            .unwrap_or_default()
-    };
+    let category_name = |x: &f64| named(&panel.categories, *x);
+    let y_category_name = |y: &f64| named(&panel.y_categories, *y);
     let numeric = |v: &f64| {
         let a = v.abs();
         // Tick positions are multiples of a step; 1e-17 is a rounding remainder of 0.

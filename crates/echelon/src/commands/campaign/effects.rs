@@ -212,6 +212,18 @@ impl<'a> Layout<'a> {
         }
     }
 
+    /// A panel's title: its facet value, or `otherwise()` without a facet axis.
+    pub(super) fn panel_title(
+        &self,
+        facet: Option<&Value>,
+        otherwise: impl FnOnce() -> String,
+    ) -> String {
+        match (facet, self.facet) {
+            (Some(v), Some(i)) => format!("{} = {}", self.axes[i].name, value_label(v)),
+            _ => otherwise(),
+        }
+    }
+
     /// Whether point `p` is on curve `k` in the panel of facet value `facet`.
     fn holds(&self, p: &PointStats, facet: Option<&Value>, k: usize) -> bool {
         let in_facet = match (facet, self.facet) {
@@ -342,13 +354,10 @@ pub fn effects(points: &[PointStats], name: &str, request: &EffectsRequest) -> O
                 .map(|k| (k, curve(points, &layout, row, facet, k)))
                 .filter(|(_, d)| !d.is_empty())
                 .collect();
-            let title = match (facet, layout.facet) {
-                (Some(v), Some(i)) => format!("{} = {}", layout.axes[i].name, value_label(v)),
-                _ => match row {
-                    Row::Metric(m) => format!("fleet {m}"),
-                    Row::BoundsHeld => "bounds held".into(),
-                },
-            };
+            let title = layout.panel_title(facet, || match row {
+                Row::Metric(m) => format!("fleet {m}"),
+                Row::BoundsHeld => "bounds held".into(),
+            });
             let mut panel = Panel::new(
                 title,
                 along.name.clone(),

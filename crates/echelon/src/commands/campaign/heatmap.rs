@@ -89,13 +89,10 @@ pub fn heatmap(points: &[PointStats], name: &str, request: &EffectsRequest) -> O
         let (lo_s, hi_s) = (scale(lo), scale(hi));
         let span = if hi_s > lo_s { hi_s - lo_s } else { 1.0 };
         for (col, facet) in facets.iter().enumerate() {
-            let title = match (facet, layout.facet) {
-                (Some(v), Some(i)) => format!("{} = {}", layout.axes[i].name, value_label(v)),
-                _ => match row {
-                    Row::Metric(m) => format!("fleet {m} (mean)"),
-                    Row::BoundsHeld => "runs holding every bound [%]".into(),
-                },
-            };
+            let title = layout.panel_title(*facet, || match row {
+                Row::Metric(m) => format!("fleet {m} (mean)"),
+                Row::BoundsHeld => "runs holding every bound [%]".into(),
+            });
             let mut panel = Panel::new(
                 title,
                 along.name.clone(),
