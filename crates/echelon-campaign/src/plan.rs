@@ -73,9 +73,21 @@ pub struct Plan {
     pub metric_keys: Vec<String>,
 }
 
-impl Plan {
-    /// Reads and plans the campaign file at `path`.
-    pub fn load(path: &Path) -> Result<Self, SpecError> {
+/// A campaign file read from disk: its text, its name in messages and the directory its
+/// relative paths are taken against (what [`Plan::from_text`] needs).
+#[derive(Debug, Clone)]
+pub struct CampaignFile {
+    /// The file's text.
+    pub text: String,
+    /// The path as given, for messages.
+    pub origin: String,
+    /// The file's directory (`.` for a bare file name).
+    pub dir: Option<PathBuf>,
+}
+
+impl CampaignFile {
+    /// Reads the campaign file at `path` (an error "cannot read: …" naming it).
+    pub fn read(path: &Path) -> Result<Self, SpecError> {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| SpecError {
             origin: origin.clone(),
@@ -88,7 +100,15 @@ impl Plan {
                 p.to_path_buf()
             }
         });
-        Self::from_text(&text, &origin, dir.as_deref())
+        Ok(Self { text, origin, dir })
+    }
+}
+
+impl Plan {
+    /// Reads and plans the campaign file at `path`.
+    pub fn load(path: &Path) -> Result<Self, SpecError> {
+        let file = CampaignFile::read(path)?;
+        Self::from_text(&file.text, &file.origin, file.dir.as_deref())
     }
 
     /// Plans campaign `text` (named `origin`; relative paths against `dir`).

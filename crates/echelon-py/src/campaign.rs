@@ -14,7 +14,7 @@ use crate::errors::{os_error, CampaignError};
 use crate::input::{is_text, TEXT_ORIGIN};
 use crate::interrupt::detached;
 use echelon_campaign::metrics::MetricRow;
-use echelon_campaign::plan::Plan;
+use echelon_campaign::plan::{CampaignFile, Plan};
 use echelon_campaign::runner::{self, CampaignError as RunError, Options, STORE_FILE};
 use echelon_campaign::spec::SpecError;
 use echelon_campaign::store::{RunOutcome, RunRecord, Store, StoreMeta};
@@ -50,24 +50,12 @@ fn source(spec: &Bound<'_, PyAny>) -> PyResult<Source> {
         }
     }
     let path: PathBuf = spec.extract()?;
-    // As `Plan::load` names and places it.
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        os_error(SpecError {
-            origin: path.display().to_string(),
-            message: format!("cannot read: {e}"),
-        })
-    })?;
-    let dir = path.parent().map(|p| {
-        if p.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            p.to_path_buf()
-        }
-    });
+    // As `Plan::load` reads, names and places it.
+    let file = CampaignFile::read(&path).map_err(os_error)?;
     Ok(Source {
-        text,
-        origin: path.display().to_string(),
-        dir,
+        text: file.text,
+        origin: file.origin,
+        dir: file.dir,
     })
 }
 
