@@ -16,12 +16,38 @@ pub fn echelon(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
-/// A fresh, empty directory unique to this test process, `group` and `name`.
-pub fn scratch(group: &str, name: &str) -> PathBuf {
+/// A fresh, empty directory unique to this test process, `group` and `name`, removed when the
+/// guard is dropped, unless the test is failing (panicking), so that a failure leaves its files
+/// to look at. It dereferences to its path.
+pub fn scratch(group: &str, name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("echelon-{group}-{}-{name}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
+}
+
+/// A scratch directory that removes itself when dropped by a passing test; see [`scratch`].
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// The process's standard error as text.
