@@ -4,9 +4,12 @@
 //! Measured before this (docs/performance.md, "Swarm scale"), handing every step to rayon
 //! cost about 15 % of a 1000-agent step on two threads: its workers sleep between steps and
 //! each step wakes them. Here the workers wait for the next step spinning briefly, then park;
-//! they claim chunks from a shared counter, so a thread that is descheduled (a busy core)
+//! they claim chunks from a shared word, so a thread that is descheduled (a busy core)
 //! leaves its chunks to the others instead of holding the step up, and the caller claims
-//! chunks too. Which thread steps a chunk never changes a result: every agent writes only
+//! chunks too. The caller claims from the front of a step's chunks and the (odd) workers from
+//! the back: each thread then steps about the same agents every step, whose controllers and
+//! weights stay in its core's cache (measured: 1.17× less wall time on two threads at 1000
+//! agents than claiming in one order, docs/performance.md). Which thread steps a chunk never changes a result: every agent writes only
 //! its own data (engine docs), so the outcome is the serial loop's for any thread count.
 //!
 //! No crate offers a scoped pool whose per-call work borrows the caller's stack and whose
@@ -14,7 +17,8 @@
 //! `par_iter` does), hence this module. It holds the workspace's second `unsafe`: the
 //! lifetime of the per-step closure is erased to hand it to the workers. Soundness rests on
 //! one protocol, checked by the tests below: a worker calls the closure only for a chunk it
-//! claimed in the closure's own round (round and chunk are one atomic word), and
+//! claimed in the closure's own round (the round and the unclaimed chunks are one atomic
+//! word), and
 //! [`StepWorkers::for_each`] returns only after every claimed chunk of its round is done.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -40,7 +44,8 @@ unsafe impl Send for Job {}
 
 /// What the caller and the workers share.
 struct Shared {
-    /// The round (high 32 bits) and the next unclaimed chunk of it (low 32 bits).
+    /// The round (high 32 bits) and its unclaimed chunks `front..back` (16 bits each, see
+    /// [`pack`]).
     claim: AtomicU64,
     /// The round's closure (valid while the round runs).
     job: Mutex<Option<Job>>,
@@ -60,6 +65,19 @@ struct Shared {
     round_ended: Condvar,
 }
 
+/// The most chunks one round can have (the width of `front` and `back` in [`pack`]).
+const MAX_CHUNKS: usize = 0xffff;
+
+/// The claim word of round `round` with chunks `front..back` unclaimed.
+fn pack(round: u64, front: usize, back: usize) -> u64 {
+    (round << 32) | ((front as u64) << 16) | back as u64
+}
+
+/// The unclaimed chunks `front..back` of a claim word.
+fn unpack_unclaimed(claim: u64) -> (usize, usize) {
+    (((claim >> 16) & 0xffff) as usize, (claim & 0xffff) as usize)
+}
+
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // A panicking closure poisons nothing we rely on: the data behind the locks is plain.
     m.lock().unwrap_or_else(PoisonError::into_inner)
@@ -67,11 +85,14 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 
 impl Shared {
     /// Claims and runs chunks of round `round` until none is left; returns how many it ran.
+    /// A thread claims from the front of the unclaimed chunks, or (`from_back`) from their
+    /// end: with two threads each then steps mostly the same agents step after step, and their
+    /// state stays in its own core's cache instead of moving between cores every step.
     ///
     /// The job is read once: it was published before the round, and it is replaced only
     /// after the round ends, which cannot happen while a chunk of it is unclaimed. A job
     /// read late belongs to a later round, and then the claim below fails on the round.
-    fn work(&self, round: u64) -> usize {
+    fn work(&self, round: u64, from_back: bool) -> usize {
         let mut ran = 0;
         let Some(job) = *lock(&self.job) else {
             return ran;
@@ -81,13 +102,18 @@ impl Shared {
             if current >> 32 != round {
                 return ran;
             }
-            let chunk = (current & 0xffff_ffff) as usize;
-            if chunk >= job.chunks {
+            let (front, back) = unpack_unclaimed(current);
+            if front >= back {
                 return ran;
             }
+            let (chunk, claimed) = if from_back {
+                (back - 1, pack(round, front, back - 1))
+            } else {
+                (front, pack(round, front + 1, back))
+            };
             if self
                 .claim
-                .compare_exchange_weak(current, current + 1, Ordering::AcqRel, Ordering::Acquire)
+                .compare_exchange_weak(current, claimed, Ordering::AcqRel, Ordering::Acquire)
                 .is_err()
             {
                 continue;
@@ -110,8 +136,9 @@ impl Shared {
         }
     }
 
-    /// A worker's life: wait for a round, work on it, until stopped.
-    fn serve(&self) {
+    /// A worker's life: wait for a round, work on it, until stopped. Odd workers claim from
+    /// the back (the caller claims from the front).
+    fn serve(&self, worker: usize) {
         let mut seen = 0u64;
         loop {
             let round = match self.next_round(seen) {
@@ -119,7 +146,7 @@ impl Shared {
                 None => return,
             };
             seen = round;
-            self.work(round);
+            self.work(round, worker % 2 == 1);
         }
     }
 
@@ -199,8 +226,9 @@ impl<'scope> StepWorkers<'scope> {
             round_ended: Condvar::new(),
         };
         std::thread::scope(|scope| {
-            for _ in 1..threads.max(1) {
-                scope.spawn(|| shared.serve());
+            for worker in 1..threads.max(1) {
+                let shared = &shared;
+                scope.spawn(move || shared.serve(worker));
             }
             let mut workers = StepWorkers {
                 shared: &shared,
@@ -233,6 +261,12 @@ impl<'scope> StepWorkers<'scope> {
         if chunks == 0 {
             return;
         }
+        if chunks > MAX_CHUNKS {
+            // More than a claim word counts: the caller alone (never reached by the engine's
+            // and observers' parts, at most MAX_PARTS).
+            (0..chunks).for_each(f);
+            return;
+        }
         let s = self.shared;
         let round = self.round.get() + 1;
         self.round.set(round);
@@ -244,9 +278,9 @@ impl<'scope> StepWorkers<'scope> {
         };
         *lock(&s.job) = Some(Job { f, chunks });
         s.done.store(0, Ordering::SeqCst);
-        s.claim.store(round << 32, Ordering::SeqCst);
+        s.claim.store(pack(round, 0, chunks), Ordering::SeqCst);
         s.wake_workers();
-        s.work(round);
+        s.work(round, false);
         // Wait for the chunks other threads claimed: spin, then park.
         let start = Instant::now();
         let mut spins = 0u32;
@@ -362,10 +396,14 @@ impl<'a> Spread<'a> {
 pub(super) struct Adaptive {
     /// Steps into the current period.
     step: u32,
-    /// The period's length: doubled (up to [`Adaptive::LONGEST`]) while the choice holds.
+    /// The period's length: four times longer (up to [`Adaptive::LONGEST`]) while the choice
+    /// holds, so that a run whose choice never changes probes in 3 windows of its first 5000
+    /// steps, not 5.
     period: u32,
     /// Summed step times of the period's probes (serial, parallel) \[s\].
     probes: [f64; 2],
+    /// How many probe steps of each kind (serial, parallel) the period has taken.
+    probed: [u32; 2],
     /// The choice for the rest of the period.
     parallel: bool,
 }
@@ -377,12 +415,19 @@ impl Adaptive {
     const SHORTEST: u32 = 256;
     const LONGEST: u32 = 4096;
 
+    /// The mean probe step of one kind in this period \[s\].
+    fn mean(&self, parallel: bool) -> f64 {
+        let k = usize::from(parallel);
+        self.probes[k] / f64::from(self.probed[k].max(1))
+    }
+
     /// Starts parallel, probing at once.
     pub(super) fn new() -> Self {
         Self {
             step: 0,
             period: Self::SHORTEST,
             probes: [0.0; 2],
+            probed: [0; 2],
             parallel: true,
         }
     }
@@ -400,13 +445,23 @@ impl Adaptive {
     pub(super) fn record(&mut self, parallel: bool, seconds: f64) {
         if self.step < 2 * Self::PROBES {
             self.probes[usize::from(parallel)] += seconds;
+            self.probed[usize::from(parallel)] += 1;
+            // The parallel probes (after the serial ones) already took longer than all the
+            // serial ones, or are clearly slower on average after two (one unlucky step
+            // decides nothing): parallel cannot win, so the window ends here. Beside a busy
+            // core a parallel step can wait milliseconds for a descheduled thread's chunk, and
+            // a full window of them would cost more than the steps it decides.
+            let clearly_slower = self.probed[1] >= 2 && self.mean(true) > 1.5 * self.mean(false);
+            if parallel && (self.probes[1] > self.probes[0] || clearly_slower) {
+                self.step = 2 * Self::PROBES - 1;
+            }
         }
         self.step += 1;
         if self.step == 2 * Self::PROBES {
-            let choice = self.probes[1] < self.probes[0];
+            let choice = self.mean(true) < self.mean(false);
             // A choice that holds is probed less often; one that changes, soon again.
             self.period = if choice == self.parallel {
-                (self.period * 2).min(Self::LONGEST)
+                (self.period * 4).min(Self::LONGEST)
             } else {
                 Self::SHORTEST
             };
@@ -415,6 +470,7 @@ impl Adaptive {
         if self.step >= self.period {
             self.step = 0;
             self.probes = [0.0; 2];
+            self.probed = [0; 2];
         }
     }
 }
@@ -450,6 +506,52 @@ mod tests {
         }
     }
 
+    /// With two threads the caller's chunks are a prefix of the round and the worker's the rest
+    /// (they claim from opposite ends), so each keeps stepping about the same agents; chunks
+    /// are slow enough here that the worker gets some whenever it is awake.
+    #[test]
+    fn two_threads_claim_from_opposite_ends() {
+        let caller = std::thread::current().id();
+        StepWorkers::with(2, |w| {
+            let mut worker_ran = 0;
+            for _ in 0..50 {
+                let chunks = 16;
+                let by_caller: Vec<AtomicBool> =
+                    (0..chunks).map(|_| AtomicBool::new(false)).collect();
+                w.for_each(chunks, &|c| {
+                    by_caller[c].store(std::thread::current().id() == caller, Ordering::Relaxed);
+                    std::thread::sleep(Duration::from_micros(200));
+                });
+                let mine: Vec<bool> = by_caller
+                    .iter()
+                    .map(|b| b.load(Ordering::Relaxed))
+                    .collect();
+                let split = mine.iter().take_while(|&&m| m).count();
+                assert!(
+                    mine[split..].iter().all(|&m| !m),
+                    "the caller's chunks are not a prefix: {mine:?}"
+                );
+                worker_ran += chunks - split;
+            }
+            assert!(worker_ran > 0, "the worker never claimed a chunk");
+        });
+    }
+
+    /// The claim word keeps the round and both ends apart.
+    #[test]
+    fn claim_words_pack_and_unpack() {
+        for (round, front, back) in [
+            (0u64, 0, 0),
+            (1, 0, 64),
+            (7, 3, 9),
+            (u32::MAX as u64, MAX_CHUNKS, MAX_CHUNKS),
+        ] {
+            let word = pack(round, front, back);
+            assert_eq!(word >> 32, round);
+            assert_eq!(unpack_unclaimed(word), (front, back));
+        }
+    }
+
     /// The faster kind is chosen after each pair of probes, whichever it is, and a choice
     /// that holds is probed less and less often.
     #[test]
@@ -475,6 +577,42 @@ mod tests {
             // Periods grow to the longest: far fewer probes than one pair per 64 steps.
             assert!(probes < 10_000 / 256 * 48 / 2, "{probes} probe steps");
         }
+    }
+
+    /// When parallel steps are clearly slower, a probe window stops after two of them; when
+    /// they are a little slower, once they have taken longer than the serial ones.
+    #[test]
+    fn slow_parallel_probes_end_their_window_early() {
+        let (serial, parallel) = (1.0, 10.0);
+        let mut a = Adaptive::new();
+        let mut parallel_probes_in_window = 0;
+        for _ in 0..20_000 {
+            let probing = a.step < 2 * Adaptive::PROBES;
+            let p = a.parallel();
+            if probing && p {
+                parallel_probes_in_window += 1;
+                // 24 serial probes take 24 s; the third parallel one passes that.
+                assert!(
+                    parallel_probes_in_window <= 3,
+                    "{parallel_probes_in_window}"
+                );
+            }
+            if !probing {
+                assert!(!p, "parallel chosen although slower");
+                parallel_probes_in_window = 0;
+            }
+            a.record(p, if p { parallel } else { serial });
+        }
+        // 1.2 times slower: not clearly, so the window runs until the parallel probes' total
+        // passes the serial one (24 s: the 21st probe).
+        let mut a = Adaptive::new();
+        let mut taken = 0;
+        while a.step < 2 * Adaptive::PROBES && taken < 100 {
+            let p = a.parallel();
+            taken += u32::from(p);
+            a.record(p, if p { 1.2 } else { 1.0 });
+        }
+        assert_eq!(taken, 21);
     }
 
     /// Rounds far apart in time (the workers park between them) still complete.
