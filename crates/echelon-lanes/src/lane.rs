@@ -1,0 +1,255 @@
+//! The [`Lane`] trait: what the fast functions compute with, for one value or four at once.
+
+use core::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Four f64 lanes (`wide::f64x4`: two SSE2 registers, or one AVX register when the build
+/// enables AVX).
+pub type F64x4 = wide::f64x4;
+
+/// A number type the fast functions are written over: `f64`, or SIMD lanes of f64 where every
+/// operation acts on each lane independently.
+///
+/// Every operation is exactly rounded IEEE-754 arithmetic (or exact, like `abs` and the
+/// selects), so the same function gives the same bits on each lane of any implementation.
+pub trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// A per-lane condition: `bool` for `f64`, a lane mask for vectors.
+    type Mask: Copy;
+    /// How many values one `Self` holds.
+    const LANES: usize;
+
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// |x| per lane.
+    fn abs(self) -> Self;
+    /// √x per lane (exactly rounded).
+    fn sqrt(self) -> Self;
+    /// `self < other` per lane (false where either is NaN).
+    fn lt(self, other: Self) -> Self::Mask;
+    /// `self <= other` per lane (false where either is NaN).
+    fn le(self, other: Self) -> Self::Mask;
+    /// `self == other` per lane.
+    fn eq(self, other: Self) -> Self::Mask;
+    /// Either condition, per lane.
+    fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Neither condition holds in any lane (`!any(mask)`).
+    fn none(mask: Self::Mask) -> bool;
+    /// The condition holds in every lane.
+    fn all(mask: Self::Mask) -> bool;
+    /// `if mask { if_true } else { if_false }` per lane.
+    fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
+    /// The magnitude of `self` with the sign bit of `sign`, per lane.
+    fn copysign(self, sign: Self) -> Self;
+    /// 2^k per lane, for integral k in [−1022, 1023] (built from the exponent bits).
+    fn pow2i(k: Self) -> Self;
+    /// `f` applied to every lane: the scalar fallback for inputs outside a fast path's range.
+    fn map(self, f: impl Fn(f64) -> f64) -> Self;
+    /// `f` applied to every lane, for functions of two results.
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
+}
+
+/// 1.5 · 2⁵²: adding and subtracting it rounds |x| < 2⁵¹ to the nearest integer (ties to
+/// even) with two exactly rounded additions; see [`round_half_even`].
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+/// x rounded to the nearest integer, ties to even, for |x| < 2⁵¹: the same two additions on
+/// every lane type (no rounding instruction whose availability depends on the SIMD level).
+#[inline(always)]
+pub fn round_half_even<L: Lane>(x: L) -> L {
+    let r = L::splat(ROUNDER);
+    (x + r) - r
+}
+
+impl Lane for f64 {
+    type Mask = bool;
+    const LANES: usize = 1;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> bool {
+        self < other
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> bool {
+        self <= other
+    }
+    #[inline(always)]
+    fn eq(self, other: Self) -> bool {
+        self == other
+    }
+    #[inline(always)]
+    fn or(a: bool, b: bool) -> bool {
+        a | b
+    }
+    #[inline(always)]
+    fn none(mask: bool) -> bool {
+        !mask
+    }
+    #[inline(always)]
+    fn all(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
+        if mask {
+            if_true
+        } else {
+            if_false
+        }
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn pow2i(k: Self) -> Self {
+        // k + 1023 sits in the low mantissa bits of (k + 2⁵² + 1023); shifting it into the
+        // exponent field leaves the bits of 2^k.
+        f64::from_bits((k + POW2_BIAS).to_bits() << 52)
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        f(self)
+    }
+}
+
+/// 2⁵² + 1023: see [`Lane::pow2i`].
+const POW2_BIAS: f64 = 4_503_599_627_371_519.0;
+
+impl Lane for F64x4 {
+    type Mask = F64x4;
+    const LANES: usize = 4;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        F64x4::splat(v)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F64x4::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F64x4::sqrt(self)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> Self {
+        self.simd_lt(other)
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> Self {
+        self.simd_le(other)
+    }
+    #[inline(always)]
+    fn eq(self, other: Self) -> Self {
+        self.simd_eq(other)
+    }
+    #[inline(always)]
+    fn or(a: Self, b: Self) -> Self {
+        a | b
+    }
+    #[inline(always)]
+    fn none(mask: Self) -> bool {
+        mask.none()
+    }
+    #[inline(always)]
+    fn all(mask: Self) -> bool {
+        mask.all()
+    }
+    #[inline(always)]
+    fn select(mask: Self, if_true: Self, if_false: Self) -> Self {
+        mask.select(if_true, if_false)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        F64x4::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn pow2i(k: Self) -> Self {
+        F64x4::from_bits((k + F64x4::splat(POW2_BIAS)).to_bits() << 52)
+    }
+    #[inline]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        F64x4::from_array(self.to_array().map(f))
+    }
+    #[inline]
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        let pairs = self.to_array().map(f);
+        (
+            F64x4::from_array(pairs.map(|p| p.0)),
+            F64x4::from_array(pairs.map(|p| p.1)),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_is_to_the_nearest_integer_with_ties_to_even() {
+        for (x, r) in [
+            (0.4, 0.0),
+            (0.5, 0.0),
+            (1.5, 2.0),
+            (2.5, 2.0),
+            (-2.5, -2.0),
+            (-0.6, -1.0),
+            (1e15 + 0.5, 1e15),
+            (123456.7, 123457.0),
+        ] {
+            assert_eq!(round_half_even(x), r, "{x}");
+            let v = round_half_even(F64x4::splat(x)).to_array();
+            assert!(v.iter().all(|&y| y == r), "{x}: {v:?}");
+        }
+    }
+
+    #[test]
+    fn powers_of_two_are_exact_over_the_normal_range() {
+        for k in -1022..=1023 {
+            let expected = 2f64.powi(k);
+            assert_eq!(f64::pow2i(k as f64), expected, "2^{k}");
+            let v = F64x4::pow2i(F64x4::splat(k as f64)).to_array();
+            assert!(v.iter().all(|&y| y == expected), "2^{k}: {v:?}");
+        }
+    }
+
+    #[test]
+    fn masks_select_per_lane() {
+        let a = F64x4::from_array([1.0, -2.0, f64::NAN, 4.0]);
+        let zero = F64x4::splat(0.0);
+        let picked = F64x4::select(a.lt(zero), F64x4::splat(10.0), a).to_array();
+        assert_eq!(picked[0], 1.0);
+        assert_eq!(picked[1], 10.0);
+        assert!(picked[2].is_nan(), "NaN < 0 is false");
+        assert_eq!(picked[3], 4.0);
+        assert!(!F64x4::none(a.lt(zero)));
+        assert!(F64x4::none(a.lt(F64x4::splat(-5.0))));
+        assert_eq!(
+            F64x4::splat(3.0).copysign(a).to_array()[1],
+            -3.0,
+            "the sign comes from the second argument"
+        );
+    }
+}

@@ -1,0 +1,19 @@
+//! Echelon's numeric base layer.
+//!
+//! - [`Lane`]: the arithmetic the fast functions need, implemented for `f64` (one agent) and for
+//!   [`F64x4`] (four agents side by side in SIMD registers).
+//! - [`fast`]: sin, cos, sin_cos, exp, tanh and asin written once over any [`Lane`]. Every lane
+//!   type gives the same bits for the same input (a test checks it), and the functions use only
+//!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
+//!   results do not depend on whether the machine runs SSE2, AVX2 or AVX-512.
+//!
+//! This is the numeric base of the batched engine (the issue "Batch the agents"): the control
+//! law written once over [`Lane`] is to evaluate four agents per call with these functions.
+//! Until then nothing in the simulator calls them; their accuracy and speed are measured here
+//! (docs/performance.md, "Lane-generic transcendental functions").
+//!
+//! No I/O and no allocation.
+pub mod fast;
+pub mod lane;
+
+pub use lane::{F64x4, Lane};
