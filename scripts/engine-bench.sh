@@ -22,6 +22,9 @@ set -euo pipefail
 base=${1:?usage: engine-bench.sh BASELINE_BINARY [NEW_BINARY]}
 new=${2:-$base}
 repeats=${REPEATS:-5}
+for tool in /usr/bin/time taskset; do
+  command -v "$tool" >/dev/null || { echo "engine-bench: needs $tool" >&2; exit 2; }
+done
 for b in "$base" "$new"; do
   [[ -x $b ]] || { echo "engine-bench: no executable $b" >&2; exit 2; }
 done
