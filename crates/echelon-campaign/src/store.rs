@@ -373,12 +373,38 @@ fn from_sql(v: i64) -> u64 {
 pub(crate) mod testing {
     use super::*;
 
-    /// A fresh path for a store named `name` in a directory of this process.
-    pub(crate) fn scratch(name: &str) -> PathBuf {
+    /// A fresh path for a store named `name`, in a directory of this process that is removed
+    /// when the guard is dropped (kept when the test fails, to look at). Dereferences to the
+    /// store's path.
+    pub(crate) fn scratch(name: &str) -> Scratch {
         let dir = std::env::temp_dir().join(format!("echelon-store-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        dir.join("campaign.sqlite")
+        Scratch {
+            file: dir.join("campaign.sqlite"),
+            dir,
+        }
+    }
+
+    /// See [`scratch`].
+    pub(crate) struct Scratch {
+        dir: PathBuf,
+        file: PathBuf,
+    }
+
+    impl std::ops::Deref for Scratch {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.file
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            if !std::thread::panicking() {
+                let _ = std::fs::remove_dir_all(&self.dir);
+            }
+        }
     }
 
     /// A placeholder identity.
@@ -390,9 +416,11 @@ pub(crate) mod testing {
         }
     }
 
-    /// A new store named `name` with these design points.
-    pub(crate) fn store(name: &str, points: &[(u64, String)]) -> Store {
-        Store::create(&scratch(name), &meta(), points).unwrap()
+    /// A new store named `name` with these design points, and its directory (keep it while
+    /// the store is used).
+    pub(crate) fn store(name: &str, points: &[(u64, String)]) -> (Store, Scratch) {
+        let path = scratch(name);
+        (Store::create(&path, &meta(), points).unwrap(), path)
     }
 }
 
@@ -477,7 +505,7 @@ mod tests {
     #[test]
     fn a_file_that_is_not_a_store_is_refused_by_name() {
         let path = scratch("notastore");
-        std::fs::write(&path, b"hello").unwrap();
+        std::fs::write(&*path, b"hello").unwrap();
         let e = Store::open(&path).err().unwrap().to_string();
         assert!(e.contains(&path.display().to_string()), "{e}");
     }

@@ -181,7 +181,7 @@ mod tests {
     #[test]
     fn points_describe_their_own_runs() {
         let points = [(0, r#"{"k":1}"#.to_string()), (1, r#"{"k":2}"#.to_string())];
-        let mut s = crate::store::testing::store("summary", &points);
+        let (mut s, _dir) = crate::store::testing::store("summary", &points);
         let outcomes = [
             RunOutcome::Completed,
             RunOutcome::Completed,

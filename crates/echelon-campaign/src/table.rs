@@ -238,7 +238,7 @@ mod tests {
     /// has them; an invalid run is one row with its status.
     #[test]
     fn the_table_has_a_row_per_run_and_agent() {
-        let mut s = crate::store::testing::store("table", &[]);
+        let (mut s, _dir) = crate::store::testing::store("table", &[]);
         let record = |run: u64, outcome, values: &str| RunRecord {
             run,
             point: run,
