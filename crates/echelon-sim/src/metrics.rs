@@ -98,7 +98,8 @@ pub struct FinalErrors {
 /// Observer that accumulates every metric of the followers as the run goes.
 ///
 /// Its memory is fixed by the number of followers (one accumulator each), whatever the
-/// horizon. With the `parallel` feature large swarms are updated on rayon's pool; each
+/// horizon. In a parallel run large swarms are updated on the run's step workers
+/// (`Frame::spread`); each
 /// accumulator reads only its own follower, so the result does not depend on the threads.
 #[derive(Debug, Clone)]
 pub struct MetricsObserver {

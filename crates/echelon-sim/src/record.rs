@@ -1,8 +1,9 @@
 //! Time-series recording: one CSV row per step and agent, written as the run goes.
 //!
 //! Memory does not grow with the horizon: a recorded step is formatted into reusable buffers
-//! and handed to the writer. With the `parallel` feature, large steps are formatted in chunks
-//! on rayon's pool and written in agent order, so the bytes are the same for any thread count.
+//! and handed to the writer. In a parallel run, large steps are formatted in chunks on the
+//! run's step workers (`Frame::spread`) and written in agent order, so the bytes are the same
+//! for any thread count.
 
 use crate::decimal;
 use crate::engine::{AgentFrame, Frame, Observer, MAX_PARTS};
