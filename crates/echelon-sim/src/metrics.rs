@@ -99,8 +99,8 @@ pub struct FinalErrors {
 ///
 /// Its memory is fixed by the number of followers (one accumulator each), whatever the
 /// horizon. In a parallel run large swarms are updated on the run's step workers
-/// (`Frame::spread`); each
-/// accumulator reads only its own follower, so the result does not depend on the threads.
+/// (`Frame::spread`); each accumulator reads only its own follower, so the result does not
+/// depend on the threads.
 #[derive(Debug, Clone)]
 pub struct MetricsObserver {
     params: MetricsParams,
