@@ -268,7 +268,9 @@ impl<'scope> StepWorkers<'scope> {
             return;
         }
         let s = self.shared;
-        let round = self.round.get() + 1;
+        // The claim word holds 32 bits of the round: count modulo 2³² (a waiting worker only
+        // looks for a round other than the last it saw).
+        let round = (self.round.get() + 1) & 0xffff_ffff;
         self.round.set(round);
         // SAFETY (lifetime erasure): the pointer is used only for chunks of this round,
         // every one of which is done before this function returns (the wait below).
@@ -535,6 +537,33 @@ mod tests {
             }
             assert!(worker_ran > 0, "the worker never claimed a chunk");
         });
+    }
+
+    /// Rounds keep working across the claim word's 32-bit wrap (after 2³² rounds, e.g. a
+    /// run of a few hundred million steps with observers spreading work).
+    #[test]
+    fn rounds_run_across_the_32_bit_wrap() {
+        // On its own thread, so that a round that never completes fails the test instead of
+        // hanging it.
+        let (done, finished) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            StepWorkers::with(2, |w| {
+                w.round.set(u64::from(u32::MAX) - 3);
+                for _ in 0..8 {
+                    let sum = AtomicUsize::new(0);
+                    w.for_each(10, &|c| {
+                        sum.fetch_add(c + 1, Ordering::Relaxed);
+                    });
+                    assert_eq!(sum.load(Ordering::Relaxed), 55, "round {}", w.round.get());
+                }
+                assert!(w.round.get() < 8, "the round wrapped");
+            });
+            done.send(()).unwrap();
+        });
+        assert!(
+            finished.recv_timeout(Duration::from_secs(20)).is_ok(),
+            "rounds across the wrap did not complete"
+        );
     }
 
     /// The claim word keeps the round and both ends apart.
