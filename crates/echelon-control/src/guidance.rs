@@ -4,6 +4,7 @@
 use crate::bound::{BoundValue, PerformanceBound};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use core::f64::consts::{FRAC_1_SQRT_2, PI};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// How Φ behaves once |e| leaves the inner half of the bound (§7.7, A7).
@@ -23,32 +24,33 @@ pub enum GuidanceMode {
     Recover,
 }
 
-/// Where the follower's desired point is and how it moves (§7.1).
+/// Where the follower's desired point is and how it moves (§7.1). `T` is `f64` for one agent,
+/// a SIMD lane type for several ([`guide`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TargetPoint {
+pub struct TargetPoint<T = f64> {
     /// Desired position x_i,d = x_j + Δx_ij \[m\].
-    pub x: f64,
+    pub x: T,
     /// Desired position y_i,d = y_j + Δy_ij \[m\].
-    pub y: f64,
+    pub y: T,
     /// Course of the desired point ψ_ij,d \[rad\] (A1).
-    pub course: f64,
+    pub course: T,
     /// Course rate ψ̇_ij,d \[rad/s\], used only with frame rotation on.
-    pub course_rate: f64,
+    pub course_rate: T,
     /// Speed of the desired point U_ij,d \[m/s\] (A2).
-    pub speed: f64,
+    pub speed: T,
 }
 
-/// Planar kinematic state the guidance needs from the follower.
+/// Planar kinematic state the guidance needs from the follower (`T` as in [`TargetPoint`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PlanarPose {
+pub struct PlanarPose<T = f64> {
     /// Position x \[m\].
-    pub x: f64,
+    pub x: T,
     /// Position y \[m\].
-    pub y: f64,
+    pub y: T,
     /// Heading ψ \[rad\].
-    pub psi: f64,
+    pub psi: T,
     /// Speed u \[m/s\].
-    pub u: f64,
+    pub u: T,
 }
 
 /// Guidance parameters (§7.5, §7.7, §15.4).
@@ -171,27 +173,28 @@ impl GuidanceParams {
     }
 }
 
-/// Everything the guidance computed at one instant (for recording and the inner loops).
+/// Everything the guidance computed at one instant (for recording and the inner loops; `T` as
+/// in [`TargetPoint`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GuidanceOutput {
+pub struct GuidanceOutput<T = f64> {
     /// Along-track error e_x \[m\] (§7.2); > 0 means ahead of the slot.
-    pub e_x: f64,
+    pub e_x: T,
     /// Cross-track error e_y \[m\] (§7.2); > 0 means left of the path.
-    pub e_y: f64,
+    pub e_y: T,
     /// b_x(t) \[m\].
-    pub b_x: f64,
+    pub b_x: T,
     /// b_y(t) \[m\].
-    pub b_y: f64,
+    pub b_y: T,
     /// Φ(e_x, …, k_v) \[m/s\].
-    pub phi_x: f64,
+    pub phi_x: T,
     /// Φ(e_y, …, k_y) \[m/s\].
-    pub phi_y: f64,
+    pub phi_y: T,
     /// β = ψ_ij,d − ψ \[rad\].
-    pub beta: f64,
+    pub beta: T,
     /// Desired heading ψ_d (§7.5) \[rad\], in (course − π/2, course + π/2).
-    pub psi_d: f64,
+    pub psi_d: T,
     /// Desired speed u_d (§7.5) \[m/s\], after the guards.
-    pub u_d: f64,
+    pub u_d: T,
 }
 
 /// Below this |e|/b, Φ uses its series form (ḃ/b − k/2)·e to avoid 0/0 (§7.5).
@@ -199,44 +202,56 @@ const PHI_SERIES_THRESHOLD: f64 = 1e-6;
 
 /// The barrier helper Φ(e, b, ḃ, k) = ḃe/b − (k b²/(2πe))·sin(πe²/b²) (§7.5), or its robust
 /// variant (§7.7), or `recover` with the pull gain k/2. Continuous at e = 0 with Φ(0) = 0.
-pub fn barrier_phi(e: f64, b: f64, b_dot: f64, k: f64, mode: GuidanceMode) -> f64 {
+pub fn barrier_phi<L: Real>(e: L, b: L, b_dot: L, k: f64, mode: GuidanceMode) -> L {
     barrier_phi_with_pull(e, b, b_dot, k, mode, 0.5 * k)
 }
 
 /// [`barrier_phi`] with the pull gain of `recover` mode given (ignored in the other modes).
-pub fn barrier_phi_with_pull(
-    e: f64,
-    b: f64,
-    b_dot: f64,
+#[inline]
+pub fn barrier_phi_with_pull<L: Real>(
+    e: L,
+    b: L,
+    b_dot: L,
     k: f64,
     mode: GuidanceMode,
     pull: f64,
-) -> f64 {
+) -> L {
     let ratio = e / b;
-    if ratio.abs() < PHI_SERIES_THRESHOLD {
-        return (b_dot / b - 0.5 * k) * e;
-    }
-    let angle = PI * ratio * ratio;
-    let outside = angle > 0.5 * PI;
-    let s = match mode {
-        GuidanceMode::Robust | GuidanceMode::Recover if outside => 1.0,
-        _ => angle.sin(),
-    };
-    let phi = b_dot * ratio - k * b * s / (2.0 * PI * ratio);
-    if mode == GuidanceMode::Recover && outside {
-        phi - pull * (e - FRAC_1_SQRT_2 * b.copysign(e))
-    } else {
-        phi
-    }
+    let series = ratio.abs().lt(L::splat(PHI_SERIES_THRESHOLD));
+    L::choose(
+        series,
+        || (b_dot / b - L::splat(0.5 * k)) * e,
+        || {
+            let angle = L::splat(PI) * ratio * ratio;
+            let outside = L::splat(0.5 * PI).lt(angle);
+            let s = match mode {
+                GuidanceMode::Robust | GuidanceMode::Recover => {
+                    L::choose(outside, || L::splat(1.0), || angle.sin())
+                }
+                GuidanceMode::Paper => angle.sin(),
+            };
+            let phi = b_dot * ratio - L::splat(k) * b * s / (L::splat(2.0 * PI) * ratio);
+            if mode == GuidanceMode::Recover {
+                L::choose(
+                    outside,
+                    || phi - L::splat(pull) * (e - L::splat(FRAC_1_SQRT_2) * b.copysign(e)),
+                    || phi,
+                )
+            } else {
+                phi
+            }
+        },
+    )
 }
 
 /// Path-frame errors \[e_x, e_y\] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
-pub fn path_frame_errors(
-    pose: &PlanarPose,
-    target: &TargetPoint,
-    sin_c: f64,
-    cos_c: f64,
-) -> (f64, f64) {
+#[inline]
+pub fn path_frame_errors<L: Real>(
+    pose: &PlanarPose<L>,
+    target: &TargetPoint<L>,
+    sin_c: L,
+    cos_c: L,
+) -> (L, L) {
     let dx = pose.x - target.x;
     let dy = pose.y - target.y;
     (cos_c * dx + sin_c * dy, -sin_c * dx + cos_c * dy)
@@ -287,18 +302,47 @@ pub fn compute_with(
     target: &TargetPoint,
     hints: &StepHints,
 ) -> GuidanceOutput {
-    let (sin_c, cos_c) = match hints.course_sin_cos {
+    let course_sin_cos = match hints.course_sin_cos {
         Some(sc) => sc,
         None => target.course.sin_cos(),
     };
-    let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
-    let (bx, by) = match hints.bounds {
+    let bounds = match hints.bounds {
         Some(b) => b,
         None => StepHints::bounds_of(params, t),
     };
+    guide(params, pose, target, course_sin_cos, bounds)
+}
+
+/// The guidance of §7.5/§7.7 for one agent (`L = f64`: exactly [`compute_with`]'s
+/// arithmetic) or for several side by side (SIMD lanes, one agent each, with the fast
+/// functions), given the sin and cos of each desired course and the bounds at the step's time.
+#[inline]
+pub fn guide<L: Real>(
+    params: &GuidanceParams,
+    pose: &PlanarPose<L>,
+    target: &TargetPoint<L>,
+    (sin_c, cos_c): (L, L),
+    (bx, by): (BoundValue, BoundValue),
+) -> GuidanceOutput<L> {
+    let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
     let (pull_x, pull_y) = params.recover_gains();
-    let phi_x = barrier_phi_with_pull(e_x, bx.b, bx.b_dot, params.k_v, params.mode, pull_x);
-    let phi_y = barrier_phi_with_pull(e_y, by.b, by.b_dot, params.k_y, params.mode, pull_y);
+    let (b_x, b_y) = (L::splat(bx.b), L::splat(by.b));
+    let phi_x = barrier_phi_with_pull(
+        e_x,
+        b_x,
+        L::splat(bx.b_dot),
+        params.k_v,
+        params.mode,
+        pull_x,
+    );
+    let phi_y = barrier_phi_with_pull(
+        e_y,
+        b_y,
+        L::splat(by.b_dot),
+        params.k_y,
+        params.mode,
+        pull_y,
+    );
 
     let (lateral, longitudinal) = if params.frame_rotation {
         (
@@ -310,18 +354,19 @@ pub fn compute_with(
     };
 
     let clip = params.asin_clip;
-    let argument = (lateral / pose.u.max(params.u_min)).clamp(-clip, clip);
+    let argument =
+        (lateral / pose.u.max(L::splat(params.u_min))).clamp(L::splat(-clip), L::splat(clip));
     let psi_d = target.course + argument.asin();
 
     let beta = target.course - pose.psi;
-    let cos_beta = beta.cos().max(params.cos_beta_min);
-    let u_d = (longitudinal / cos_beta).clamp(params.u_d_min, params.u_d_max);
+    let cos_beta = beta.cos().max(L::splat(params.cos_beta_min));
+    let u_d = (longitudinal / cos_beta).clamp(L::splat(params.u_d_min), L::splat(params.u_d_max));
 
     GuidanceOutput {
         e_x,
         e_y,
-        b_x: bx.b,
-        b_y: by.b,
+        b_x,
+        b_y,
         phi_x,
         phi_y,
         beta,
@@ -333,6 +378,135 @@ pub fn compute_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Four agents guided at once (SIMD lanes, fast functions) agree with each guided alone
+    /// (f64, libm) to rounding, in every mode, with and without frame rotation, and with the
+    /// lanes of one call in different cases (the series form near e = 0, inside the bound,
+    /// beyond b/√2 where `robust` and `recover` change the law).
+    #[test]
+    fn four_agents_guided_at_once_agree_with_each_alone() {
+        use echelon_lanes::F64x4;
+        let mut state = 7u64;
+        let mut next = |lo: f64, hi: f64| {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let lanes = |v: [f64; 4]| F64x4::from_array(v);
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "{what}: lanes {a}, alone {b}"
+            );
+        };
+        for mode in [
+            GuidanceMode::Paper,
+            GuidanceMode::Robust,
+            GuidanceMode::Recover,
+        ] {
+            for frame_rotation in [false, true] {
+                let params = GuidanceParams {
+                    mode,
+                    frame_rotation,
+                    ..GuidanceParams::default()
+                };
+                for round in 0..500 {
+                    let t = next(0.0, 30.0);
+                    let bounds = StepHints::bounds_of(&params, t);
+                    let b = bounds.0.b;
+                    // Errors of every kind: ~0 (series), inside, beyond b/√2, beyond b.
+                    let scale = [1e-9 * b, 0.3 * b, 0.8 * b, 1.6 * b][round % 4];
+                    let mut poses = [PlanarPose::default(); 4];
+                    let mut targets = [TargetPoint::default(); 4];
+                    for (p, g) in poses.iter_mut().zip(targets.iter_mut()) {
+                        *g = TargetPoint {
+                            x: next(-500.0, 500.0),
+                            y: next(-500.0, 500.0),
+                            course: next(-3.0, 3.0),
+                            course_rate: next(-0.2, 0.2),
+                            speed: next(5.0, 25.0),
+                        };
+                        *p = PlanarPose {
+                            x: g.x + next(-scale, scale),
+                            y: g.y + next(-scale, scale),
+                            psi: g.course + next(-1.0, 1.0),
+                            u: next(0.0, 30.0),
+                        };
+                    }
+                    let field = |f: fn(&PlanarPose) -> f64| lanes(poses.each_ref().map(f));
+                    let pose = PlanarPose {
+                        x: field(|p| p.x),
+                        y: field(|p| p.y),
+                        psi: field(|p| p.psi),
+                        u: field(|p| p.u),
+                    };
+                    let tfield = |f: fn(&TargetPoint) -> f64| lanes(targets.each_ref().map(f));
+                    let target = TargetPoint {
+                        x: tfield(|g| g.x),
+                        y: tfield(|g| g.y),
+                        course: tfield(|g| g.course),
+                        course_rate: tfield(|g| g.course_rate),
+                        speed: tfield(|g| g.speed),
+                    };
+                    let together = guide(
+                        &params,
+                        &pose,
+                        &target,
+                        Real::sin_cos(target.course),
+                        bounds,
+                    );
+                    for i in 0..4 {
+                        let alone = guide(
+                            &params,
+                            &poses[i],
+                            &targets[i],
+                            targets[i].course.sin_cos(),
+                            bounds,
+                        );
+                        for (name, lane, one) in [
+                            ("e_x", together.e_x, alone.e_x),
+                            ("e_y", together.e_y, alone.e_y),
+                            ("phi_x", together.phi_x, alone.phi_x),
+                            ("phi_y", together.phi_y, alone.phi_y),
+                            ("psi_d", together.psi_d, alone.psi_d),
+                            ("u_d", together.u_d, alone.u_d),
+                        ] {
+                            close(lane.to_array()[i], one, &format!("{mode:?} {name}"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// [`compute_with`] is [`guide`] on one agent with the hints resolved.
+    #[test]
+    fn compute_is_guide_on_one_agent() {
+        let params = GuidanceParams::default();
+        let pose = PlanarPose {
+            x: 3.0,
+            y: -4.0,
+            psi: 0.3,
+            u: 12.0,
+        };
+        let target = TargetPoint {
+            x: 1.0,
+            y: 2.0,
+            course: 0.1,
+            course_rate: 0.01,
+            speed: 15.0,
+        };
+        let direct = guide(
+            &params,
+            &pose,
+            &target,
+            target.course.sin_cos(),
+            StepHints::bounds_of(&params, 2.5),
+        );
+        assert_eq!(compute(&params, 2.5, &pose, &target), direct);
+    }
 
     #[test]
     fn phi_is_continuous_at_zero_with_series_slope() {

@@ -44,6 +44,22 @@ pub trait Lane:
     fn all(mask: Self::Mask) -> bool;
     /// `if mask { if_true } else { if_false }` per lane.
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
+    /// [`Lane::select`] computing only the side that some lane needs: for `f64` an ordinary
+    /// `if`, for vectors both sides only when the lanes disagree.
+    #[inline(always)]
+    fn choose(
+        mask: Self::Mask,
+        if_true: impl FnOnce() -> Self,
+        if_false: impl FnOnce() -> Self,
+    ) -> Self {
+        if Self::all(mask) {
+            if_true()
+        } else if Self::none(mask) {
+            if_false()
+        } else {
+            Self::select(mask, if_true(), if_false())
+        }
+    }
     /// The magnitude of `self` with the sign bit of `sign`, per lane.
     fn copysign(self, sign: Self) -> Self;
     /// 2^k per lane, for integral k in [−1022, 1023] (built from the exponent bits).

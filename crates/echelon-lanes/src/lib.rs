@@ -6,6 +6,10 @@
 //!   type gives the same bits for the same input (a test checks it), and the functions use only
 //!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
 //!   results do not depend on whether the machine runs SSE2, AVX2 or AVX-512.
+//! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
+//!   the bits of code written for `f64`), the fast ones for [`F64x4`].
+//! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
+//!   the bits of code written for `f64`), the fast ones for [`F64x4`].
 //!
 //! This is the numeric base of the batched engine (the issue "Batch the agents"): the control
 //! law written once over [`Lane`] is to evaluate four agents per call with these functions.
@@ -15,5 +19,7 @@
 //! No I/O and no allocation.
 pub mod fast;
 pub mod lane;
+pub mod real;
 
 pub use lane::{F64x4, Lane};
+pub use real::Real;
