@@ -16,6 +16,9 @@
 #   git stash; cargo build --release -p echelon; cp target/release/echelon /tmp/echelon-old
 #   bash scripts/engine-bench.sh /tmp/echelon-old /tmp/echelon-new
 #
+# Build both the same way: the workspace aligns loops (.cargo/config.toml), and a commit
+# without that file builds unaligned unless RUSTFLAGS="-C llvm-args=-align-loops=64" is given.
+#
 # With one argument the binary is compared with itself (only the thread ratios then mean
 # something). Needs /usr/bin/time and taskset (util-linux) for the busy-core row.
 set -euo pipefail

@@ -12,9 +12,10 @@
 //!   the bits of code written for `f64`), the fast ones for [`F64x4`].
 //!
 //! This is the numeric base of the batched engine (the issue "Batch the agents"): the control
-//! law written once over [`Lane`] is to evaluate four agents per call with these functions.
-//! Until then nothing in the simulator calls them; their accuracy and speed are measured here
-//! (docs/performance.md, "Lane-generic transcendental functions").
+//! law written over [`Real`] is to evaluate four agents per call with these functions. So far
+//! the guidance is (`echelon_control::guidance::guide`); the simulator runs it for `f64`, so
+//! nothing it computes goes through the fast functions yet. Their accuracy and speed are
+//! measured here (docs/performance.md, "Lane-generic transcendental functions").
 //!
 //! No I/O and no allocation.
 pub mod fast;
