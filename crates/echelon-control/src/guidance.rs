@@ -387,13 +387,8 @@ mod tests {
     fn four_agents_guided_at_once_agree_with_each_alone() {
         use echelon_lanes::F64x4;
         let mut state = 7u64;
-        let mut next = |lo: f64, hi: f64| {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut next =
+            |lo: f64, hi: f64| lo + (hi - lo) * crate::test_support::splitmix(&mut state);
         let lanes = |v: [f64; 4]| F64x4::from_array(v);
         let close = |a: f64, b: f64, what: &str| {
             assert!(

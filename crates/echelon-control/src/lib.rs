@@ -18,6 +18,9 @@ pub mod proposed;
 pub mod rbf;
 pub mod trigger;
 
+#[cfg(test)]
+mod test_support;
+
 pub use baseline::{FixedTimeSmcController, FixedTimeSmcParams};
 pub use cascade::CascadeParams;
 pub use controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
