@@ -21,8 +21,6 @@ pub trait Lane:
 {
     /// A per-lane condition: `bool` for `f64`, a lane mask for vectors.
     type Mask: Copy;
-    /// How many values one `Self` holds.
-    const LANES: usize;
 
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
@@ -64,9 +62,8 @@ pub trait Lane:
     fn copysign(self, sign: Self) -> Self;
     /// 2^k per lane, for integral k in [−1022, 1023] (built from the exponent bits).
     fn pow2i(k: Self) -> Self;
-    /// `f` applied to every lane: the scalar fallback for inputs outside a fast path's range.
-    fn map(self, f: impl Fn(f64) -> f64) -> Self;
-    /// `f` applied to every lane, for functions of two results.
+    /// `f`, a function of two results, applied to every lane: the scalar fallback for inputs
+    /// outside a fast path's range.
     fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
 }
 
@@ -84,7 +81,6 @@ pub fn round_half_even<L: Lane>(x: L) -> L {
 
 impl Lane for f64 {
     type Mask = bool;
-    const LANES: usize = 1;
 
     #[inline(always)]
     fn splat(v: f64) -> Self {
@@ -141,10 +137,6 @@ impl Lane for f64 {
         f64::from_bits((k + POW2_BIAS).to_bits() << 52)
     }
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        f(self)
-    }
-    #[inline(always)]
     fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
         f(self)
     }
@@ -155,7 +147,6 @@ const POW2_BIAS: f64 = 4_503_599_627_371_519.0;
 
 impl Lane for F64x4 {
     type Mask = F64x4;
-    const LANES: usize = 4;
 
     #[inline(always)]
     fn splat(v: f64) -> Self {
@@ -204,10 +195,6 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn pow2i(k: Self) -> Self {
         F64x4::from_bits((k + F64x4::splat(POW2_BIAS)).to_bits() << 52)
-    }
-    #[inline]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        F64x4::from_array(self.to_array().map(f))
     }
     #[inline]
     fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
