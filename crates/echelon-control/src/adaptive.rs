@@ -1,6 +1,7 @@
 //! σ-modified scalar adaptive estimator (§8.3, §9.4): d̂̇ = k_gain·e − k_leak·d̂.
 
 use crate::config::{require_positive, ConfigError};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// Gains of one σ-modified estimator.
@@ -21,22 +22,24 @@ impl EstimatorGains {
     }
 }
 
-/// One scalar estimate d̂ with explicit-Euler updates.
+/// One scalar estimate d̂ with explicit-Euler updates (one per lane for SIMD lanes).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SigmaModEstimator {
+pub struct SigmaModEstimator<T = f64> {
     /// Current estimate d̂ (starts at 0, §15.4).
-    pub value: f64,
+    pub value: T,
 }
 
-impl SigmaModEstimator {
+impl<T: Real> SigmaModEstimator<T> {
     /// Time derivative k_gain·e − k_leak·d̂ at the current estimate.
-    pub fn rate(&self, gains: &EstimatorGains, error: f64) -> f64 {
-        gains.gain * error - gains.leak * self.value
+    #[inline]
+    pub fn rate(&self, gains: &EstimatorGains, error: T) -> T {
+        T::splat(gains.gain) * error - T::splat(gains.leak) * self.value
     }
 
     /// Advances one explicit-Euler step of length `h`.
-    pub fn step(&mut self, gains: &EstimatorGains, error: f64, h: f64) {
-        self.value += h * self.rate(gains, error);
+    #[inline]
+    pub fn step(&mut self, gains: &EstimatorGains, error: T, h: f64) {
+        self.value = self.value + T::splat(h) * self.rate(gains, error);
     }
 }
 

@@ -17,11 +17,12 @@
 
 use crate::config::ConfigError;
 use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
-use crate::envelope::{Envelope, Saturation};
+use crate::envelope::{Clamped, Envelope};
 use crate::filter::{CommandFilter, FilterParams};
 use crate::guidance::{self, GuidanceMode, GuidanceOutput, GuidanceParams};
 use crate::math::{unwrap_near, wrap_angle};
 use core::f64::consts::TAU;
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// The parameters every cascade law shares, whatever its inner loops: the guidance (§7), the
@@ -77,45 +78,46 @@ impl CascadeParams {
     }
 }
 
-/// Guidance and heading reference at t_k, handed to the law's heading loop.
+/// Guidance and heading reference at t_k, handed to the law's heading loop (of one agent, or
+/// of one per lane).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct HeadingReference {
+pub struct HeadingReference<T = f64> {
     /// Guidance errors, bounds and desired heading and speed (§7).
-    pub guidance: GuidanceOutput,
+    pub guidance: GuidanceOutput<T>,
     /// Desired heading ψ_d, unwrapped so that the filter never sees a 2π jump.
-    pub psi_d: f64,
+    pub psi_d: T,
     /// Heading error e_ψ = wrap(ψ − ψ_d) (§8.1); while the vehicle turns at its envelope's
     /// limit it may reach ±(π + [`TURN_COMMIT_MARGIN`]) so that a turn once begun is finished.
-    pub heading_error: f64,
+    pub heading_error: T,
     /// Heading-filter derivative X₂, the estimate of ψ̇_d.
-    pub heading_rate: f64,
+    pub heading_rate: T,
 }
 
 /// Every reference of one step: the heading reference, the law's r_d and the inner filters'
 /// derivatives Y₂ (of r_d) and Z₂ (of u_d).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct References {
+pub struct References<T: Real = f64> {
     /// Guidance and heading.
-    pub heading: HeadingReference,
+    pub heading: HeadingReference<T>,
     /// Desired yaw rate r_d returned by the law's heading loop, clamped to the envelope.
-    pub yaw_rate_demand: f64,
+    pub yaw_rate_demand: T,
     /// Whether (and on which side) the envelope clamped r_d.
-    pub yaw_rate_saturation: Saturation,
+    pub yaw_rate_saturation: Clamped<T::Mask>,
     /// Yaw-rate filter derivative Y₂, the estimate of ṙ_d.
-    pub yaw_rate_rate: f64,
+    pub yaw_rate_rate: T,
     /// Speed filter derivative Z₂, the estimate of u̇_d.
-    pub speed_rate: f64,
+    pub speed_rate: T,
 }
 
-impl References {
+impl<T: Real> References<T> {
     /// Assembles the controller output from these references, the heading-loop estimate
     /// (0 where the law has none) and the two inner loops.
     pub fn output(
         &self,
-        heading_estimate: f64,
-        yaw: InnerLoopOutput,
-        speed: InnerLoopOutput,
-    ) -> ControlOutput {
+        heading_estimate: T,
+        yaw: InnerLoopOutput<T>,
+        speed: InnerLoopOutput<T>,
+    ) -> ControlOutput<T> {
         ControlOutput {
             guidance: self.heading.guidance,
             psi_d: self.heading.psi_d,
@@ -129,16 +131,18 @@ impl References {
     }
 }
 
-/// State of the reference chain of one follower: the filters X, Y, Z and the unwrapping memory.
+/// State of the reference chain of one follower (or of one per lane): the filters X, Y, Z and
+/// the unwrapping memory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CommandChain {
-    heading: CommandFilter,
-    yaw_rate: CommandFilter,
-    speed: CommandFilter,
-    last_psi_d: f64,
-    last_heading_error: f64,
+pub struct CommandChain<T: Real = f64> {
+    heading: CommandFilter<T>,
+    yaw_rate: CommandFilter<T>,
+    speed: CommandFilter<T>,
+    last_psi_d: T,
+    last_heading_error: T,
     /// Whether r_d was clamped at the last step (the turn commitment is active).
-    turning_at_limit: bool,
+    turning_at_limit: T::Mask,
+    /// Whether the first step was taken (every lane starts on the same step).
     started: bool,
 }
 
@@ -146,44 +150,38 @@ pub struct CommandChain {
 /// error is wrapped to the short way round \[rad\] (see [`CommandChain::references`]).
 pub const TURN_COMMIT_MARGIN: f64 = core::f64::consts::FRAC_PI_2;
 
-impl CommandChain {
+impl<T: Real> CommandChain<T> {
     /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
     /// law's desired yaw rate r_d; clamps u_d and r_d to `envelope` (r_d's limit at the
     /// measured speed) and returns every reference at t_k. Does not advance the filters.
+    #[inline]
     pub fn references(
         &mut self,
         guidance_params: &GuidanceParams,
         envelope: &Envelope,
-        input: &ControlInput,
-        yaw_rate_law: impl FnOnce(&HeadingReference) -> f64,
-    ) -> References {
+        input: &ControlInput<T>,
+        yaw_rate_law: impl FnOnce(&HeadingReference<T>) -> T,
+    ) -> References<T> {
         // In `recover` mode the cross-track pull is capped at half the envelope's yaw-rate
         // limit (unless the scenario sets it): a vehicle cannot steer onto its line faster
         // than it turns, and a faster pull overshoots the line by a turn radius each pass.
-        let capped;
-        let guidance_params = match guidance_params.mode {
-            GuidanceMode::Recover if guidance_params.recover_gain_y.is_none() => {
-                let turn = envelope.yaw_rate_limit(input.pose.u);
-                if turn.is_finite() {
-                    capped = GuidanceParams {
-                        recover_gain_y: Some(guidance_params.recover_gains().1.min(0.5 * turn)),
-                        ..*guidance_params
-                    };
-                    &capped
-                } else {
-                    guidance_params
-                }
-            }
-            _ => guidance_params,
-        };
-        let mut g = guidance::compute_with(
+        let (pull_x, pull_y) = guidance_params.recover_gains();
+        let mut pull_y = T::splat(pull_y);
+        if guidance_params.mode == GuidanceMode::Recover && guidance_params.recover_gain_y.is_none()
+        {
+            let turn = envelope.yaw_rate_limit_of(input.pose.u);
+            let finite = turn.lt(T::splat(f64::INFINITY));
+            pull_y = T::select(finite, pull_y.min(T::splat(0.5) * turn), pull_y);
+        }
+        let mut g = guidance::compute_with_pulls(
             guidance_params,
             input.t,
             &input.pose,
             &input.target,
             &input.hints,
+            (T::splat(pull_x), pull_y),
         );
-        g.u_d = envelope.clamp_speed(g.u_d, input.pose.psi).0;
+        g.u_d = envelope.clamp_speed_of(g.u_d, input.pose.psi).0;
         let psi_d = if self.started {
             unwrap_near(g.psi_d, self.last_psi_d)
         } else {
@@ -197,14 +195,19 @@ impl CommandChain {
         // previous step), e_ψ stays on its previous branch up to π + TURN_COMMIT_MARGIN
         // (hysteresis). The branch is changed by an exact multiple of 2π, so an unchanged
         // branch leaves e_ψ bit for bit as wrapped.
-        let mut heading_error = wrap_angle(input.pose.psi - psi_d);
-        if self.turning_at_limit {
-            let turns = ((self.last_heading_error - heading_error) / TAU).round();
-            let committed = heading_error + TAU * turns;
-            if committed.abs() <= core::f64::consts::PI + TURN_COMMIT_MARGIN {
-                heading_error = committed;
-            }
-        }
+        let wrapped = wrap_angle(input.pose.psi - psi_d);
+        let heading_error = T::choose(
+            self.turning_at_limit,
+            || {
+                let turns = ((self.last_heading_error - wrapped) / T::splat(TAU)).round();
+                let committed = wrapped + T::splat(TAU) * turns;
+                let within = committed
+                    .abs()
+                    .le(T::splat(core::f64::consts::PI + TURN_COMMIT_MARGIN));
+                T::select(within, committed, wrapped)
+            },
+            || wrapped,
+        );
         self.last_heading_error = heading_error;
         let heading = HeadingReference {
             guidance: g,
@@ -213,8 +216,8 @@ impl CommandChain {
             heading_rate: self.heading.rate,
         };
         let (r_d, yaw_rate_saturation) =
-            envelope.clamp_yaw_rate(yaw_rate_law(&heading), input.pose.u);
-        self.turning_at_limit = yaw_rate_saturation != Saturation::None;
+            envelope.clamp_yaw_rate_of(yaw_rate_law(&heading), input.pose.u);
+        self.turning_at_limit = yaw_rate_saturation.any::<T>();
         if !self.started {
             self.yaw_rate = CommandFilter::at_rest(r_d);
             self.speed = CommandFilter::at_rest(g.u_d);
@@ -230,7 +233,8 @@ impl CommandChain {
     }
 
     /// Advances the filters X ← ψ_d, Y ← r_d, Z ← u_d by one step `h` (§15.5 step 6).
-    pub fn advance(&mut self, filters: [&FilterParams; 3], references: &References, h: f64) {
+    #[inline]
+    pub fn advance(&mut self, filters: [&FilterParams; 3], references: &References<T>, h: f64) {
         let [heading, yaw_rate, speed] = filters;
         self.heading.step(heading, references.heading.psi_d, h);
         self.yaw_rate.step(yaw_rate, references.yaw_rate_demand, h);
@@ -251,8 +255,9 @@ pub fn validate_filters(filters: [&FilterParams; 3], h: f64) -> Result<(), Confi
 }
 
 /// The robust term γ̄·tanh(γ̄·e/ξ) that dominates the event-sampling error (§9.5, §11.2).
-pub fn robust_term(gain: f64, xi: f64, error: f64) -> f64 {
-    gain * (gain * error / xi).tanh()
+#[inline]
+pub fn robust_term<T: Real>(gain: f64, xi: f64, error: T) -> T {
+    T::splat(gain) * (T::splat(gain) * error / T::splat(xi)).tanh()
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@
 //! The clamp plus conditional integration of d̂_ψ ([`Saturation::blocks`]) prevent that.
 
 use crate::config::{require_positive, ConfigError};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// Limits on the virtual commands (`[controller.envelope]`); every field absent means no limit.
@@ -52,6 +53,48 @@ impl Saturation {
             Saturation::None => false,
             Saturation::Upper => rate > 0.0,
             Saturation::Lower => rate < 0.0,
+        }
+    }
+}
+
+/// Which side of its limit a command was clamped on, as two conditions (one per lane for SIMD
+/// lanes): the form of [`Saturation`] that lane-generic code computes with. A command is never
+/// clamped on both sides (the limits are ordered).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Clamped<M = bool> {
+    /// Above the upper limit: clamped down.
+    pub upper: M,
+    /// Below the lower limit: clamped up.
+    pub lower: M,
+}
+
+impl<M: Copy> Clamped<M> {
+    /// Either side clamped.
+    #[inline]
+    pub fn any<T: Real<Mask = M>>(self) -> M {
+        T::or(self.upper, self.lower)
+    }
+
+    /// [`Saturation::blocks`] per lane.
+    #[inline]
+    pub fn blocks<T: Real<Mask = M>>(self, rate: T) -> M {
+        let zero = T::splat(0.0);
+        T::or(
+            T::and(self.upper, zero.lt(rate)),
+            T::and(self.lower, rate.lt(zero)),
+        )
+    }
+}
+
+impl Clamped<bool> {
+    /// The side as a [`Saturation`].
+    pub fn saturation(self) -> Saturation {
+        if self.upper {
+            Saturation::Upper
+        } else if self.lower {
+            Saturation::Lower
+        } else {
+            Saturation::None
         }
     }
 }
@@ -135,16 +178,29 @@ impl Envelope {
 
     /// Largest |r_d| at speed `u` \[rad/s\] (∞ without a limit).
     pub fn yaw_rate_limit(&self, u: f64) -> f64 {
-        let lateral = self.lateral_accel_max.map_or(f64::INFINITY, |a| {
-            a / u.abs().max(LATERAL_LIMIT_SPEED_FLOOR)
+        self.yaw_rate_limit_of(u)
+    }
+
+    /// [`Envelope::yaw_rate_limit`] of each lane's speed.
+    #[inline]
+    pub fn yaw_rate_limit_of<T: Real>(&self, u: T) -> T {
+        let lateral = self.lateral_accel_max.map_or(T::splat(f64::INFINITY), |a| {
+            T::splat(a) / u.abs().max(T::splat(LATERAL_LIMIT_SPEED_FLOOR))
         });
-        lateral.min(self.yaw_rate_max.unwrap_or(f64::INFINITY))
+        lateral.min(T::splat(self.yaw_rate_max.unwrap_or(f64::INFINITY)))
     }
 
     /// r_d clamped to ±[`Self::yaw_rate_limit`] at speed `u`, and which side it was clamped on.
     /// A NaN demand passes through (the engine's guards name it).
     pub fn clamp_yaw_rate(&self, r_d: f64, u: f64) -> (f64, Saturation) {
-        let limit = self.yaw_rate_limit(u);
+        let (r, side) = self.clamp_yaw_rate_of(r_d, u);
+        (r, side.saturation())
+    }
+
+    /// [`Envelope::clamp_yaw_rate`] per lane.
+    #[inline]
+    pub fn clamp_yaw_rate_of<T: Real>(&self, r_d: T, u: T) -> (T, Clamped<T::Mask>) {
+        let limit = self.yaw_rate_limit_of(u);
         clamp_with(r_d, -limit, limit)
     }
 
@@ -152,42 +208,60 @@ impl Envelope {
     /// \[speed_min, speed_max\] give in the wind: V_g(V_a) = w_∥ + √(V_a² − w_⊥²), with w_∥,
     /// w_⊥ the wind along and across the heading. Without wind, \[speed_min, speed_max\].
     pub fn ground_speed_range(&self, heading: f64) -> (f64, f64) {
+        self.ground_speed_range_of(heading)
+    }
+
+    /// [`Envelope::ground_speed_range`] along each lane's heading.
+    #[inline]
+    pub fn ground_speed_range_of<T: Real>(&self, heading: T) -> (T, T) {
         let lo = self.speed_min.unwrap_or(f64::NEG_INFINITY);
         let hi = self.speed_max.unwrap_or(f64::INFINITY);
         match self.wind {
             Some([wx, wy]) if wx != 0.0 || wy != 0.0 => {
                 let (s, c) = heading.sin_cos();
+                let (wx, wy) = (T::splat(wx), T::splat(wy));
                 let along = wx * c + wy * s;
                 let across = -wx * s + wy * c;
                 let ground = |air: f64| {
                     if air.is_finite() {
-                        along + (air * air - across * across).max(0.0).sqrt()
+                        along
+                            + (T::splat(air * air) - across * across)
+                                .max(T::splat(0.0))
+                                .sqrt()
                     } else {
-                        air
+                        T::splat(air)
                     }
                 };
                 (ground(lo), ground(hi))
             }
-            _ => (lo, hi),
+            _ => (T::splat(lo), T::splat(hi)),
         }
     }
 
     /// u_d clamped to [`Envelope::ground_speed_range`] along `heading`, and which side it was
     /// clamped on.
     pub fn clamp_speed(&self, u_d: f64, heading: f64) -> (f64, Saturation) {
-        let (lo, hi) = self.ground_speed_range(heading);
+        let (u, side) = self.clamp_speed_of(u_d, heading);
+        (u, side.saturation())
+    }
+
+    /// [`Envelope::clamp_speed`] per lane.
+    #[inline]
+    pub fn clamp_speed_of<T: Real>(&self, u_d: T, heading: T) -> (T, Clamped<T::Mask>) {
+        let (lo, hi) = self.ground_speed_range_of(heading);
         clamp_with(u_d, lo, hi)
     }
 }
 
-fn clamp_with(value: f64, lo: f64, hi: f64) -> (f64, Saturation) {
-    if value > hi {
-        (hi, Saturation::Upper)
-    } else if value < lo {
-        (lo, Saturation::Lower)
-    } else {
-        (value, Saturation::None)
-    }
+/// `value` limited to [lo, hi] and the side it was clamped on (NaN passes through unclamped).
+#[inline]
+fn clamp_with<T: Real>(value: T, lo: T, hi: T) -> (T, Clamped<T::Mask>) {
+    let side = Clamped {
+        upper: hi.lt(value),
+        lower: value.lt(lo),
+    };
+    let clamped = T::select(side.upper, hi, T::select(side.lower, lo, value));
+    (clamped, side)
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! estimate of v̇. Used for ψ_d (X), r_d (Y) and u_d (Z).
 
 use crate::config::{require_positive, ConfigError};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// Damping and natural frequency of a command filter (A11).
@@ -57,30 +58,33 @@ impl FilterParams {
     }
 }
 
-/// State (X₁, X₂) of one command filter.
+/// State (X₁, X₂) of one command filter (of one agent for `f64`, of one per lane for SIMD
+/// lanes).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CommandFilter {
+pub struct CommandFilter<T = f64> {
     /// Filtered command X₁.
-    pub value: f64,
+    pub value: T,
     /// Filtered derivative X₂ (the estimate of v̇).
-    pub rate: f64,
+    pub rate: T,
 }
 
-impl CommandFilter {
+impl<T: Real> CommandFilter<T> {
     /// A filter at rest on `v`: X₁ = v, X₂ = 0 (A11).
-    pub fn at_rest(v: f64) -> Self {
+    pub fn at_rest(v: T) -> Self {
         Self {
             value: v,
-            rate: 0.0,
+            rate: T::splat(0.0),
         }
     }
 
     /// Advances one explicit-Euler step of length `h` with input `v` held (§15.1).
-    pub fn step(&mut self, params: &FilterParams, v: f64, h: f64) {
+    #[inline]
+    pub fn step(&mut self, params: &FilterParams, v: T, h: f64) {
         let w = params.omega_n;
-        let accel = -2.0 * params.zeta * w * self.rate - w * w * (self.value - v);
-        self.value += h * self.rate;
-        self.rate += h * accel;
+        let accel =
+            T::splat(-2.0 * params.zeta * w) * self.rate - T::splat(w * w) * (self.value - v);
+        self.value = self.value + T::splat(h) * self.rate;
+        self.rate = self.rate + T::splat(h) * accel;
     }
 }
 

@@ -203,7 +203,7 @@ const PHI_SERIES_THRESHOLD: f64 = 1e-6;
 /// The barrier helper Φ(e, b, ḃ, k) = ḃe/b − (k b²/(2πe))·sin(πe²/b²) (§7.5), or its robust
 /// variant (§7.7), or `recover` with the pull gain k/2. Continuous at e = 0 with Φ(0) = 0.
 pub fn barrier_phi<L: Real>(e: L, b: L, b_dot: L, k: f64, mode: GuidanceMode) -> L {
-    barrier_phi_with_pull(e, b, b_dot, k, mode, 0.5 * k)
+    barrier_phi_with_pull(e, b, b_dot, k, mode, L::splat(0.5 * k))
 }
 
 /// [`barrier_phi`] with the pull gain of `recover` mode given (ignored in the other modes).
@@ -214,7 +214,7 @@ pub fn barrier_phi_with_pull<L: Real>(
     b_dot: L,
     k: f64,
     mode: GuidanceMode,
-    pull: f64,
+    pull: L,
 ) -> L {
     let ratio = e / b;
     let series = ratio.abs().lt(L::splat(PHI_SERIES_THRESHOLD));
@@ -234,7 +234,7 @@ pub fn barrier_phi_with_pull<L: Real>(
             if mode == GuidanceMode::Recover {
                 L::choose(
                     outside,
-                    || phi - L::splat(pull) * (e - L::splat(FRAC_1_SQRT_2) * b.copysign(e)),
+                    || phi - pull * (e - L::splat(FRAC_1_SQRT_2) * b.copysign(e)),
                     || phi,
                 )
             } else {
@@ -262,15 +262,15 @@ pub fn path_frame_errors<L: Real>(
 /// Each given value must be exactly what its field says; then the guidance gives bit-for-bit
 /// the same result as without it, only faster.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct StepHints {
+pub struct StepHints<T = f64> {
     /// `target.course.sin_cos()`.
-    pub course_sin_cos: Option<(f64, f64)>,
+    pub course_sin_cos: Option<(T, T)>,
     /// `(params.bound_x.at(t), params.bound_y.at(t))` for the controller's own guidance
     /// parameters at the step's time.
     pub bounds: Option<(BoundValue, BoundValue)>,
 }
 
-impl StepHints {
+impl StepHints<f64> {
     /// The bounds `(b_x(t), b_y(t))` of `params`, as [`compute`] evaluates them.
     pub fn bounds_of(params: &GuidanceParams, t: f64) -> (BoundValue, BoundValue) {
         let bx = params.bound_x.at(t);
@@ -294,23 +294,47 @@ pub fn compute(
     compute_with(params, t, pose, target, &StepHints::default())
 }
 
-/// [`compute`] using the values of `hints` instead of evaluating them again.
-pub fn compute_with(
+/// [`compute`] using the values of `hints` instead of evaluating them again (for one agent,
+/// or for several side by side in SIMD lanes).
+#[inline]
+pub fn compute_with<T: Real>(
     params: &GuidanceParams,
     t: f64,
-    pose: &PlanarPose,
-    target: &TargetPoint,
-    hints: &StepHints,
-) -> GuidanceOutput {
+    pose: &PlanarPose<T>,
+    target: &TargetPoint<T>,
+    hints: &StepHints<T>,
+) -> GuidanceOutput<T> {
+    let (pull_x, pull_y) = params.recover_gains();
+    compute_with_pulls(
+        params,
+        t,
+        pose,
+        target,
+        hints,
+        (T::splat(pull_x), T::splat(pull_y)),
+    )
+}
+
+/// [`compute_with`] with the pull gains of `recover` mode given per lane (a vehicle's
+/// envelope may cap its cross-track pull, [`crate::cascade::CommandChain::references`]).
+#[inline]
+pub fn compute_with_pulls<T: Real>(
+    params: &GuidanceParams,
+    t: f64,
+    pose: &PlanarPose<T>,
+    target: &TargetPoint<T>,
+    hints: &StepHints<T>,
+    pulls: (T, T),
+) -> GuidanceOutput<T> {
     let course_sin_cos = match hints.course_sin_cos {
         Some(sc) => sc,
         None => target.course.sin_cos(),
     };
     let bounds = match hints.bounds {
         Some(b) => b,
-        None => StepHints::bounds_of(params, t),
+        None => StepHints::<f64>::bounds_of(params, t),
     };
-    guide(params, pose, target, course_sin_cos, bounds)
+    guide_with_pulls(params, pose, target, course_sin_cos, bounds, pulls)
 }
 
 /// The guidance of §7.5/§7.7 for one agent (`L = f64`: exactly [`compute_with`]'s
@@ -322,10 +346,30 @@ pub fn guide<L: Real>(
     pose: &PlanarPose<L>,
     target: &TargetPoint<L>,
     (sin_c, cos_c): (L, L),
+    bounds: (BoundValue, BoundValue),
+) -> GuidanceOutput<L> {
+    let (pull_x, pull_y) = params.recover_gains();
+    guide_with_pulls(
+        params,
+        pose,
+        target,
+        (sin_c, cos_c),
+        bounds,
+        (L::splat(pull_x), L::splat(pull_y)),
+    )
+}
+
+/// [`guide`] with the pull gains of `recover` mode given per lane.
+#[inline]
+pub fn guide_with_pulls<L: Real>(
+    params: &GuidanceParams,
+    pose: &PlanarPose<L>,
+    target: &TargetPoint<L>,
+    (sin_c, cos_c): (L, L),
     (bx, by): (BoundValue, BoundValue),
+    (pull_x, pull_y): (L, L),
 ) -> GuidanceOutput<L> {
     let (e_x, e_y) = path_frame_errors(pose, target, sin_c, cos_c);
-    let (pull_x, pull_y) = params.recover_gains();
     let (b_x, b_y) = (L::splat(bx.b), L::splat(by.b));
     let phi_x = barrier_phi_with_pull(
         e_x,

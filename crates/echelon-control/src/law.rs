@@ -9,6 +9,7 @@
 use crate::cascade::CascadeParams;
 use crate::config::ConfigError;
 use crate::controller::FormationController;
+use crate::lanes::LaneController;
 use crate::trigger::UpdatePolicy;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -105,6 +106,13 @@ pub trait Law: FormationController + Clone + 'static {
     /// Its variants for comparisons (none by default).
     fn variants() -> &'static [LawVariant<Self::Params>] {
         &[]
+    }
+
+    /// Controllers at rest for [`crate::lanes::LANES`] agents at once, the same law in the fast
+    /// arithmetic (`[engine] arithmetic = "fast"`), when the law has them; none by default.
+    fn lanes(cascade: &CascadeParams, params: &Self::Params) -> Option<Box<dyn LaneController>> {
+        let _ = (cascade, params);
+        None
     }
 }
 

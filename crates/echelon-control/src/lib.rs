@@ -12,6 +12,7 @@ pub mod envelope;
 pub mod filter;
 pub mod guidance;
 pub mod hint;
+pub mod lanes;
 pub mod law;
 pub mod math;
 pub mod proposed;

@@ -1,26 +1,30 @@
 //! Small scalar helpers used across the control law.
 
 use core::f64::consts::PI;
+use echelon_lanes::Real;
 
 /// Wraps an angle to (−π, π] (§2.1): `atan2(sin a, cos a)` without the two trigonometric calls.
-/// The control law's convention; see [`wrap_angle_half_open`] for the aircraft's.
-pub fn wrap_angle(a: f64) -> f64 {
-    if a > -PI && a <= PI {
-        return a;
-    }
-    let two_pi = 2.0 * PI;
-    let mut w = a - two_pi * (a / two_pi).round();
-    // `round` leaves w in [−π, π]; move the lower end to the upper one.
-    if w <= -PI {
-        w += two_pi;
-    } else if w > PI {
-        w -= two_pi;
-    }
-    w
+/// The control law's convention; see [`wrap_angle_half_open`] for the aircraft's. For SIMD
+/// lanes each lane is wrapped alike (the work is skipped when every lane is in range).
+#[inline]
+pub fn wrap_angle<T: Real>(a: T) -> T {
+    let (pi, two_pi) = (T::splat(PI), T::splat(2.0 * PI));
+    let in_range = T::and((-pi).lt(a), a.le(pi));
+    T::choose(
+        in_range,
+        || a,
+        || {
+            let w = a - two_pi * (a / two_pi).round();
+            // `round` leaves w in [−π, π]; move the lower end to the upper one.
+            let raised = T::select(w.le(-pi), w + two_pi, w);
+            T::select(pi.lt(w), w - two_pi, raised)
+        },
+    )
 }
 
 /// Returns the angle equal to `a` modulo 2π that is closest to `reference` (for unwrapping).
-pub fn unwrap_near(a: f64, reference: f64) -> f64 {
+#[inline]
+pub fn unwrap_near<T: Real>(a: T, reference: T) -> T {
     reference + wrap_angle(a - reference)
 }
 

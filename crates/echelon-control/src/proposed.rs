@@ -5,9 +5,11 @@ use crate::adaptive::{EstimatorGains, SigmaModEstimator};
 use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+use crate::lanes::LaneController;
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
+use echelon_lanes::{F64x4, Real};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -270,13 +272,13 @@ impl ProposedParams {
 /// Runtime state of one inner loop: estimate and network (its command filter lives in the
 /// shared [`CommandChain`]).
 #[derive(Debug, Clone)]
-struct InnerLoop {
+struct InnerLoop<T: Real> {
     gains: ResolvedLoopGains,
-    estimate: SigmaModEstimator,
-    network: RbfNetwork,
+    estimate: SigmaModEstimator<T>,
+    network: RbfNetwork<T>,
 }
 
-impl InnerLoop {
+impl<T: Real> InnerLoop<T> {
     fn new(gains: ResolvedLoopGains, basis: Arc<RbfBasis>) -> Self {
         Self {
             gains,
@@ -289,18 +291,20 @@ impl InnerLoop {
     /// `reference_rate` (Y₂ or Z₂); `extra` is added to the command (the optional cross-term).
     /// Advances the estimate and the network.
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     fn step(
         &mut self,
-        x: f64,
-        x_d: f64,
-        reference_rate: f64,
-        extra: f64,
+        x: T,
+        x_d: T,
+        reference_rate: T,
+        extra: T,
         input: NetworkInput,
         use_network: bool,
         use_estimate: bool,
         h: f64,
-    ) -> InnerLoopOutput {
+    ) -> InnerLoopOutput<T> {
         let g = &self.gains;
+        let zero = T::splat(0.0);
         let error = x - x_d;
         let network_input = match input {
             NetworkInput::Error => error,
@@ -310,16 +314,17 @@ impl InnerLoop {
         let network_output = if use_network {
             self.network.step(&g.network, network_input, error, h)
         } else {
-            0.0
+            zero
         };
         let estimate = if use_estimate {
             self.estimate.value
         } else {
-            0.0
+            zero
         };
         let robust = robust_term(g.robust_gain, g.robust_xi, error);
-        let command =
-            -g.feedback * error - estimate - network_output + reference_rate - robust + extra;
+        let command = T::splat(-g.feedback) * error - estimate - network_output + reference_rate
+            - robust
+            + extra;
         if use_estimate {
             self.estimate.step(&g.estimator, error, h);
         }
@@ -333,24 +338,40 @@ impl InnerLoop {
     }
 }
 
-/// The proposed controller of one follower.
+/// The proposed controller of one follower (`T = f64`, the exact arithmetic), or of one
+/// follower per lane (`T` SIMD lanes: four agents per call with the fast functions).
 ///
 /// A clone has its own state (filters, estimates, weights) but shares the parameters and the
 /// RBF basis with the original, so cloning one controller per agent keeps one copy of them.
 #[derive(Debug, Clone)]
-pub struct ProposedController {
+pub struct ProposedController<T: Real = f64> {
     params: Arc<ProposedParams>,
     cascade: CascadeParams,
-    chain: CommandChain,
-    heading_estimate: SigmaModEstimator,
-    yaw: InnerLoop,
-    speed: InnerLoop,
+    chain: CommandChain<T>,
+    heading_estimate: SigmaModEstimator<T>,
+    yaw: InnerLoop<T>,
+    speed: InnerLoop<T>,
 }
 
 impl ProposedController {
     /// A controller at rest; filters start on the first step's references (A11).
     /// `params` and `cascade` must have passed `validate`.
     pub fn new(cascade: &CascadeParams, params: &ProposedParams) -> Self {
+        Self::for_lanes(cascade, params)
+    }
+
+    /// ‖Â_r‖ and ‖Â_u‖ (diagnostics; touches every weight).
+    pub fn network_norms(&self) -> (f64, f64) {
+        (
+            self.yaw.network.weight_norms(),
+            self.speed.network.weight_norms(),
+        )
+    }
+}
+
+impl<T: Real> ProposedController<T> {
+    /// Controllers at rest, one per lane of `T` (as [`ProposedController::new`]).
+    pub fn for_lanes(cascade: &CascadeParams, params: &ProposedParams) -> Self {
         // Both networks have the same layout: one basis serves them.
         let basis = Arc::new(RbfBasis::new(params.network));
         Self {
@@ -368,39 +389,49 @@ impl ProposedController {
         &self.params
     }
 
-    /// ‖Â_r‖ and ‖Â_u‖ (diagnostics; touches every weight).
-    pub fn network_norms(&self) -> (f64, f64) {
+    /// Asks the processor to bring the networks' working weights into cache (see
+    /// [`RbfNetwork::prefetch`]). Changes nothing.
+    #[inline]
+    pub fn prefetch_networks(&self) {
+        self.yaw.network.prefetch();
+        self.speed.network.prefetch();
+    }
+
+    /// ‖Â_r‖ and ‖Â_u‖ of each lane (diagnostics; touches every weight).
+    pub fn network_norms_of_lanes(&self) -> (T, T) {
         (
-            self.yaw.network.weight_norm(),
-            self.speed.network.weight_norm(),
+            self.yaw.network.weight_norms(),
+            self.speed.network.weight_norms(),
         )
     }
-}
 
-impl FormationController for ProposedController {
-    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+    /// Computes the commands at t_k and advances the internal state to t_k + h, for every
+    /// lane's agent at once ([`FormationController::step`] for one).
+    #[inline]
+    pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
         let p = &self.params;
         let c = &self.cascade;
+        let zero = T::splat(0.0);
         let use_network = p.use_network.unwrap_or(true);
         let use_estimates = p.use_estimates.unwrap_or(true);
         let heading_estimate = if use_estimates {
             self.heading_estimate.value
         } else {
-            0.0
+            zero
         };
 
         // Heading loop (§8.4): r_d = −k₃e_ψ − d̂_ψ + X₂.
         let refs = self
             .chain
             .references(&c.guidance, &c.envelope, input, |hr| {
-                -p.heading.k3 * hr.heading_error - heading_estimate + hr.heading_rate
+                T::splat(-p.heading.k3) * hr.heading_error - heading_estimate + hr.heading_rate
             });
         let heading_error = refs.heading.heading_error;
 
         let cross = if p.backstep_cross_term {
             -heading_error
         } else {
-            0.0
+            zero
         };
         let yaw = self.yaw.step(
             input.yaw_rate,
@@ -416,7 +447,7 @@ impl FormationController for ProposedController {
             input.pose.u,
             refs.heading.guidance.u_d,
             refs.speed_rate,
-            0.0,
+            zero,
             p.network_input,
             use_network,
             use_estimates,
@@ -432,22 +463,28 @@ impl FormationController for ProposedController {
                 gain: p.heading.k1,
                 leak: p.heading.k2,
             };
-            let rate = self.heading_estimate.rate(&gains, heading_error);
-            if !refs.yaw_rate_saturation.blocks(-rate) {
-                self.heading_estimate.step(&gains, heading_error, h);
-            }
+            let d = &mut self.heading_estimate;
+            let rate = d.rate(&gains, heading_error);
+            let blocked = refs.yaw_rate_saturation.blocks(-rate);
+            d.value = T::select(blocked, d.value, d.value + T::splat(h) * rate);
         }
         self.chain.advance(c.filters(), &refs, h);
 
         refs.output(heading_estimate, yaw, speed)
+    }
+}
+
+impl FormationController for ProposedController {
+    #[inline]
+    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+        self.step_lanes(input, h)
     }
 
     /// Asks the processor to bring the networks' working weights into cache (see
     /// [`RbfNetwork::prefetch`]). Changes nothing.
     #[inline]
     fn prefetch(&self) {
-        self.yaw.network.prefetch();
-        self.speed.network.prefetch();
+        self.prefetch_networks();
     }
 }
 
@@ -565,6 +602,12 @@ impl Law for ProposedController {
     fn variants() -> &'static [LawVariant<ProposedParams>] {
         ABLATIONS
     }
+
+    fn lanes(cascade: &CascadeParams, params: &ProposedParams) -> Option<Box<dyn LaneController>> {
+        Some(Box::new(ProposedController::<F64x4>::for_lanes(
+            cascade, params,
+        )))
+    }
 }
 
 /// `params` with the networks and the adaptive estimates on.
@@ -627,6 +670,10 @@ impl Law for TimeTriggeredController {
 
     fn forced_update_policy() -> Option<UpdatePolicy> {
         Some(UpdatePolicy::EveryStep)
+    }
+
+    fn lanes(cascade: &CascadeParams, params: &ProposedParams) -> Option<Box<dyn LaneController>> {
+        <ProposedController as Law>::lanes(cascade, params)
     }
 }
 

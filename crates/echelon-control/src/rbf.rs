@@ -8,6 +8,8 @@
 //! compare against the dense computation.
 
 use crate::config::{require_finite, require_positive, ConfigError};
+use core::marker::PhantomData;
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -207,30 +209,49 @@ impl RbfBasis {
         })
     }
 
-    /// The nearest centre to x and how far the window reaches on each side of it, or None when
-    /// x is out of reach of every centre or NaN (as [`RbfBasis::window`]).
+    /// For each lane of `x`: the nearest centre and how far the window reaches on each side of
+    /// it, or None when x is out of reach of every centre or NaN (as [`RbfBasis::window`]).
+    /// The two `exp` calls are made once for all lanes.
     #[inline]
-    fn centre(&self, x: f64) -> Option<Centre> {
+    fn centres<T: Real>(&self, x: T) -> [Option<Centre>; MAX_LANES] {
         let n = self.layout.nodes;
-        let nearest = if self.spacing > 0.0 {
-            let position = ((x - self.layout.center_min) / self.spacing).clamp(0.0, (n - 1) as f64);
+        let mut nearest = T::Array::default();
+        if self.spacing > 0.0 {
+            let position = ((x - T::splat(self.layout.center_min)) / T::splat(self.spacing))
+                .clamp(T::splat(0.0), T::splat((n - 1) as f64));
             // Non-negative, so truncation of position + ½ rounds to nearest (NaN gives 0 and is
             // rejected below); no call to the C library's `round`.
-            (position + 0.5) as usize
-        } else {
-            0
-        };
-        let d = x - (self.layout.center_min + self.spacing * nearest as f64);
-        if d.is_nan() || d.abs() > self.reach {
-            return None;
+            let rounded = (position + T::splat(0.5)).to_lanes();
+            for (k, r) in nearest.as_mut().iter_mut().zip(rounded.as_ref()) {
+                *k = (*r as usize) as f64;
+            }
         }
-        Some(Centre {
-            nearest,
-            g0: (-d * d * self.inv_two_var).exp(),
-            ratio: (2.0 * d * self.spacing * self.inv_two_var).exp(),
-            below: nearest.min(self.half_window),
-            above: (n - 1 - nearest).min(self.half_window),
-        })
+        let d = x
+            - (T::splat(self.layout.center_min) + T::splat(self.spacing) * T::from_lanes(nearest));
+        let offsets = d.to_lanes();
+        let within = |d: f64| !(d.is_nan() || d.abs() > self.reach);
+        let mut out = [None; MAX_LANES];
+        if !offsets.as_ref().iter().any(|&d| within(d)) {
+            return out;
+        }
+        let inv = T::splat(self.inv_two_var);
+        let g0 = (-d * d * inv).exp().to_lanes();
+        let ratio = (T::splat(2.0) * d * T::splat(self.spacing) * inv)
+            .exp()
+            .to_lanes();
+        for (lane, slot) in out.iter_mut().enumerate().take(offsets.as_ref().len()) {
+            if within(offsets.as_ref()[lane]) {
+                let k = nearest.as_ref()[lane] as usize;
+                *slot = Some(Centre {
+                    nearest: k,
+                    g0: g0.as_ref()[lane],
+                    ratio: ratio.as_ref()[lane],
+                    below: k.min(self.half_window),
+                    above: (n - 1 - k).min(self.half_window),
+                });
+            }
+        }
+        out
     }
 
     /// Calls `visit(j, S_j(x))` for every node of the window of x, in index order.
@@ -244,6 +265,9 @@ impl RbfBasis {
         }
     }
 }
+
+/// The most lanes a number type may have (four f64 in 256 bits; eight with AVX-512).
+const MAX_LANES: usize = 8;
 
 /// The nearest centre c_k of an input, S_k(x) = g0, q = exp((x − c_k)Δ/σ²), and the number of
 /// window nodes below and above k.
@@ -314,56 +338,29 @@ fn update_window(stored: &mut [f64], c: Centre, tail: &[f64], push: f64) -> f64 
     acc_up + acc_down
 }
 
-/// The adaptive network. Weights are stored as Â_j = scale · w_j so that the leakage, which
-/// shrinks every weight by (1 − h k₂) each step, is one multiplication of `scale`.
+/// The adaptive network (one per lane for SIMD lanes: the networks of several agents side by
+/// side). Weights are stored as Â_j = scale · w_j so that the leakage, which shrinks every
+/// weight by (1 − h k₂) each step, is one multiplication of `scale`; the scale depends only on
+/// the gains and the step, so the lanes share it.
 ///
 /// The basis is immutable and shared (`Arc`): a clone of a network, or networks built with
 /// [`RbfNetwork::with_basis`], use one copy of it, so a swarm of controllers keeps a single hot
 /// copy in cache and each network carries only its weights.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RbfNetwork {
+pub struct RbfNetwork<T = f64> {
     basis: Arc<RbfBasis>,
+    /// The stored weights w of lane l at `l·n..(l + 1)·n`.
     stored: Vec<f64>,
     scale: f64,
-    /// First node of the latest window (where the next step will most likely look).
-    last_lo: usize,
+    /// First node of each lane's latest window (where its next step will most likely look).
+    last_lo: [u32; MAX_LANES],
+    lanes: PhantomData<T>,
 }
 
 impl RbfNetwork {
     /// A network with all weights zero (§15.4). The layout must have passed `validate`.
     pub fn new(layout: RbfLayout) -> Self {
         Self::with_basis(Arc::new(RbfBasis::new(layout)))
-    }
-
-    /// A network with all weights zero on a shared basis.
-    pub fn with_basis(basis: Arc<RbfBasis>) -> Self {
-        let nodes = basis.layout.nodes;
-        Self {
-            basis,
-            stored: vec![0.0; nodes],
-            scale: 1.0,
-            last_lo: 0,
-        }
-    }
-
-    /// The shared basis (to build more networks on it).
-    pub fn shared_basis(&self) -> &Arc<RbfBasis> {
-        &self.basis
-    }
-
-    /// A hint that [`RbfNetwork::step`] is about to run: asks the processor to bring the weights
-    /// of the latest window into cache. Changes nothing; a no-op off x86-64.
-    #[inline]
-    pub fn prefetch(&self) {
-        let end = (self.last_lo + self.basis.offsets.len()).min(self.stored.len());
-        if let Some(window) = self.stored.get(self.last_lo..end) {
-            crate::hint::prefetch(window);
-        }
-    }
-
-    /// The basis S(x) of this network.
-    pub fn basis(&self) -> &RbfBasis {
-        &self.basis
     }
 
     /// Weight Â_j (0-based).
@@ -390,26 +387,82 @@ impl RbfNetwork {
             .for_each_active(x, |j, s| acc += self.stored[j] * s);
         self.scale * acc
     }
+}
+
+impl<T: Real> RbfNetwork<T> {
+    /// Networks (one per lane) with all weights zero on a shared basis.
+    pub fn with_basis(basis: Arc<RbfBasis>) -> Self {
+        let lanes = T::Array::default().as_ref().len();
+        assert!(lanes <= MAX_LANES, "at most {MAX_LANES} lanes");
+        let nodes = basis.layout.nodes;
+        Self {
+            basis,
+            stored: vec![0.0; nodes * lanes],
+            scale: 1.0,
+            last_lo: [0; MAX_LANES],
+            lanes: PhantomData,
+        }
+    }
+
+    /// The shared basis (to build more networks on it).
+    pub fn shared_basis(&self) -> &Arc<RbfBasis> {
+        &self.basis
+    }
+
+    /// The basis S(x) of this network.
+    pub fn basis(&self) -> &RbfBasis {
+        &self.basis
+    }
+
+    /// ‖Â‖ of each lane's network (touches every weight; for diagnostics).
+    pub fn weight_norms(&self) -> T {
+        let mut norms = T::Array::default();
+        let n = self.basis.layout.nodes;
+        for (norm, weights) in norms.as_mut().iter_mut().zip(self.stored.chunks_exact(n)) {
+            *norm = self.scale * weights.iter().map(|w| w * w).sum::<f64>().sqrt();
+        }
+        T::from_lanes(norms)
+    }
+
+    /// A hint that [`RbfNetwork::step`] is about to run: asks the processor to bring the weights
+    /// of every lane's latest window into cache. Changes nothing; a no-op off x86-64.
+    #[inline]
+    pub fn prefetch(&self) {
+        let n = self.basis.layout.nodes;
+        let len = self.basis.offsets.len();
+        for (lane, weights) in self.stored.chunks_exact(n).enumerate() {
+            let lo = self.last_lo[lane] as usize;
+            if let Some(window) = weights.get(lo..(lo + len).min(n)) {
+                crate::hint::prefetch(window);
+            }
+        }
+    }
 
     /// Returns ÂᵀS(x) with the current weights, then advances the weights by one explicit-Euler
-    /// step of Â̇ = k₁ S(x) e − k₂ Â (§9.4); the leakage reaches every weight.
-    pub fn step(&mut self, gains: &RbfGains, x: f64, error: f64, h: f64) -> f64 {
+    /// step of Â̇ = k₁ S(x) e − k₂ Â (§9.4); the leakage reaches every weight. Each lane's
+    /// network sees its own x and e.
+    #[inline]
+    pub fn step(&mut self, gains: &RbfGains, x: T, error: T, h: f64) -> T {
         let old_scale = self.scale;
         let new_scale = old_scale * (1.0 - h * gains.leak);
-        let push = h * gains.learn * error / new_scale;
+        let push = (T::splat(h * gains.learn) * error / T::splat(new_scale)).to_lanes();
         let basis = &*self.basis;
-        let acc = match basis.centre(x) {
-            Some(c) => {
-                self.last_lo = c.nearest - c.below;
-                update_window(
-                    &mut self.stored,
-                    c,
-                    &basis.offsets[basis.half_window..],
-                    push,
-                )
+        let n = basis.layout.nodes;
+        let tail = &basis.offsets[basis.half_window..];
+        let centres = basis.centres(x);
+        let mut acc = T::Array::default();
+        for (lane, (sum, weights)) in acc
+            .as_mut()
+            .iter_mut()
+            .zip(self.stored.chunks_exact_mut(n))
+            .enumerate()
+        {
+            if let Some(c) = centres[lane] {
+                // Node counts are at most 10⁶ (RbfLayout::validate).
+                self.last_lo[lane] = (c.nearest - c.below) as u32;
+                *sum = update_window(weights, c, tail, push.as_ref()[lane]);
             }
-            None => 0.0,
-        };
+        }
         self.scale = new_scale;
         if self.scale < RENORMALISE_BELOW {
             for w in &mut self.stored {
@@ -417,7 +470,7 @@ impl RbfNetwork {
             }
             self.scale = 1.0;
         }
-        old_scale * acc
+        T::splat(old_scale) * T::from_lanes(acc)
     }
 }
 

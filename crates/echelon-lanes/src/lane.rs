@@ -13,6 +13,9 @@ pub type F64x4 = wide::f64x4;
 /// selects), so the same function gives the same bits on each lane of any implementation.
 pub trait Lane:
     Copy
+    + Default
+    + core::fmt::Debug
+    + PartialEq
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
@@ -20,7 +23,9 @@ pub trait Lane:
     + Neg<Output = Self>
 {
     /// A per-lane condition: `bool` for `f64`, a lane mask for vectors.
-    type Mask: Copy;
+    type Mask: Copy + Default + core::fmt::Debug + PartialEq;
+    /// The lanes as an array of f64 (`[f64; 1]` for `f64`).
+    type Array: Copy + Default + AsRef<[f64]> + AsMut<[f64]>;
 
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
@@ -36,6 +41,12 @@ pub trait Lane:
     fn eq(self, other: Self) -> Self::Mask;
     /// Either condition, per lane.
     fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Both conditions, per lane.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// The lanes, first to last.
+    fn to_lanes(self) -> Self::Array;
+    /// The number whose lanes are `lanes`.
+    fn from_lanes(lanes: Self::Array) -> Self;
     /// Neither condition holds in any lane (`!any(mask)`).
     fn none(mask: Self::Mask) -> bool;
     /// The condition holds in every lane.
@@ -81,6 +92,7 @@ pub fn round_half_even<L: Lane>(x: L) -> L {
 
 impl Lane for f64 {
     type Mask = bool;
+    type Array = [f64; 1];
 
     #[inline(always)]
     fn splat(v: f64) -> Self {
@@ -109,6 +121,18 @@ impl Lane for f64 {
     #[inline(always)]
     fn or(a: bool, b: bool) -> bool {
         a | b
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [f64; 1] {
+        [self]
+    }
+    #[inline(always)]
+    fn from_lanes(lanes: [f64; 1]) -> Self {
+        lanes[0]
     }
     #[inline(always)]
     fn none(mask: bool) -> bool {
@@ -147,6 +171,7 @@ const POW2_BIAS: f64 = 4_503_599_627_371_519.0;
 
 impl Lane for F64x4 {
     type Mask = F64x4;
+    type Array = [f64; 4];
 
     #[inline(always)]
     fn splat(v: f64) -> Self {
@@ -175,6 +200,18 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn or(a: Self, b: Self) -> Self {
         a | b
+    }
+    #[inline(always)]
+    fn and(a: Self, b: Self) -> Self {
+        a & b
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [f64; 4] {
+        self.to_array()
+    }
+    #[inline(always)]
+    fn from_lanes(lanes: [f64; 4]) -> Self {
+        F64x4::from_array(lanes)
     }
     #[inline(always)]
     fn none(mask: Self) -> bool {

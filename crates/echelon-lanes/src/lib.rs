@@ -8,8 +8,6 @@
 //!   results do not depend on whether the machine runs SSE2, AVX2 or AVX-512.
 //! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
 //!   the bits of code written for `f64`), the fast ones for [`F64x4`].
-//! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
-//!   the bits of code written for `f64`), the fast ones for [`F64x4`].
 //!
 //! This is the numeric base of the batched engine (the issue "Batch the agents"): the control
 //! law written over [`Real`] is to evaluate four agents per call with these functions. So far

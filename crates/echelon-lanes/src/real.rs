@@ -2,7 +2,7 @@
 //! once for one agent (`f64`, exact) and for four at a time ([`F64x4`], fast).
 
 use crate::fast;
-use crate::lane::{F64x4, Lane};
+use crate::lane::{round_half_even, F64x4, Lane};
 
 /// The numbers a law is written over. For `f64` every function is Rust's (the platform's
 /// libm, and `f64::max`/`min`/`clamp`), so a law instantiated for `f64` gives exactly the bits
@@ -28,6 +28,9 @@ pub trait Real: Lane {
     fn min(self, other: Self) -> Self;
     /// `self` limited to [lo, hi] (lo ≤ hi); NaN stays NaN.
     fn clamp(self, lo: Self, hi: Self) -> Self;
+    /// The nearest integer, ties away from zero (`f64::round`); for lanes exact for
+    /// |x| < 2⁵¹, which every angle the law rounds is.
+    fn round(self) -> Self;
 }
 
 impl Real for f64 {
@@ -66,6 +69,10 @@ impl Real for f64 {
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
         f64::clamp(self, lo, hi)
+    }
+    #[inline(always)]
+    fn round(self) -> Self {
+        f64::round(self)
     }
 }
 
@@ -109,6 +116,17 @@ impl Real for F64x4 {
         let x = Self::select(self.lt(lo), lo, self);
         Self::select(hi.lt(x), hi, x)
     }
+    #[inline(always)]
+    fn round(self) -> Self {
+        // Ties to even, then a tie that went towards zero moves one away from it: exact
+        // operations only, so every instruction set gives f64::round's bits.
+        let magnitude = self.abs();
+        let even = round_half_even(magnitude);
+        let half = Self::splat(0.5);
+        let tie_down = Self::and((magnitude - even).eq(half), even.lt(magnitude));
+        let away = Self::select(tie_down, even + Self::splat(1.0), even);
+        away.copysign(self)
+    }
 }
 
 #[cfg(test)]
@@ -144,6 +162,29 @@ mod tests {
             }
             let c = Real::clamp(F64x4::splat(a), F64x4::splat(-1.0), F64x4::splat(2.0));
             assert!(same(c.to_array()[0], a.clamp(-1.0, 2.0)), "clamp {a}");
+        }
+    }
+
+    /// The four-lane round is f64::round, ties and signed zeros included.
+    #[test]
+    fn lane_round_is_f64_round() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            1e15 + 0.5,
+        ];
+        for i in -400..400 {
+            values.push(f64::from(i) * 0.25 + 1e-3 * f64::from(i % 7));
+        }
+        for x in values {
+            let r = Real::round(F64x4::splat(x)).to_array()[3];
+            assert_eq!(r.to_bits(), x.round().to_bits(), "{x}");
         }
     }
 

@@ -14,6 +14,7 @@
 use crate::registry::{self, ErasedLaw};
 use crate::ConfigError;
 use echelon_control::guidance::GuidanceParams;
+use echelon_control::lanes::LaneController;
 use echelon_control::law::{AgentController, Law, RobustTerms};
 use echelon_control::trigger::UpdatePolicy;
 use echelon_control::{CascadeParams, Envelope, ProposedController};
@@ -140,6 +141,12 @@ impl ControllerSpec {
     /// A controller at rest, for a validated scenario; clone it for every agent.
     pub fn build(&self) -> Box<dyn AgentController> {
         self.law.build(&self.cascade)
+    }
+
+    /// Controllers at rest for four agents at once in the fast arithmetic, if the law has
+    /// them; clone it for every four agents.
+    pub fn build_lanes(&self) -> Option<Box<dyn LaneController>> {
+        self.law.build_lanes(&self.cascade)
     }
 }
 

@@ -10,6 +10,7 @@
 
 use crate::ConfigError;
 use echelon_control::baseline::FixedTimeSmcController;
+use echelon_control::lanes::LaneController;
 use echelon_control::law::{AgentController, Law, RobustTerms};
 use echelon_control::trigger::UpdatePolicy;
 use echelon_control::{CascadeParams, ProposedController, TimeTriggeredController};
@@ -67,6 +68,9 @@ pub trait ErasedLaw: Send + Sync + Debug {
     fn forced_update_policy(&self) -> Option<UpdatePolicy>;
     /// A controller at rest for these parameters and `cascade` (both validated).
     fn build(&self, cascade: &CascadeParams) -> Box<dyn AgentController>;
+    /// Controllers at rest for four agents at once in the fast arithmetic ([`Law::lanes`]),
+    /// if the law has them.
+    fn build_lanes(&self, cascade: &CascadeParams) -> Option<Box<dyn LaneController>>;
     /// The parameters as a TOML table (the law's own keys of `[controller]`).
     fn to_table(&self) -> Result<toml::Table, String>;
     /// The law itself for these parameters ([`Law::base`]: an ablation switched back on).
@@ -133,6 +137,9 @@ impl<L: Law> ErasedLaw for LawParams<L> {
     }
     fn build(&self, cascade: &CascadeParams) -> Box<dyn AgentController> {
         Box::new(L::new(cascade, &self.params))
+    }
+    fn build_lanes(&self, cascade: &CascadeParams) -> Option<Box<dyn LaneController>> {
+        L::lanes(cascade, &self.params)
     }
     fn to_table(&self) -> Result<toml::Table, String> {
         toml::Table::try_from(&self.params).map_err(|e| e.to_string())

@@ -3,7 +3,7 @@
 //! formation into a generated or re-wired one, and choose the horizon, the tracking mode and
 //! the plant.
 
-use crate::scenario::{FormationSpec, Scenario, TimeseriesFormat};
+use crate::scenario::{Arithmetic, FormationSpec, Scenario, TimeseriesFormat};
 use crate::ConfigError;
 use echelon_model::formation::{
     rewire, DesiredMotion, FormationPattern, GeneratedFormation, GraphPattern,
@@ -35,6 +35,8 @@ pub struct ScaleOverrides {
     pub record_agents: Option<Vec<usize>>,
     /// The time series' file format (`record.format`).
     pub timeseries: Option<TimeseriesFormat>,
+    /// The control law's arithmetic (`engine.arithmetic`).
+    pub arithmetic: Option<Arithmetic>,
 }
 
 impl ScaleOverrides {
@@ -71,6 +73,10 @@ impl ScaleOverrides {
             scenario.plant != before.plant,
             format!("plant={}", scenario.plant.name()),
         );
+        note(
+            scenario.engine != before.engine,
+            format!("arithmetic={}", scenario.engine.arithmetic.name()),
+        );
         if scenario.formation != before.formation {
             changed.extend(
                 [
@@ -105,6 +111,9 @@ impl ScaleOverrides {
         }
         if let Some(format) = self.timeseries {
             scenario.record.format = format;
+        }
+        if let Some(arithmetic) = self.arithmetic {
+            scenario.engine.arithmetic = arithmetic;
         }
         let generate = self.count.is_some() || self.pattern.is_some();
         match &mut scenario.formation {

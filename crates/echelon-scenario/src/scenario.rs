@@ -376,6 +376,46 @@ impl TimeseriesFormat {
     }
 }
 
+/// How the engine computes (`[engine]`). Absent from a saved scenario while it holds its
+/// defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EngineParams {
+    /// The arithmetic of the control law: `exact` (default) or `fast` (docs/performance.md,
+    /// "Fast arithmetic").
+    pub arithmetic: Arithmetic,
+}
+
+impl EngineParams {
+    /// Whether every value is its default (then the section is not written out).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The arithmetic of the control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arithmetic {
+    /// One agent at a time in `f64` with the platform's libm: the reference results.
+    #[default]
+    Exact,
+    /// Four agents per call in SIMD lanes with Echelon's own transcendental functions
+    /// (`echelon_lanes::fast`): deterministic, the same bits on every x86-64 instruction set,
+    /// within a few units in the last place of `exact` per step.
+    Fast,
+}
+
+impl Arithmetic {
+    /// Its name, as in `[engine] arithmetic`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arithmetic::Exact => "exact",
+            Arithmetic::Fast => "fast",
+        }
+    }
+}
+
 /// Limits past which a run is declared diverged.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -438,6 +478,9 @@ pub struct Scenario {
     /// perfect one, every agent seeing its source's state at every step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<NetworkParams>,
+    /// How the engine computes (`[engine]`).
+    #[serde(skip_serializing_if = "EngineParams::is_default")]
+    pub engine: EngineParams,
 }
 
 impl Default for Scenario {
@@ -458,6 +501,7 @@ impl Default for Scenario {
             record: RecordParams::default(),
             plant: PlantSpec::default(),
             network: None,
+            engine: EngineParams::default(),
         }
     }
 }
@@ -761,6 +805,15 @@ impl Scenario {
             .map_err(|e| e.within("controller"))?;
         self.plant.validate(h).map_err(|e| e.within("plant"))?;
         self.flown_controller()?;
+        if self.engine.arithmetic == Arithmetic::Fast && self.controller.build_lanes().is_none() {
+            return Err(ConfigError::new(
+                "engine.arithmetic",
+                format!(
+                    "\"fast\" has no four-agent version of controller type \"{}\" yet (the proposed and time-triggered laws have one); use \"exact\"",
+                    self.controller.name()
+                ),
+            ));
+        }
         self.trigger
             .yaw
             .validate()

@@ -16,6 +16,7 @@ mod workers;
 use crate::ConfigError;
 use echelon_control::controller::ControlOutput;
 use echelon_control::guidance::{GuidanceParams, StepHints, TargetPoint};
+use echelon_control::lanes::{LaneController, LANES};
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, TriggerStats};
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
@@ -23,10 +24,12 @@ use echelon_model::formation::DesiredMotion;
 use echelon_model::network::{Channel, CommandLine, LinkStats};
 use echelon_model::plant::{ChannelDisturbance, PlantInput, PointMassState};
 use echelon_model::reference::{ReferenceState, Trajectory};
-use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits, LeaderMode, ValidatedScenario};
+use echelon_scenario::scenario::{
+    ActuatorLimits, Arithmetic, DivergenceLimits, LeaderMode, ValidatedScenario,
+};
 use issue::Issue;
 use serde::Serialize;
-use step::{Agent, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
+use step::{Agent, Chunk, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
 use workers::StepWorkers;
 pub use workers::{Parts, Spread, MAX_PARTS};
 
@@ -167,6 +170,9 @@ pub struct Simulation {
     limits: DivergenceLimits,
     parallelism: Parallelism,
     agents: Vec<Agent>,
+    /// The fast arithmetic's controllers, one per four agents in frame order (empty in the
+    /// exact arithmetic, where every agent steps its own).
+    lanes: Vec<Box<dyn LaneController>>,
     /// States at t_k, in frame order.
     states: Vec<PointMassState>,
     /// States at t_k+1 being written during a step; swapped with `states` after it.
@@ -289,6 +295,20 @@ impl Simulation {
             }
         }
         progress(total, total);
+        let lanes = match scenario.engine.arithmetic {
+            Arithmetic::Exact => Vec::new(),
+            Arithmetic::Fast => {
+                let lanes = scenario.flown_controller()?.build_lanes().ok_or_else(|| {
+                    ConfigError::new(
+                        "engine.arithmetic",
+                        "the controller has no four-agent version; use \"exact\"",
+                    )
+                })?;
+                (0..agents.len().div_ceil(LANES))
+                    .map(|_| lanes.clone_box())
+                    .collect()
+            }
+        };
         let frames = vec![AgentFrame::default(); agents.len()];
         let next = states.clone();
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
@@ -306,6 +326,7 @@ impl Simulation {
             limits: scenario.divergence,
             parallelism: Parallelism::Auto,
             agents,
+            lanes,
             states,
             next,
             trig,
@@ -463,29 +484,54 @@ impl Simulation {
             limits: &self.limits,
         };
         let agents = &mut self.agents;
+        let lanes = &mut self.lanes;
         let frames = &mut self.frames;
         let next = &mut self.next;
         let next_trig = &mut self.next_trig;
         let Some(workers) = workers.filter(|w| w.adaptive.parallel()) else {
-            return step::step_chunk(&ctx, 0, agents, frames, next, next_trig);
+            let all = Chunk {
+                base: 0,
+                agents,
+                lanes,
+                frames,
+                next,
+                next_trig,
+            };
+            return step::step_chunk(&ctx, all);
         };
         // Chunks claimed by whichever thread is free: several per thread, so that a thread
-        // slowed by another process leaves its share to the others.
+        // slowed by another process leaves its share to the others. A multiple of four agents,
+        // so that the fast arithmetic's groups of four do not straddle two chunks.
         let chunk = (agents.len() / (16 * workers.threads()))
             .max(agents.len().div_ceil(MAX_PARTS))
-            .max(16);
+            .max(16)
+            .next_multiple_of(LANES);
+        // Exact arithmetic: no lane controllers, an empty slice for every chunk.
+        let lane_chunks = lanes
+            .chunks_mut(chunk / LANES)
+            .map(Some)
+            .chain(core::iter::repeat_with(|| None));
         let parts = agents
             .chunks_mut(chunk)
             .zip(frames.chunks_mut(chunk))
             .zip(next.chunks_mut(chunk))
             .zip(next_trig.chunks_mut(chunk))
-            .map(|(((a, f), n), nt)| (a, f, n, nt, None));
+            .zip(lane_chunks)
+            .map(|((((a, f), n), nt), l)| (a, l.unwrap_or_default(), f, n, nt, None));
         Spread::on(workers)
-            .parts(parts, |c, (a, f, n, nt, issue)| {
-                *issue = step::step_chunk(&ctx, c * chunk, a, f, n, nt);
+            .parts(parts, |c, (a, l, f, n, nt, issue)| {
+                let part = Chunk {
+                    base: c * chunk,
+                    agents: a,
+                    lanes: l,
+                    frames: f,
+                    next: n,
+                    next_trig: nt,
+                };
+                *issue = step::step_chunk(&ctx, part);
             })
             .into_iter()
-            .filter_map(|p| p.4)
+            .filter_map(|p| p.5)
             .min_by_key(|(i, x)| (x.kind, *i))
     }
 

@@ -6,6 +6,7 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
+use echelon_control::lanes::{pack, unpack_into, LaneController, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
 use echelon_model::fault::{ChannelFault, FaultParams};
@@ -231,17 +232,17 @@ fn desired_point(ctx: &StepContext<'_>, agent: &Agent) -> (TargetPoint, StepHint
     }
 }
 
-/// Phase 2: the controller on what the plant measures (its speed and yaw rate may be a
-/// reference model's, e.g. the fixed wing's `rate_feedback`).
-fn control(
+/// Phase 2's input: what the plant measures (its speed and yaw rate may be a reference
+/// model's, e.g. the fixed wing's `rate_feedback`) and the desired point.
+fn control_input(
     ctx: &StepContext<'_>,
-    agent: &mut Agent,
+    agent: &Agent,
     planar: &PointMassState,
     target: TargetPoint,
     hints: StepHints,
-) -> ControlOutput {
+) -> ControlInput {
     let m = agent.plant.measure(planar);
-    let input = ControlInput {
+    ControlInput {
         t: ctx.t,
         pose: PlanarPose {
             x: m.x,
@@ -252,8 +253,7 @@ fn control(
         yaw_rate: m.r,
         target,
         hints,
-    };
-    agent.controller.step(&input, ctx.h)
+    }
 }
 
 /// The first non-finite signal along the chain, so the report names the root cause (a
@@ -373,16 +373,23 @@ fn state_issue(
     })
 }
 
-/// Steps one agent: its commands, triggers and fault at t_k into `frame`, and (unless this is
-/// the final step) its state at t_k+1 into `next`. Reads only `ctx`; writes only its arguments.
-pub(super) fn step_agent(
+/// What phase 1 of one agent leaves for phases 3–6 beside the controller's input: the age of
+/// the message the desired point rests on and the true desired point.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Prepared {
+    network_age: f64,
+    true_point: (f64, f64),
+}
+
+/// Phase 1 of agent `idx` (its desired point, over its network edge if it has one): the
+/// controller's input into `input`.
+#[inline]
+fn prepare(
     ctx: &StepContext<'_>,
     idx: usize,
     agent: &mut Agent,
-    frame: &mut AgentFrame,
-    next: &mut PointMassState,
-    next_trig: &mut (f64, f64),
-) -> Option<Issue> {
+    input: &mut ControlInput,
+) -> Prepared {
     let s = ctx.states[idx];
     let (target, hints, network_age, true_point) = match agent.link.take() {
         None => {
@@ -395,7 +402,25 @@ pub(super) fn step_agent(
             out
         }
     };
-    let control = control(ctx, agent, &s, target, hints);
+    *input = control_input(ctx, agent, &s, target, hints);
+    Prepared {
+        network_age,
+        true_point,
+    }
+}
+
+/// Phases 3–6 of agent `idx` given its commands: triggers and fault at t_k into `frame`, and
+/// (unless this is the final step) its state at t_k+1 into `next`.
+fn finish(
+    ctx: &StepContext<'_>,
+    idx: usize,
+    agent: &mut Agent,
+    (target, prepared): (TargetPoint, Prepared),
+    control: &ControlOutput,
+    out: Out<'_>,
+) -> Option<Issue> {
+    let s = ctx.states[idx];
+    let control = *control;
     let mut issue = command_issue(&target, &control);
     let (yaw, thrust) = trigger(ctx, agent, &control);
     // The actuator channel between the held commands and the actuators (input delay).
@@ -413,7 +438,8 @@ pub(super) fn step_agent(
     // Phase 5: what the observers see at t_k.
     let samples = ctx.disturbances.for_agent(agent.is_follower);
     let disturbance = samples[0];
-    *frame = AgentFrame {
+    let true_point = prepared.true_point;
+    *out.frame = AgentFrame {
         id: agent.id,
         state: s,
         target,
@@ -426,50 +452,154 @@ pub(super) fn step_agent(
             thrust: applied.thrust - thrust.held + disturbance.u,
             torque: applied.torque - yaw.held + disturbance.r,
         },
-        network_age,
+        network_age: prepared.network_age,
         formation_error: (s.x - true_point.0).hypot(s.y - true_point.1),
     };
     if ctx.is_final {
         return issue;
     }
     // Phase 6: integrate over [t_k, t_k + h] (§15.5 step 5) and check for runaway.
-    *next = agent
+    *out.next = agent
         .plant
         .step(&s, ctx.trig[idx], &applied, samples, ctx.h);
-    *next_trig = next.psi.sin_cos();
-    issue.or_else(|| state_issue(ctx.limits, agent.plant.first_non_finite(), next, &control))
+    *out.next_trig = out.next.psi.sin_cos();
+    issue.or_else(|| {
+        state_issue(
+            ctx.limits,
+            agent.plant.first_non_finite(),
+            out.next,
+            &control,
+        )
+    })
+}
+
+/// Where one agent's step writes: its frame, its state at t_k+1 and that state's (sin ψ, cos ψ).
+pub(super) struct Out<'a> {
+    frame: &'a mut AgentFrame,
+    next: &'a mut PointMassState,
+    next_trig: &'a mut (f64, f64),
+}
+
+/// Steps one agent with its own controller (exact arithmetic): its commands, triggers and
+/// fault at t_k into `out.frame`, and (unless this is the final step) its state at t_k+1.
+/// Reads only `ctx`; writes only its arguments.
+fn step_agent(ctx: &StepContext<'_>, idx: usize, agent: &mut Agent, out: Out<'_>) -> Option<Issue> {
+    let mut input = ControlInput::default();
+    let prepared = prepare(ctx, idx, agent, &mut input);
+    let control = agent.controller.step(&input, ctx.h);
+    finish(ctx, idx, agent, (input.target, prepared), &control, out)
+}
+
+/// Keeps the first issue in (kind, index) order.
+fn keep_first(first: &mut Option<(usize, Issue)>, idx: usize, issue: Option<Issue>) {
+    if let Some(x) = issue {
+        if first.is_none_or(|(_, y)| x.kind < y.kind) {
+            *first = Some((idx, x));
+        }
+    }
 }
 
 /// How many agents ahead the step loop asks for the controllers' working memory (a cache
 /// hint).
 const PREFETCH_AHEAD: usize = 8;
 
-/// Steps the agents of one chunk in order (agent `base + i` is `agents[i]`). Returns the first
-/// issue in (kind, index) order.
-pub(super) fn step_chunk(
-    ctx: &StepContext<'_>,
-    base: usize,
-    agents: &mut [Agent],
-    frames: &mut [AgentFrame],
-    next: &mut [PointMassState],
-    next_trig: &mut [(f64, f64)],
-) -> Option<(usize, Issue)> {
+/// The agents of one chunk and where their steps write (agent `base + i` is `agents[i]`). In
+/// the fast arithmetic `lanes[g]` controls agents `4g..4g + 4` of the chunk (`base` is then a
+/// multiple of four).
+pub(super) struct Chunk<'a> {
+    pub(super) base: usize,
+    pub(super) agents: &'a mut [Agent],
+    pub(super) lanes: &'a mut [Box<dyn LaneController>],
+    pub(super) frames: &'a mut [AgentFrame],
+    pub(super) next: &'a mut [PointMassState],
+    pub(super) next_trig: &'a mut [(f64, f64)],
+}
+
+/// Steps the agents of one chunk in order. Returns the first issue in (kind, index) order.
+pub(super) fn step_chunk(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
+    if chunk.lanes.is_empty() {
+        step_chunk_exact(ctx, chunk)
+    } else {
+        step_chunk_lanes(ctx, chunk)
+    }
+}
+
+fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
+    let Chunk {
+        base,
+        agents,
+        frames,
+        next,
+        next_trig,
+        ..
+    } = chunk;
     let mut first: Option<(usize, Issue)> = None;
     for i in 0..agents.len() {
         if let Some(ahead) = agents.get(i + PREFETCH_AHEAD) {
             ahead.controller.prefetch();
         }
-        if let Some(x) = step_agent(
-            ctx,
-            base + i,
-            &mut agents[i],
-            &mut frames[i],
-            &mut next[i],
-            &mut next_trig[i],
-        ) {
-            if first.is_none_or(|(_, y)| x.kind < y.kind) {
-                first = Some((base + i, x));
-            }
+        let out = Out {
+            frame: &mut frames[i],
+            next: &mut next[i],
+            next_trig: &mut next_trig[i],
+        };
+        let issue = step_agent(ctx, base + i, &mut agents[i], out);
+        keep_first(&mut first, base + i, issue);
+    }
+    first
+}
+
+/// The fast arithmetic: phase 1 for four agents, their controllers in one call, then phases 3–6
+/// for each. A last group of fewer than four fills its spare lanes with its first agent's input
+/// and drops what they compute.
+fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
+    let Chunk {
+        base,
+        agents,
+        lanes,
+        frames,
+        next,
+        next_trig,
+    } = chunk;
+    let mut first: Option<(usize, Issue)> = None;
+    // Written in place (no per-group arrays built and moved).
+    let mut inputs = [ControlInput::default(); LANES];
+    let mut prepared = [Prepared::default(); LANES];
+    let mut outputs = [ControlOutput::default(); LANES];
+    let ahead = PREFETCH_AHEAD / LANES;
+    for g in 0..lanes.len() {
+        if let Some(upcoming) = lanes.get(g + ahead) {
+            upcoming.prefetch();
+        }
+        let start = g * LANES;
+        let end = (start + LANES).min(agents.len());
+        if start >= end {
+            break;
+        }
+        let count = end - start;
+        for (i, agent) in agents[start..end].iter_mut().enumerate() {
+            prepared[i] = prepare(ctx, base + start + i, agent, &mut inputs[i]);
+        }
+        for l in count..LANES {
+            inputs[l] = inputs[0];
+        }
+        unpack_into(&lanes[g].step_lanes(&pack(&inputs), ctx.h), &mut outputs);
+        for (i, agent) in agents[start..end].iter_mut().enumerate() {
+            let k = start + i;
+            let out = Out {
+                frame: &mut frames[k],
+                next: &mut next[k],
+                next_trig: &mut next_trig[k],
+            };
+            let issue = finish(
+                ctx,
+                base + k,
+                agent,
+                (inputs[i].target, prepared[i]),
+                &outputs[i],
+                out,
+            );
+            keep_first(&mut first, base + k, issue);
         }
     }
     first

@@ -10,7 +10,7 @@ use echelon_scenario::load::{ScenarioRequest, ScenarioSource};
 use echelon_scenario::presets::Preset;
 use echelon_scenario::registry;
 use echelon_scenario::scale::ScaleOverrides;
-use echelon_scenario::scenario::{Scenario, TimeseriesFormat, ValidatedScenario};
+use echelon_scenario::scenario::{Arithmetic, Scenario, TimeseriesFormat, ValidatedScenario};
 use echelon_scenario::settings::Setting;
 use std::path::PathBuf;
 
@@ -54,6 +54,16 @@ pub struct ScaleArgs {
     /// the graph; keeps deep chains stable). Sets `tracking.desired_motion`.
     #[arg(long, value_name = "NAME", value_parser = motion_parser())]
     pub desired_motion: Option<DesiredMotion>,
+    /// Evaluate the control law four agents per call in SIMD lanes with Echelon's own
+    /// transcendental functions: faster, deterministic, within a few units in the last place
+    /// of the exact arithmetic per step (docs/performance.md, "Fast arithmetic"). Sets
+    /// `engine.arithmetic = "fast"`.
+    #[arg(long, conflicts_with = "exact")]
+    pub fast: bool,
+    /// The exact arithmetic (the default): one agent at a time in f64 with the platform's libm.
+    /// Sets `engine.arithmetic = "exact"`, e.g. over a scenario file that asks for "fast".
+    #[arg(long)]
+    pub exact: bool,
 }
 
 /// What a run writes to `timeseries.csv` (`run`, `compare`, `fidelity`): sets `[record]`,
@@ -132,6 +142,13 @@ impl ScaleArgs {
             record_every: record.record_every,
             record_agents: (!record.record_agents.is_empty()).then(|| record.record_agents.clone()),
             timeseries: record.timeseries,
+            arithmetic: if self.fast {
+                Some(Arithmetic::Fast)
+            } else if self.exact {
+                Some(Arithmetic::Exact)
+            } else {
+                None
+            },
         }
     }
 }

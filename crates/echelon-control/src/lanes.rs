@@ -1,0 +1,260 @@
+//! Four agents per call: the controllers of the fast arithmetic, and the packing of four
+//! agents' inputs into SIMD lanes and of the lanes' outputs back into four agents' outputs.
+//!
+//! A law written over [`echelon_lanes::Real`] evaluates every lane with the same operations as
+//! it evaluates one `f64`, lane by lane, so an agent's result does not depend on which agents
+//! share its call or in which lane it sits (a test checks it). Its functions are the fast ones
+//! ([`echelon_lanes::fast`]), so it departs from the exact (`f64`, libm) arithmetic by a few
+//! units in the last place per call, which the closed loop then carries.
+
+use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
+use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
+use echelon_lanes::F64x4;
+
+/// Agents per call.
+pub const LANES: usize = 4;
+
+/// A controller of [`LANES`] agents at once, one per lane (the engine's fast arithmetic).
+pub trait LaneController: Send {
+    /// Computes the commands of every lane's agent at t_k and advances their states to
+    /// t_k + h ([`crate::controller::FormationController::step`] for four).
+    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4>;
+
+    /// A copy with its own state.
+    fn clone_box(&self) -> Box<dyn LaneController>;
+
+    /// A hint that `step_lanes` is about to run: the controller may ask the processor to bring
+    /// its working memory into cache. Changes no result; nothing by default.
+    #[inline]
+    fn prefetch(&self) {}
+}
+
+impl LaneController for crate::proposed::ProposedController<F64x4> {
+    #[inline]
+    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
+        crate::proposed::ProposedController::step_lanes(self, input, h)
+    }
+
+    fn clone_box(&self) -> Box<dyn LaneController> {
+        Box::new(self.clone())
+    }
+
+    #[inline]
+    fn prefetch(&self) {
+        crate::proposed::ProposedController::prefetch_networks(self);
+    }
+}
+
+/// The four inputs side by side. They must be of one step (one `t`). A course whose sin and
+/// cos were not given is given here, from libm as the caller would have computed it, so every
+/// lane sees the same values whether or not its caller gave them.
+pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
+    let lanes = |f: &dyn Fn(&ControlInput) -> f64| F64x4::from_array(inputs.each_ref().map(f));
+    let course_sin_cos = inputs.each_ref().map(|i| {
+        i.hints
+            .course_sin_cos
+            .unwrap_or_else(|| i.target.course.sin_cos())
+    });
+    let bounds = inputs[0].hints.bounds;
+    let same_bounds = inputs.iter().all(|i| i.hints.bounds == bounds);
+    ControlInput {
+        t: inputs[0].t,
+        pose: PlanarPose {
+            x: lanes(&|i| i.pose.x),
+            y: lanes(&|i| i.pose.y),
+            psi: lanes(&|i| i.pose.psi),
+            u: lanes(&|i| i.pose.u),
+        },
+        yaw_rate: lanes(&|i| i.yaw_rate),
+        target: TargetPoint {
+            x: lanes(&|i| i.target.x),
+            y: lanes(&|i| i.target.y),
+            course: lanes(&|i| i.target.course),
+            course_rate: lanes(&|i| i.target.course_rate),
+            speed: lanes(&|i| i.target.speed),
+        },
+        hints: StepHints {
+            course_sin_cos: Some((
+                F64x4::from_array(course_sin_cos.map(|sc| sc.0)),
+                F64x4::from_array(course_sin_cos.map(|sc| sc.1)),
+            )),
+            bounds: if same_bounds { bounds } else { None },
+        },
+    }
+}
+
+/// Lane `l` of an inner loop's output.
+fn inner_loop(o: &InnerLoopOutput<F64x4>, l: usize) -> InnerLoopOutput {
+    InnerLoopOutput {
+        error: o.error.to_array()[l],
+        command: o.command.to_array()[l],
+        reference_rate: o.reference_rate.to_array()[l],
+        disturbance_estimate: o.disturbance_estimate.to_array()[l],
+        network_output: o.network_output.to_array()[l],
+    }
+}
+
+/// Lane `l` of a guidance output.
+fn guidance(g: &GuidanceOutput<F64x4>, l: usize) -> GuidanceOutput {
+    GuidanceOutput {
+        e_x: g.e_x.to_array()[l],
+        e_y: g.e_y.to_array()[l],
+        b_x: g.b_x.to_array()[l],
+        b_y: g.b_y.to_array()[l],
+        phi_x: g.phi_x.to_array()[l],
+        phi_y: g.phi_y.to_array()[l],
+        beta: g.beta.to_array()[l],
+        psi_d: g.psi_d.to_array()[l],
+        u_d: g.u_d.to_array()[l],
+    }
+}
+
+/// The four agents' outputs of one call.
+pub fn unpack(out: &ControlOutput<F64x4>) -> [ControlOutput; LANES] {
+    let mut agents = [ControlOutput::default(); LANES];
+    unpack_into(out, &mut agents);
+    agents
+}
+
+/// [`unpack`] into `agents` (no array built and moved).
+#[inline]
+pub fn unpack_into(out: &ControlOutput<F64x4>, agents: &mut [ControlOutput; LANES]) {
+    for (l, a) in agents.iter_mut().enumerate() {
+        *a = ControlOutput {
+            guidance: guidance(&out.guidance, l),
+            psi_d: out.psi_d.to_array()[l],
+            heading_error: out.heading_error.to_array()[l],
+            yaw_rate_demand: out.yaw_rate_demand.to_array()[l],
+            heading_rate_estimate: out.heading_rate_estimate.to_array()[l],
+            heading_estimate: out.heading_estimate.to_array()[l],
+            yaw: inner_loop(&out.yaw, l),
+            speed: inner_loop(&out.speed, l),
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cascade::CascadeParams;
+    use crate::controller::FormationController;
+    use crate::envelope::Envelope;
+    use crate::guidance::GuidanceMode;
+    use crate::proposed::{ProposedController, ProposedParams};
+    use crate::test_support::splitmix;
+
+    /// A follower near its slot on a circle, with a made-up yaw-rate and speed response (the
+    /// controller test needs inputs that move, not a plant).
+    fn inputs(state: &mut u64, t: f64) -> [ControlInput; LANES] {
+        core::array::from_fn(|_| {
+            let mut next = |lo: f64, hi: f64| lo + (hi - lo) * splitmix(state);
+            let course = next(-3.0, 3.0);
+            ControlInput {
+                t,
+                pose: PlanarPose {
+                    x: next(-30.0, 30.0),
+                    y: next(-30.0, 30.0),
+                    psi: course + next(-0.5, 0.5),
+                    u: next(8.0, 12.0),
+                },
+                yaw_rate: next(-0.3, 0.3),
+                target: TargetPoint {
+                    x: next(-30.0, 30.0),
+                    y: next(-30.0, 30.0),
+                    course,
+                    course_rate: next(-0.1, 0.1),
+                    speed: 10.0,
+                },
+                hints: StepHints::default(),
+            }
+        })
+    }
+
+    /// Every lane's output, unpacked, is the same bits whichever agents share the call and in
+    /// which lane each sits: four agents stepped as [a, b, c, d] and as [d, c, b, a].
+    #[test]
+    fn an_agent_gets_the_same_bits_in_any_lane() {
+        let cascade = CascadeParams::default();
+        let params = ProposedParams::default();
+        let mut forward = ProposedController::<F64x4>::for_lanes(&cascade, &params);
+        let mut backward = ProposedController::<F64x4>::for_lanes(&cascade, &params);
+        let mut state = 11u64;
+        for k in 0..300 {
+            let inp = inputs(&mut state, 0.01 * f64::from(k));
+            let mut reversed = inp;
+            reversed.reverse();
+            let a = unpack(&forward.step_lanes(&pack(&inp), 0.01));
+            let b = unpack(&backward.step_lanes(&pack(&reversed), 0.01));
+            for l in 0..LANES {
+                let (x, y) = (a[l], b[LANES - 1 - l]);
+                assert_eq!(
+                    x.yaw.command.to_bits(),
+                    y.yaw.command.to_bits(),
+                    "step {k} lane {l}"
+                );
+                assert_eq!(x.speed.command.to_bits(), y.speed.command.to_bits());
+                assert_eq!(x.psi_d.to_bits(), y.psi_d.to_bits());
+                assert_eq!(
+                    x.yaw.network_output.to_bits(),
+                    y.yaw.network_output.to_bits()
+                );
+            }
+        }
+    }
+
+    /// Four agents per call (fast functions) follow each agent stepped alone (f64, libm) to a
+    /// few units in the last place per step, in every guidance mode, with and without an
+    /// envelope that clamps: the same law. Over 1 s of made-up inputs the commands stay
+    /// within 1e-9 relative (the inputs do not feed back, so nothing amplifies the
+    /// difference).
+    #[test]
+    fn four_agents_at_once_follow_each_alone() {
+        let mut overall = 0.0f64;
+        for mode in [
+            GuidanceMode::Paper,
+            GuidanceMode::Robust,
+            GuidanceMode::Recover,
+        ] {
+            for envelope in [
+                Envelope::UNLIMITED,
+                Envelope {
+                    lateral_accel_max: Some(2.0),
+                    yaw_rate_max: Some(0.4),
+                    speed_min: Some(9.0),
+                    speed_max: Some(11.0),
+                    wind: Some([1.0, -2.0]),
+                },
+            ] {
+                let mut cascade = CascadeParams::default();
+                cascade.guidance.mode = mode;
+                cascade.envelope = envelope;
+                let params = ProposedParams::default();
+                let mut lanes = ProposedController::<F64x4>::for_lanes(&cascade, &params);
+                let mut alone: [ProposedController; LANES] =
+                    core::array::from_fn(|_| ProposedController::new(&cascade, &params));
+                let mut state = 5u64;
+                let mut worst = 0.0f64;
+                for k in 0..100 {
+                    let inp = inputs(&mut state, 0.01 * f64::from(k));
+                    let together = unpack(&lanes.step_lanes(&pack(&inp), 0.01));
+                    for l in 0..LANES {
+                        let one = alone[l].step(&inp[l], 0.01);
+                        for (a, b) in [
+                            (together[l].yaw.command, one.yaw.command),
+                            (together[l].speed.command, one.speed.command),
+                            (together[l].psi_d, one.psi_d),
+                            (together[l].yaw_rate_demand, one.yaw_rate_demand),
+                            (together[l].heading_estimate, one.heading_estimate),
+                        ] {
+                            worst = worst.max((a - b).abs() / b.abs().max(1.0));
+                        }
+                    }
+                }
+                assert!(worst <= 1e-9, "{mode:?} {envelope:?}: {worst:e}");
+                overall = overall.max(worst);
+            }
+        }
+        // And the lanes do compute with the fast functions, not libm's.
+        assert!(overall > 0.0);
+    }
+}

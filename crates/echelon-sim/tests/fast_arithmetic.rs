@@ -1,0 +1,138 @@
+//! The fast arithmetic (`[engine] arithmetic = "fast"`): the control law four agents per call
+//! in SIMD lanes. Deterministic whatever the thread count, close to the exact arithmetic
+//! before the event-triggered loop amplifies differences, and refused for a law without a
+//! four-agent version.
+
+// Tests unwrap freely: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_scenario::controller::ControllerSpec;
+use echelon_scenario::scenario::{Arithmetic, FormationSpec, Scenario};
+use echelon_sim::engine::{AgentFrame, Frame, Observer, Parallelism, RunStatus, Simulation};
+use echelon_sim::session::run_in_memory;
+
+fn with_arithmetic(mut s: Scenario, arithmetic: Arithmetic) -> Scenario {
+    s.engine.arithmetic = arithmetic;
+    s
+}
+
+fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// 255 followers (63 groups of four and one of three, whose spare lane is padding) on random
+/// slots wired by nearest neighbours: every byte of the time series and the summary are the
+/// serial loop's on pools of 1 to 4 threads, and the fast run is not the exact one.
+#[test]
+fn the_fast_arithmetic_gives_the_same_bytes_for_any_thread_count() {
+    let mut s = Scenario::paper();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        pattern: FormationPattern::Random,
+        graph: GraphPattern::Nearest,
+        count: 255,
+        seed: 3,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = 0.3;
+    let fast = with_arithmetic(s.clone(), Arithmetic::Fast)
+        .validated()
+        .unwrap();
+    let (status, summary, csv) = run_in_memory(&fast, Parallelism::Serial).unwrap();
+    assert_eq!(status, RunStatus::Completed);
+    let summary = serde_json::to_string(&summary).unwrap();
+    for threads in 1..=4 {
+        let (st, su, bytes) =
+            in_pool(threads, || run_in_memory(&fast, Parallelism::Parallel)).unwrap();
+        assert_eq!(st, status, "{threads} threads");
+        assert!(bytes == csv, "CSV differs with {threads} threads");
+        assert_eq!(
+            serde_json::to_string(&su).unwrap(),
+            summary,
+            "{threads} threads"
+        );
+    }
+    let exact = s.validated().unwrap();
+    let (_, _, exact_csv) = run_in_memory(&exact, Parallelism::Serial).unwrap();
+    assert!(
+        exact_csv != csv,
+        "the fast run computes with other functions"
+    );
+}
+
+/// Every agent's state and commands at every step.
+#[derive(Default)]
+struct Tape(Vec<Vec<AgentFrame>>);
+
+impl Observer for Tape {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        self.0.push(frame.agents.to_vec());
+    }
+}
+
+fn tape(s: &Scenario) -> Tape {
+    let mut sim = Simulation::new(&s.clone().validated().unwrap()).unwrap();
+    let mut tape = Tape::default();
+    assert_eq!(sim.run(&mut [&mut tape]), RunStatus::Completed);
+    tape
+}
+
+/// The paper scenario's first second: every follower's state, commands and held commands in
+/// the fast arithmetic stay within 1e-9 (relative, or absolute below 1) of the exact
+/// arithmetic's, and the triggers fire at the same steps; the fast functions' last-place
+/// differences have not yet been amplified by the event-triggered loop. For the proposed law
+/// and the time-triggered one.
+#[test]
+fn the_fast_arithmetic_follows_the_exact_one_over_the_first_second() {
+    for law in ["proposed", "time_triggered"] {
+        let mut s = Scenario::paper();
+        s.time.horizon = 1.0;
+        if law != "proposed" {
+            let terms = s.controller.robust_terms().unwrap();
+            s.controller = ControllerSpec::named(law, s.controller.cascade).unwrap();
+            s.controller.set_robust_terms(terms);
+        }
+        let exact = tape(&s);
+        let fast = tape(&with_arithmetic(s, Arithmetic::Fast));
+        assert_eq!(exact.0.len(), fast.0.len());
+        let mut worst = 0.0f64;
+        let mut events = 0;
+        for (k, (a, b)) in exact.0.iter().zip(&fast.0).enumerate() {
+            for (x, y) in a.iter().zip(b) {
+                assert_eq!(x.yaw.fired, y.yaw.fired, "{law}: step {k} agent {}", x.id);
+                assert_eq!(x.thrust.fired, y.thrust.fired, "{law}: step {k}");
+                events += usize::from(x.yaw.fired) + usize::from(x.thrust.fired);
+                for (p, q) in [
+                    (x.state.x, y.state.x),
+                    (x.state.y, y.state.y),
+                    (x.state.psi, y.state.psi),
+                    (x.state.u, y.state.u),
+                    (x.state.r, y.state.r),
+                    (x.control.yaw.command, y.control.yaw.command),
+                    (x.control.speed.command, y.control.speed.command),
+                    (x.yaw.held, y.yaw.held),
+                    (x.thrust.held, y.thrust.held),
+                ] {
+                    worst = worst.max((p - q).abs() / p.abs().max(1.0));
+                }
+            }
+        }
+        assert!(worst <= 1e-9, "{law}: {worst:e}");
+        assert!(worst > 0.0, "{law}: the fast functions were used");
+        assert!(events > 20, "{law}: the triggers fired ({events})");
+    }
+}
+
+/// A law without a four-agent version is refused by name, at validation.
+#[test]
+fn the_fast_arithmetic_names_a_law_it_cannot_run() {
+    let mut s = Scenario::paper();
+    s.controller = ControllerSpec::named("fixed_time_smc", s.controller.cascade).unwrap();
+    let e = with_arithmetic(s, Arithmetic::Fast).validate().unwrap_err();
+    assert_eq!(e.field, "engine.arithmetic");
+    assert!(e.reason.contains("fixed_time_smc"), "{}", e.reason);
+}
