@@ -20,11 +20,16 @@
 # without that file builds unaligned unless RUSTFLAGS="-C llvm-args=-align-loops=64" is given.
 #
 # With one argument the binary is compared with itself (only the thread ratios then mean
-# something). Needs /usr/bin/time and taskset (util-linux) for the busy-core row.
+# something). NEW_ARGS are added to the new binary's runs only, e.g. the fast arithmetic
+# against the exact one of the same binary or of a baseline:
+#
+#   NEW_ARGS=--fast bash scripts/engine-bench.sh /tmp/echelon-old target/release/echelon
+# Needs /usr/bin/time and taskset (util-linux) for the busy-core row.
 set -euo pipefail
 base=${1:?usage: engine-bench.sh BASELINE_BINARY [NEW_BINARY]}
 new=${2:-$base}
 repeats=${REPEATS:-5}
+read -r -a new_args <<<"${NEW_ARGS:-}"
 for tool in /usr/bin/time taskset; do
   command -v "$tool" >/dev/null || { echo "engine-bench: needs $tool" >&2; exit 2; }
 done
@@ -58,7 +63,7 @@ row() {
   : >"$work/b"
   for _ in $(seq "$repeats"); do
     wall "$base" "$@" >>"$work/a"
-    wall "$new" "$@" >>"$work/b"
+    wall "$new" "$@" "${new_args[@]}" >>"$work/b"
   done
   local a b
   a=$(median <"$work/a")

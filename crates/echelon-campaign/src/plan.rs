@@ -518,8 +518,14 @@ impl Plan {
                 out.extend(self.axis_settings(i, v));
             }
         }
+        // Common random numbers key the draws by replicate, shared by every point.
+        let stream = if self.spec.common_draws {
+            id.replicate
+        } else {
+            id.run
+        };
         for v in &self.variables {
-            out.push(Setting::new(v.path.clone(), v.draw(self.spec.seed, id.run)));
+            out.push(Setting::new(v.path.clone(), v.draw(self.spec.seed, stream)));
         }
         out
     }
@@ -656,6 +662,34 @@ relative = true
         // The same run twice is the same scenario; another replicate draws anew.
         assert_eq!(p.scenario(id).1, values);
         assert_ne!(p.scenario(p.run_id(16)).1, values);
+    }
+
+    /// With common random numbers, replicate r of every point draws what replicate r of the
+    /// first point draws (and replicates differ from one another); without, every run draws
+    /// its own.
+    #[test]
+    fn common_draws_share_each_replicates_draws_across_points() {
+        let draws_of = |p: &Plan, run: u64| {
+            let (_, values) = p.scenario(p.run_id(run));
+            values["formation.followers[0].initial.psi"]
+                .as_f64()
+                .unwrap()
+        };
+        let common = GRID.replace("replicates = 3", "replicates = 3\ncommon_draws = true");
+        let p = Plan::from_text(&common, "g.toml", None).unwrap();
+        let own = Plan::from_text(GRID, "g.toml", None).unwrap();
+        for point in 0..8u64 {
+            for replicate in 0..3u64 {
+                let run = point * 3 + replicate;
+                assert_eq!(draws_of(&p, run), draws_of(&p, replicate), "run {run}");
+                if point > 0 {
+                    assert_ne!(draws_of(&own, run), draws_of(&own, replicate), "run {run}");
+                }
+            }
+        }
+        assert_ne!(draws_of(&p, 0), draws_of(&p, 1));
+        // The option is part of the spec (a store made without it does not resume with it).
+        assert_ne!(p.meta().spec_hash, own.meta().spec_hash);
     }
 
     /// A sampled design samples its range axes inside every cell of its categorical ones: a

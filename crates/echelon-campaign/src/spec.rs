@@ -76,6 +76,11 @@ pub struct CampaignSpec {
     /// What is drawn at random for every run.
     #[serde(default)]
     pub draws: Vec<DrawSpec>,
+    /// Common random numbers: replicate r of every design point gets the same draws, so that
+    /// points are compared on the same perturbed starts (paired) rather than on independent
+    /// ones. Default false: every run has its own draws.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub common_draws: bool,
     /// What is kept of each run.
     #[serde(default)]
     pub metrics: MetricsSpec,
@@ -105,6 +110,10 @@ pub struct ReportSpec {
     /// `controller` axis when there is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facet: Option<String>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn one() -> usize {

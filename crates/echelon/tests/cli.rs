@@ -527,3 +527,51 @@ fn a_parquet_time_series_is_kept_by_the_scenario_and_replays() {
     let toml = fs::read_to_string(third.join("scenario.toml")).unwrap();
     assert!(!toml.contains("format ="), "{toml}");
 }
+
+/// `--fast` runs the fast arithmetic, says so in the scenario's name and keeps it in
+/// scenario.toml (`[engine] arithmetic`), whose replay writes the same bytes; `--exact` over
+/// that file runs the exact arithmetic again (other bytes, no `[engine]` written); a law the
+/// fast arithmetic cannot run is refused naming the field; `--fast --exact` is refused.
+#[test]
+fn the_fast_arithmetic_is_kept_by_the_scenario_and_replays() {
+    let dir = scratch("cli", "fast");
+    let [first, second, third] = ["first", "second", "third"].map(|n| dir.join(n));
+    let run = |args: &[&str], out: &std::path::Path| {
+        let mut all = vec!["run", "-q"];
+        all.extend_from_slice(args);
+        all.extend(["--out", out.to_str().unwrap()]);
+        echelon(&all)
+    };
+    let o = run(&["--horizon", "3", "--fast"], &first);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = fs::read_to_string(first.join("scenario.toml")).unwrap();
+    assert!(toml.contains("[engine]\narithmetic = \"fast\""), "{toml}");
+    assert!(toml.contains("arithmetic=fast"), "named: {toml}");
+    let saved = first.join("scenario.toml");
+    let o = run(&[saved.to_str().unwrap()], &second);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = |d: &std::path::Path| fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(csv(&first) == csv(&second), "the replay wrote other bytes");
+    let o = run(&[saved.to_str().unwrap(), "--exact"], &third);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        csv(&first) != csv(&third),
+        "--exact computed with the fast functions"
+    );
+    let toml = fs::read_to_string(third.join("scenario.toml")).unwrap();
+    assert!(!toml.contains("[engine]"), "{toml}");
+
+    let o = run(
+        &["--fast", "--set", "controller.type=fixed_time_smc"],
+        &dir.join("refused"),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("engine.arithmetic") && e.contains("fixed_time_smc"),
+        "{e}"
+    );
+    let o = run(&["--fast", "--exact"], &dir.join("both"));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+}
