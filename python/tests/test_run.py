@@ -149,6 +149,21 @@ def test_a_swarm_is_the_same_for_any_number_of_threads(cli: Path, tmp_path: Path
         echelon.run(scenario, threads=0)
 
 
+def test_the_fast_arithmetic_is_the_command_lines(cli: Path, tmp_path: Path) -> None:
+    """`set={"engine.arithmetic": "fast"}` is `echelon run --fast`, bit for bit, on one thread
+    and two (70 followers: 17 groups of four and one of two), and is not the exact run."""
+    args = ("--agents", "70", "--formation", "grid", "--horizon", "3", "--record-every", "10")
+    outputs = cli_run(cli, tmp_path / "fast", *args, "--fast")
+    assert '[engine]\narithmetic = "fast"' in outputs[2]
+    settings = {"engine.arithmetic": "fast"}
+    for threads in (1, 2):
+        result = echelon.run(outputs[2], threads=threads)
+        assert_same_run(result, outputs)
+    exact = echelon.run(outputs[2], set={"engine.arithmetic": "exact"})
+    assert exact.summary_json != result.summary_json
+    assert '[engine]\narithmetic = "fast"' in echelon.validate(set=settings)
+
+
 def test_a_path_toml_text_and_a_dict_are_the_same_scenario(tmp_path: Path) -> None:
     text = echelon.default_scenario().replace("horizon = 100.0", "horizon = 20.0")
     assert text != echelon.default_scenario()

@@ -9,11 +9,11 @@
 //! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
 //!   the bits of code written for `f64`), the fast ones for [`F64x4`].
 //!
-//! This is the numeric base of the batched engine (the issue "Batch the agents"): the control
-//! law written over [`Real`] is to evaluate four agents per call with these functions. So far
-//! the guidance is (`echelon_control::guidance::guide`); the simulator runs it for `f64`, so
-//! nothing it computes goes through the fast functions yet. Their accuracy and speed are
-//! measured here (docs/performance.md, "Lane-generic transcendental functions").
+//! This is the numeric base of the batched engine (the issue "Batch the agents"): the proposed
+//! law of `echelon-control` is written over [`Real`], and the simulator's fast arithmetic
+//! (`[engine] arithmetic = "fast"`) evaluates it four agents per call with these functions.
+//! Their accuracy and speed are measured here (docs/performance.md, "Lane-generic
+//! transcendental functions").
 //!
 //! No I/O and no allocation.
 pub mod fast;
