@@ -146,6 +146,80 @@ pub fn points(store: &Store) -> Result<Vec<PointStats>, StoreError> {
     Ok(out)
 }
 
+/// A metric of one design point against the first point, replicate by replicate: what common
+/// random numbers (`common_draws = true`) make meaningful, since replicate r of every point
+/// then flew the same perturbed start.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairedStats {
+    /// The point compared.
+    pub point: u64,
+    /// The summary key.
+    pub metric: String,
+    /// The follower, or 0 for the fleet.
+    pub agent: usize,
+    /// Replicates where both points have a value.
+    pub pairs: usize,
+    /// Of which the two values are equal.
+    pub identical: usize,
+    /// The description of the differences (this point − the first), none without pairs.
+    pub difference: Option<Describe>,
+}
+
+/// Every point after the first against the first, per kept metric and agent ([`PairedStats`]),
+/// in (point, agent, metric) order. Replicates pair by index; a replicate missing from either
+/// point, or whose metric is missing in either, is left out.
+pub fn paired(store: &Store) -> Result<Vec<PairedStats>, StoreError> {
+    let runs = store.runs()?;
+    let of_run: BTreeMap<u64, (u64, u64)> = runs
+        .iter()
+        .map(|r| (r.run, (r.point, r.replicate)))
+        .collect();
+    // (metric, agent) → point → replicate → value.
+    type Table = BTreeMap<(String, usize), BTreeMap<u64, BTreeMap<u64, f64>>>;
+    let mut table: Table = BTreeMap::new();
+    let mut followers = 0;
+    for (run, row) in store.metrics()? {
+        let (Some(&(point, replicate)), Some(value)) = (of_run.get(&run), row.value) else {
+            continue;
+        };
+        followers = followers.max(row.agent);
+        table
+            .entry((row.metric, row.agent))
+            .or_default()
+            .entry(point)
+            .or_default()
+            .insert(replicate, value);
+    }
+    let Some(first) = store.points()?.first().map(|(p, _)| *p) else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for ((metric, agent), by_point) in &table {
+        if *agent != FLEET && followers > FOLLOWER_STATS_UP_TO {
+            continue;
+        }
+        let Some(reference) = by_point.get(&first) else {
+            continue;
+        };
+        for (&point, values) in by_point.range(first + 1..) {
+            let differences: Vec<f64> = values
+                .iter()
+                .filter_map(|(r, v)| reference.get(r).map(|base| v - base))
+                .collect();
+            out.push(PairedStats {
+                point,
+                metric: metric.clone(),
+                agent: *agent,
+                pairs: differences.len(),
+                identical: differences.iter().filter(|d| **d == 0.0).count(),
+                difference: describe(&differences),
+            });
+        }
+    }
+    out.sort_by(|a, b| (a.point, a.agent, &a.metric).cmp(&(b.point, b.agent, &b.metric)));
+    Ok(out)
+}
+
 impl PointStats {
     /// The statistics of `metric` for `agent` at this point.
     pub fn get(&self, metric: &str, agent: usize) -> Option<&MetricStats> {
@@ -239,6 +313,56 @@ mod tests {
         let settle = p[0].get("settle.y", 1).unwrap();
         assert_eq!((settle.n, settle.missing), (3, 1));
         assert_eq!(p[1].label(), "k = 2");
+    }
+
+    /// Paired differences are taken replicate by replicate against the first point: with
+    /// values v(point 1, r) = v(point 0, r) + r for r = 0..4, the differences are 0, 1, 2, 3
+    /// (one identical pair), whatever the order the runs were stored in; a missing value drops
+    /// its pair.
+    #[test]
+    fn paired_differences_match_replicates_against_the_first_point() {
+        let points = [(0, r#"{"k":1}"#.to_string()), (1, r#"{"k":2}"#.to_string())];
+        let (mut s, _dir) = crate::store::testing::store("paired", &points);
+        for run in [5u64, 0, 7, 2, 1, 4, 6, 3] {
+            let (point, replicate) = (run / 4, run % 4);
+            let record = RunRecord {
+                run,
+                point,
+                replicate,
+                seed: run,
+                scenario_hash: String::new(),
+                outcome: RunOutcome::Completed,
+                reason: None,
+                divergence: None,
+                wall_s: 0.0,
+                values: "{}".into(),
+            };
+            let base = 10.0 * replicate as f64 * replicate as f64;
+            let rows = [
+                MetricRow {
+                    agent: 0,
+                    metric: "m".into(),
+                    value: Some(base + (point * replicate) as f64),
+                },
+                MetricRow {
+                    agent: 0,
+                    metric: "gap".into(),
+                    value: (run != 6).then_some(1.0),
+                },
+            ];
+            s.record(&record, &rows).unwrap();
+        }
+        let p = paired(&s).unwrap();
+        let m = p.iter().find(|x| x.metric == "m").unwrap();
+        assert_eq!((m.point, m.pairs, m.identical), (1, 4, 1));
+        let d = m.difference.unwrap();
+        assert_eq!((d.mean, d.min, d.max), (1.5, 0.0, 3.0));
+        let gap = p.iter().find(|x| x.metric == "gap").unwrap();
+        assert_eq!((gap.pairs, gap.identical), (3, 3));
+        assert!(
+            p.iter().all(|x| x.point == 1),
+            "the first point is the reference"
+        );
     }
 
     fn points_of(s: &Store) -> Vec<PointStats> {

@@ -555,3 +555,64 @@ fn a_replay_reproduces_its_stored_run_with_its_time_series() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains(&format!("has runs 0 to {}", runs.len() - 1)));
 }
+
+/// With common draws the report compares every point with the first run by run: two points
+/// with the same value of their axis (the same runs twice) give differences of exactly 0
+/// in every pair, in `paired.csv` and in the report's section; without common draws there is
+/// no such section.
+#[test]
+fn a_common_draws_report_pairs_the_points_run_by_run() {
+    let dir = scratch("campaign", "paired");
+    let text = r#"
+name = "paired"
+seed = 5
+replicates = 6
+common_draws = true
+
+[base]
+set = ["time.horizon=2"]
+
+[[axes]]
+key = "metrics.iae_from"
+values = [0.0, 0.0]
+
+[[draws]]
+key = "formation.followers[*].initial.psi"
+distribution = "uniform"
+low = -0.05
+high = 0.05
+relative = true
+"#;
+    for (name, text) in [
+        ("common", text.to_string()),
+        ("own", text.replace("common_draws = true\n", "")),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        fs::write(&file, &text).unwrap();
+        let out = dir.join(name);
+        let o = campaign(&file, &out, &[]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let o = echelon(&["campaign", "report", out.to_str().unwrap(), "-q"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let report = fs::read_to_string(out.join("report/report.md")).unwrap();
+        let paired = out.join("report/paired.csv");
+        if name == "own" {
+            assert!(!paired.exists() && !report.contains("Paired against"));
+            continue;
+        }
+        assert!(report.contains("## Paired against point 0"), "{report}");
+        let csv = fs::read_to_string(paired).unwrap();
+        let mut rows = 0;
+        for line in csv.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            assert_eq!(f[0], "1", "{line}");
+            // pairs == identical: every replicate flew the same run at both points.
+            assert_eq!(f[3], f[4], "{line}");
+            if f[3] != "0" {
+                assert_eq!(f[5].parse::<f64>().unwrap(), 0.0, "{line}");
+            }
+            rows += 1;
+        }
+        assert!(rows > 10, "{csv}");
+    }
+}

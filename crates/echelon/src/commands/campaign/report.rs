@@ -11,7 +11,7 @@ use clap::Args;
 use echelon_campaign::metrics::FLEET;
 use echelon_campaign::stats::pareto_front;
 use echelon_campaign::store::Store;
-use echelon_campaign::summary::{self, PointStats};
+use echelon_campaign::summary::{self, PairedStats, PointStats};
 use echelon_report::comparison::{controller_color, num};
 use echelon_report::plot::{self, Figure, LegendAt, Panel, Rgb, Style};
 use echelon_report::report::{to_html, to_markdown, Block};
@@ -122,6 +122,12 @@ pub fn run(args: &ReportArgs) -> CliResult {
         }
     }
     let mut blocks = blocks(&name, &points, &kept, &store.meta().map_err(io)?.code);
+    // With common random numbers every point flew the same starts: compare them run by run.
+    if spec["campaign"]["common_draws"].as_bool() == Some(true) && points.len() > 1 {
+        let pairs = summary::paired(&store).map_err(io)?;
+        out.write("paired.csv", paired_csv(&pairs).as_bytes())?;
+        blocks.extend(paired_blocks(&points, &pairs, &kept));
+    }
     for fig in &figures {
         let r = plot::render(fig).map_err(|e| CliError::Io(e.to_string()))?;
         out.write(&format!("{}.png", r.name), &r.png)?;
@@ -203,6 +209,100 @@ fn points_csv(points: &[PointStats]) -> String {
 }
 
 /// `value` with `low`–`high` for people.
+/// `paired.csv`: one row per (point, metric, agent) against the first point.
+fn paired_csv(pairs: &[PairedStats]) -> String {
+    let mut s = String::from(
+        "point,metric,agent,pairs,identical,mean_difference,std,ci95_low,ci95_high,min,max\n",
+    );
+    for p in pairs {
+        let _ = write!(
+            s,
+            "{},{},{},{},{}",
+            p.point, p.metric, p.agent, p.pairs, p.identical
+        );
+        match &p.difference {
+            Some(d) => {
+                for x in [d.mean, d.std, d.ci95_low, d.ci95_high, d.min, d.max] {
+                    let _ = write!(s, ",{x}");
+                }
+            }
+            None => s.push_str(",,,,,,"),
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The report's section on paired differences (fleet values of the kept metrics), one table
+/// per point after the first.
+fn paired_blocks(points: &[PointStats], pairs: &[PairedStats], kept: &[String]) -> Vec<Block> {
+    let Some(first) = points.first() else {
+        return Vec::new();
+    };
+    let mut b = vec![
+        Block::Heading(2, format!("Paired against point {}", first.point)),
+        Block::Para(format!(
+            "The campaign draws in common (`common_draws = true`): replicate r of every point \
+             flew the same start, so each point is compared with point {} ({}) run by run. \
+             A difference's interval excludes 0 where the points differ beyond chance. Every \
+             follower's in `paired.csv`.",
+            first.point,
+            first.label()
+        )),
+    ];
+    for p in &points[1..] {
+        let rows: Vec<Vec<String>> = kept
+            .iter()
+            .filter_map(|metric| {
+                let x = pairs
+                    .iter()
+                    .find(|x| x.point == p.point && x.agent == FLEET && &x.metric == metric)?;
+                let d = x.difference?;
+                let widest = d.min.abs().max(d.max.abs());
+                Some(vec![
+                    format!("`{metric}`"),
+                    format!("{} of {}", x.identical, x.pairs),
+                    format!(
+                        "{} [{}, {}]",
+                        small(d.mean),
+                        small(d.ci95_low),
+                        small(d.ci95_high)
+                    ),
+                    small(widest),
+                ])
+            })
+            .collect();
+        b.push(Block::Heading(
+            3,
+            format!("Point {}: {}", p.point, p.label()),
+        ));
+        b.push(Block::Table(
+            [
+                "fleet metric",
+                "identical runs",
+                "mean difference [95 %]",
+                "largest |difference|",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        ));
+    }
+    b
+}
+
+/// A number that may be tiny (a difference of rounding): [`num`], or three significant digits
+/// in scientific notation below 10⁻³; 0 as `0`.
+fn small(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() < 1e-3 {
+        format!("{x:.2e}")
+    } else {
+        num(x)
+    }
+}
+
 fn with_interval(value: f64, low: f64, high: f64) -> String {
     format!("{} [{}, {}]", num(value), num(low), num(high))
 }
