@@ -47,20 +47,21 @@ fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 
 use echelon_sim::session::run_in_memory;
 
-/// Swarm size of the thread-count tests. `step_all` in engine.rs cuts the agents into chunks
-/// of `max(agents / (4·threads), 16)`, so with 256 agents pools of 1, 2, 3 and 4 threads give
-/// chunks of 64, 32, 21 and 16 agents (4, 8, 13 — twelve of 21 and one of 4 — and 16 chunks):
-/// every pool partitions the swarm differently, and differently from the serial loop (one
-/// chunk of 256). (With 64 agents every pool gave four chunks of 16.)
+/// Swarm size of the thread-count tests. `step_all` in engine/mod.rs cuts the agents into
+/// chunks of `max(agents / (16·threads), ⌈agents / MAX_PARTS⌉, 16)` agents rounded up to a
+/// multiple of four: 16 here for pools of 1 to 4 threads, sixteen chunks claimed by whichever
+/// thread is free (from both ends of the swarm, workers.rs), so which thread
+/// steps which agents differs from pool to pool and from step to step, and from the serial
+/// loop (one chunk of 256).
 const SPLIT_AGENTS: usize = 256;
 
-/// The chunk sizes of [`SPLIT_AGENTS`] agents on pools of 1, 2, 3 and 4 threads (see there).
-const SPLIT_CHUNKS: [(usize, usize); 4] = [(1, 64), (2, 32), (3, 21), (4, 16)];
+/// The chunk size of [`SPLIT_AGENTS`] agents on pools of 1, 2, 3 and 4 threads (see there).
+const SPLIT_CHUNKS: [(usize, usize); 4] = [(1, 16), (2, 16), (3, 16), (4, 16)];
 
 /// 256 followers on random slots wired by nearest neighbours, for 0.2 s (20 steps): status,
 /// summary and every byte of the time series are the serial loop's for pools of 1, 2, 3 and
-/// 4 threads, although each pool cuts the swarm into other chunks and many followers track
-/// a follower that another chunk (another thread) steps.
+/// 4 threads, although the chunks go to whichever thread is free and many followers track a
+/// follower that another chunk (possibly another thread) steps.
 #[test]
 fn the_thread_count_changes_no_byte() {
     let s = swarm(
