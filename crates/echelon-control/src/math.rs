@@ -29,13 +29,15 @@ pub fn unwrap_near<T: Real>(a: T, reference: T) -> T {
 }
 
 /// Signed power sig^a(x) = |x|^a sign(x) (§17.2).
-pub fn sig_pow(x: f64, a: f64) -> f64 {
+#[inline]
+pub fn sig_pow<T: Real>(x: T, a: f64) -> T {
     x.abs().powf(a).copysign(x)
 }
 
 /// Unit saturation sat(x) = clamp(x, −1, 1) (§17.2).
-pub fn sat(x: f64) -> f64 {
-    x.clamp(-1.0, 1.0)
+#[inline]
+pub fn sat<T: Real>(x: T) -> T {
+    x.clamp(T::splat(-1.0), T::splat(1.0))
 }
 
 /// Lemma 2 constant κ in 0 ≤ |ϱ| − ϱ tanh(ϱ/ξ) ≤ κ ξ (§6.2, A23).

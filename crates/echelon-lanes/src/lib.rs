@@ -7,11 +7,12 @@
 //!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
 //!   results do not depend on whether the machine runs SSE2, AVX2 or AVX-512.
 //! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
-//!   the bits of code written for `f64`), the fast ones for [`F64x4`].
+//!   the bits of code written for `f64`), the fast ones for [`F64x4`] (and libm's `pow` lane
+//!   by lane, which has no fast version).
 //!
-//! This is the numeric base of the batched engine (the issue "Batch the agents"): the proposed
-//! law of `echelon-control` is written over [`Real`], and the simulator's fast arithmetic
-//! (`[engine] arithmetic = "fast"`) evaluates it four agents per call with these functions.
+//! This is the numeric base of the batched engine (the issue "Batch the agents"): the laws of
+//! `echelon-control` are written over [`Real`], and the simulator's fast arithmetic
+//! (`[engine] arithmetic = "fast"`) evaluates them four agents per call with these functions.
 //! Their accuracy and speed are measured here (docs/performance.md, "Lane-generic
 //! transcendental functions").
 //!

@@ -31,6 +31,9 @@ pub trait Real: Lane {
     /// The nearest integer, ties away from zero (`f64::round`); for lanes exact for
     /// |x| < 2⁵¹, which every angle the law rounds is.
     fn round(self) -> Self;
+    /// x^a for x ≥ 0. libm's `pow` for `f64` and, lane by lane, for lanes too (there is no fast
+    /// version yet): the same bits either way, deterministic, but as fast as one call per lane.
+    fn powf(self, a: f64) -> Self;
 }
 
 impl Real for f64 {
@@ -73,6 +76,10 @@ impl Real for f64 {
     #[inline(always)]
     fn round(self) -> Self {
         f64::round(self)
+    }
+    #[inline(always)]
+    fn powf(self, a: f64) -> Self {
+        f64::powf(self, a)
     }
 }
 
@@ -126,6 +133,10 @@ impl Real for F64x4 {
         let tie_down = Self::and((magnitude - even).eq(half), even.lt(magnitude));
         let away = Self::select(tie_down, even + Self::splat(1.0), even);
         away.copysign(self)
+    }
+    #[inline]
+    fn powf(self, a: f64) -> Self {
+        F64x4::from_array(self.to_array().map(|x| x.powf(a)))
     }
 }
 

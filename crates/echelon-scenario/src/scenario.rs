@@ -809,7 +809,7 @@ impl Scenario {
             return Err(ConfigError::new(
                 "engine.arithmetic",
                 format!(
-                    "\"fast\" has no four-agent version of controller type \"{}\" yet (the proposed and time-triggered laws have one); use \"exact\"",
+                    "\"fast\" needs a four-agent version of the law (`Law::lanes`), which controller type \"{}\" does not have; use \"exact\"",
                     self.controller.name()
                 ),
             ));

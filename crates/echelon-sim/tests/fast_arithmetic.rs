@@ -1,7 +1,7 @@
 //! The fast arithmetic (`[engine] arithmetic = "fast"`): the control law four agents per call
 //! in SIMD lanes. Deterministic whatever the thread count, close to the exact arithmetic
-//! before the event-triggered loop amplifies differences, and refused for a law without a
-//! four-agent version.
+//! before the event-triggered loop amplifies differences (a law without a four-agent version is
+//! refused: tests/plugins.rs).
 
 // Tests unwrap freely: a failure is the test failing.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -84,11 +84,11 @@ fn tape(s: &Scenario) -> Tape {
 /// The paper scenario's first second: every follower's state, commands and held commands in
 /// the fast arithmetic stay within 1e-9 (relative, or absolute below 1) of the exact
 /// arithmetic's, and the triggers fire at the same steps; the fast functions' last-place
-/// differences have not yet been amplified by the event-triggered loop. For the proposed law
-/// and the time-triggered one.
+/// differences have not yet been amplified by the event-triggered loop. For every registered
+/// law.
 #[test]
 fn the_fast_arithmetic_follows_the_exact_one_over_the_first_second() {
-    for law in ["proposed", "time_triggered"] {
+    for law in ["proposed", "time_triggered", "fixed_time_smc"] {
         let mut s = Scenario::paper();
         s.time.horizon = 1.0;
         if law != "proposed" {
@@ -125,14 +125,4 @@ fn the_fast_arithmetic_follows_the_exact_one_over_the_first_second() {
         assert!(worst > 0.0, "{law}: the fast functions were used");
         assert!(events > 20, "{law}: the triggers fired ({events})");
     }
-}
-
-/// A law without a four-agent version is refused by name, at validation.
-#[test]
-fn the_fast_arithmetic_names_a_law_it_cannot_run() {
-    let mut s = Scenario::paper();
-    s.controller = ControllerSpec::named("fixed_time_smc", s.controller.cascade).unwrap();
-    let e = with_arithmetic(s, Arithmetic::Fast).validate().unwrap_err();
-    assert_eq!(e.field, "engine.arithmetic");
-    assert!(e.reason.contains("fixed_time_smc"), "{}", e.reason);
 }

@@ -163,4 +163,19 @@ fn a_plugin_plant_and_a_plugin_law_fly_through_the_ordinary_pipeline() {
         back.controller.params::<PursuitParams>(),
         Some(&PursuitParams::default())
     );
+
+    // A law without a four-agent version is refused by the fast arithmetic, named; a law with
+    // one flies the plug-in plant in it.
+    let e = request(SCENARIO, &["engine.arithmetic=fast"])
+        .load()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("engine.arithmetic") && e.contains("\"pursuit\""),
+        "{e}"
+    );
+    let mut fast = proposed.resolved();
+    fast.engine.arithmetic = echelon_scenario::scenario::Arithmetic::Fast;
+    let (status, _, _) = run_in_memory(&fast.validated().unwrap(), Parallelism::Serial).unwrap();
+    assert_eq!(status, RunStatus::Completed);
 }

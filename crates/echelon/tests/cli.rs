@@ -530,8 +530,8 @@ fn a_parquet_time_series_is_kept_by_the_scenario_and_replays() {
 
 /// `--fast` runs the fast arithmetic, says so in the scenario's name and keeps it in
 /// scenario.toml (`[engine] arithmetic`), whose replay writes the same bytes; `--exact` over
-/// that file runs the exact arithmetic again (other bytes, no `[engine]` written); a law the
-/// fast arithmetic cannot run is refused naming the field; `--fast --exact` is refused.
+/// that file runs the exact arithmetic again (other bytes, no `[engine]` written); `compare
+/// --fast` flies every law so; `--fast --exact` is refused.
 #[test]
 fn the_fast_arithmetic_is_kept_by_the_scenario_and_replays() {
     let dir = scratch("cli", "fast");
@@ -561,16 +561,31 @@ fn the_fast_arithmetic_is_kept_by_the_scenario_and_replays() {
     let toml = fs::read_to_string(third.join("scenario.toml")).unwrap();
     assert!(!toml.contains("[engine]"), "{toml}");
 
-    let o = run(
-        &["--fast", "--set", "controller.type=fixed_time_smc"],
-        &dir.join("refused"),
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let e = stderr(&o);
-    assert!(
-        e.contains("engine.arithmetic") && e.contains("fixed_time_smc"),
-        "{e}"
-    );
+    // `compare --fast` flies every law in the fast arithmetic (each has a four-agent version).
+    let cmp = dir.join("compare");
+    let o = echelon(&[
+        "compare",
+        "-q",
+        "--fast",
+        "--horizon",
+        "3",
+        "--out",
+        cmp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut laws = 0;
+    for entry in fs::read_dir(&cmp).unwrap() {
+        let saved = entry.unwrap().path().join("scenario.toml");
+        if let Ok(toml) = fs::read_to_string(&saved) {
+            assert!(
+                toml.contains("arithmetic = \"fast\""),
+                "{}",
+                saved.display()
+            );
+            laws += 1;
+        }
+    }
+    assert!(laws >= 3, "{laws} controllers flown");
     let o = run(&["--fast", "--exact"], &dir.join("both"));
     assert!(!o.status.success());
     assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));

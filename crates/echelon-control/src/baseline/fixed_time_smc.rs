@@ -19,8 +19,10 @@
 use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
+use crate::lanes::LaneController;
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
+use echelon_lanes::{F64x4, Real};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
@@ -48,8 +50,11 @@ impl Default for HeadingSmcGains {
 impl HeadingSmcGains {
     /// Desired yaw rate X₂ − c₁ sig^{a₁}(e_ψ) − c₂ sig^{a₂}(e_ψ) for heading error `e_psi`
     /// and filter derivative `heading_rate` (X₂).
-    pub fn yaw_rate_demand(&self, a1: f64, a2: f64, e_psi: f64, heading_rate: f64) -> f64 {
-        heading_rate - self.c1 * sig_pow(e_psi, a1) - self.c2 * sig_pow(e_psi, a2)
+    #[inline]
+    pub fn yaw_rate_demand<T: Real>(&self, a1: f64, a2: f64, e_psi: T, heading_rate: T) -> T {
+        heading_rate
+            - T::splat(self.c1) * sig_pow(e_psi, a1)
+            - T::splat(self.c2) * sig_pow(e_psi, a2)
     }
 
     /// Checks c₁, c₂ > 0.
@@ -111,31 +116,33 @@ impl SlidingLoopGains {
 
     /// Command v_d = ẋ̂_d − k₁ sig^{a₁}(e) − k₂ sig^{a₂}(e) − η sat(e/ε) − γ̄ tanh(γ̄e/ξ) for the
     /// tracking error `e` and the filter derivative `reference_rate` (Y₂ or Z₂).
-    pub fn command(&self, a1: f64, a2: f64, error: f64, reference_rate: f64) -> f64 {
+    #[inline]
+    pub fn command<T: Real>(&self, a1: f64, a2: f64, error: T, reference_rate: T) -> T {
         reference_rate
-            - self.k1 * sig_pow(error, a1)
-            - self.k2 * sig_pow(error, a2)
-            - self.switching_gain * sat(error / self.boundary_layer)
+            - T::splat(self.k1) * sig_pow(error, a1)
+            - T::splat(self.k2) * sig_pow(error, a2)
+            - T::splat(self.switching_gain) * sat(error / T::splat(self.boundary_layer))
             - robust_term(self.robust_gain, self.robust_xi, error)
     }
 
     /// The loop's law for measured value `x`, reference `x_d` and filter derivative
     /// `reference_rate`, with its diagnostics (no estimate, no network).
-    pub fn evaluate(
+    #[inline]
+    pub fn evaluate<T: Real>(
         &self,
         a1: f64,
         a2: f64,
-        x: f64,
-        x_d: f64,
-        reference_rate: f64,
-    ) -> InnerLoopOutput {
+        x: T,
+        x_d: T,
+        reference_rate: T,
+    ) -> InnerLoopOutput<T> {
         let error = x - x_d;
         InnerLoopOutput {
             error,
             command: self.command(a1, a2, error, reference_rate),
             reference_rate,
-            disturbance_estimate: 0.0,
-            network_output: 0.0,
+            disturbance_estimate: T::splat(0.0),
+            network_output: T::splat(0.0),
         }
     }
 
@@ -248,18 +255,19 @@ fn deserialize_speed_loop<'de, D: Deserializer<'de>>(d: D) -> Result<SlidingLoop
     SlidingLoopPatch::deserialize(d).map(|p| p.over(SlidingLoopGains::speed_default()))
 }
 
-/// The reconstructed \[48\]-type baseline controller of one follower (§17.2).
+/// The reconstructed \[48\]-type baseline controller of one follower (§17.2), or of one
+/// follower per lane (`T` SIMD lanes, the fast arithmetic).
 #[derive(Debug, Clone)]
-pub struct FixedTimeSmcController {
+pub struct FixedTimeSmcController<T: Real = f64> {
     params: FixedTimeSmcParams,
     cascade: CascadeParams,
-    chain: CommandChain,
+    chain: CommandChain<T>,
 }
 
-impl FixedTimeSmcController {
-    /// A controller at rest; filters start on the first step's references (A11).
-    /// `params` and `cascade` must have passed `validate`.
-    pub fn new(cascade: &CascadeParams, params: &FixedTimeSmcParams) -> Self {
+impl<T: Real> FixedTimeSmcController<T> {
+    /// Controllers at rest, one per lane of `T`; filters start on the first step's references
+    /// (A11). `params` and `cascade` must have passed `validate`.
+    pub fn for_lanes(cascade: &CascadeParams, params: &FixedTimeSmcParams) -> Self {
         Self {
             params: *params,
             cascade: *cascade,
@@ -271,10 +279,11 @@ impl FixedTimeSmcController {
     pub fn params(&self) -> &FixedTimeSmcParams {
         &self.params
     }
-}
 
-impl FormationController for FixedTimeSmcController {
-    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+    /// Computes the commands at t_k and advances the filters to t_k + h, for every lane's
+    /// agent at once ([`FormationController::step`] for one).
+    #[inline]
+    pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
         let p = &self.params;
         let c = &self.cascade;
         let (a1, a2) = (p.a1, p.a2);
@@ -299,7 +308,33 @@ impl FormationController for FixedTimeSmcController {
             refs.speed_rate,
         );
         self.chain.advance(c.filters(), &refs, h);
-        refs.output(0.0, yaw, speed)
+        refs.output(T::splat(0.0), yaw, speed)
+    }
+}
+
+impl FixedTimeSmcController {
+    /// A controller at rest; filters start on the first step's references (A11).
+    /// `params` and `cascade` must have passed `validate`.
+    pub fn new(cascade: &CascadeParams, params: &FixedTimeSmcParams) -> Self {
+        Self::for_lanes(cascade, params)
+    }
+}
+
+impl FormationController for FixedTimeSmcController {
+    #[inline]
+    fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
+        self.step_lanes(input, h)
+    }
+}
+
+impl LaneController for FixedTimeSmcController<F64x4> {
+    #[inline]
+    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
+        FixedTimeSmcController::step_lanes(self, input, h)
+    }
+
+    fn clone_box(&self) -> Box<dyn LaneController> {
+        Box::new(self.clone())
     }
 }
 
@@ -339,6 +374,15 @@ impl Law for FixedTimeSmcController {
         p.speed.robust_gain = terms.thrust.gain;
         p.speed.robust_xi = terms.thrust.xi;
         p
+    }
+
+    fn lanes(
+        cascade: &CascadeParams,
+        params: &FixedTimeSmcParams,
+    ) -> Option<Box<dyn LaneController>> {
+        Some(Box::new(FixedTimeSmcController::<F64x4>::for_lanes(
+            cascade, params,
+        )))
     }
 }
 
