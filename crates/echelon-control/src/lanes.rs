@@ -29,22 +29,6 @@ pub trait LaneController: Send {
     fn prefetch(&self) {}
 }
 
-impl LaneController for crate::proposed::ProposedController<F64x4> {
-    #[inline]
-    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
-        crate::proposed::ProposedController::step_lanes(self, input, h)
-    }
-
-    fn clone_box(&self) -> Box<dyn LaneController> {
-        Box::new(self.clone())
-    }
-
-    #[inline]
-    fn prefetch(&self) {
-        crate::proposed::ProposedController::prefetch_networks(self);
-    }
-}
-
 /// The four inputs side by side. They must be of one step (one `t`). A course whose sin and
 /// cos were not given is given here, from libm as the caller would have computed it, so every
 /// lane sees the same values whether or not its caller gave them.

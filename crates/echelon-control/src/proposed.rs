@@ -488,6 +488,22 @@ impl FormationController for ProposedController {
     }
 }
 
+impl LaneController for ProposedController<F64x4> {
+    #[inline]
+    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
+        ProposedController::step_lanes(self, input, h)
+    }
+
+    fn clone_box(&self) -> Box<dyn LaneController> {
+        Box::new(self.clone())
+    }
+
+    #[inline]
+    fn prefetch(&self) {
+        self.prefetch_networks();
+    }
+}
+
 /// The proposed law's description under each of its labels.
 fn proposed_description(params: &ProposedParams) -> &'static str {
     match proposed_label(params) {
