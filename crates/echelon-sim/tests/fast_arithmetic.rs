@@ -6,6 +6,9 @@
 // Tests unwrap freely: a failure is the test failing.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::in_pool;
+
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
 use echelon_scenario::controller::ControllerSpec;
 use echelon_scenario::scenario::{Arithmetic, FormationSpec, Scenario};
@@ -15,14 +18,6 @@ use echelon_sim::session::run_in_memory;
 fn with_arithmetic(mut s: Scenario, arithmetic: Arithmetic) -> Scenario {
     s.engine.arithmetic = arithmetic;
     s
-}
-
-fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 /// 255 followers (63 groups of four and one of three, whose spare lane is padding) on random

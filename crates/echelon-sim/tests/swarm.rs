@@ -4,6 +4,9 @@
 // Tests and benchmarks unwrap freely: a failure is the test failing.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::in_pool;
+
 use echelon_control::baseline::FixedTimeSmcController;
 use echelon_control::proposed::ProposedController;
 use echelon_model::formation::{
@@ -35,14 +38,6 @@ fn swarm(count: usize, pattern: FormationPattern, graph: GraphPattern, horizon: 
 /// the CSV bytes of every step.
 fn run(scenario: &Scenario, mode: Parallelism) -> (RunStatus, Summary, Vec<u8>) {
     run_in_memory(&scenario.clone().validated().unwrap(), mode).unwrap()
-}
-
-fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 use echelon_sim::session::run_in_memory;
