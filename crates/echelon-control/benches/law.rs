@@ -1,0 +1,91 @@
+//! The control law alone, exact against fast: 1 000 followers' controllers stepped once per
+//! iteration, one agent per call (`ProposedController<f64>`, libm) against four per call
+//! (`ProposedController<F64x4>`, the fast functions), on inputs that move from step to step.
+//! No engine around it: what the law's arithmetic costs, the ceiling of what batching the
+//! rest of the engine can gain from it (docs/performance.md, "Fast arithmetic").
+//!
+//! `cargo bench -p echelon-control --bench law`
+// criterion's macros generate undocumented items.
+#![allow(missing_docs)]
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use echelon_control::cascade::CascadeParams;
+use echelon_control::controller::{ControlInput, FormationController};
+use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
+use echelon_control::lanes::{pack, LANES};
+use echelon_control::proposed::{ProposedController, ProposedParams};
+use echelon_lanes::F64x4;
+
+const AGENTS: usize = 1000;
+const H: f64 = 0.01;
+
+/// Agent i's input at step k: a follower circling near its slot.
+fn input(i: usize, k: u64) -> ControlInput {
+    let t = k as f64 * H;
+    let phase = i as f64 * 0.37;
+    ControlInput {
+        t,
+        pose: PlanarPose {
+            x: 10.0 * t + (phase + t).sin(),
+            y: (phase - 0.5 * t).cos(),
+            psi: 0.2 * (phase + 0.3 * t).sin(),
+            u: 10.0 + 0.5 * (phase + t).cos(),
+        },
+        yaw_rate: 0.1 * (phase + 2.0 * t).sin(),
+        target: TargetPoint {
+            x: 10.0 * t,
+            y: 0.0,
+            course: 0.0,
+            course_rate: 0.0,
+            speed: 10.0,
+        },
+        hints: StepHints::default(),
+    }
+}
+
+fn law(c: &mut Criterion) {
+    let cascade = CascadeParams::default();
+    let params = ProposedParams::default();
+    let inputs: Vec<Vec<ControlInput>> = (0..64)
+        .map(|k| (0..AGENTS).map(|i| input(i, k)).collect())
+        .collect();
+    let packed: Vec<Vec<ControlInput<F64x4>>> = inputs
+        .iter()
+        .map(|step| {
+            step.chunks_exact(LANES)
+                .map(|c| pack(&[c[0], c[1], c[2], c[3]]))
+                .collect()
+        })
+        .collect();
+    let mut g = c.benchmark_group("law_1000_agents");
+    g.throughput(Throughput::Elements(AGENTS as u64));
+    let mut exact = vec![ProposedController::new(&cascade, &params); AGENTS];
+    let mut k = 0;
+    g.bench_function("exact", |b| {
+        b.iter(|| {
+            let step = &inputs[k % inputs.len()];
+            k += 1;
+            let mut sum = 0.0;
+            for (controller, input) in exact.iter_mut().zip(step) {
+                sum += controller.step(black_box(input), H).yaw.command;
+            }
+            sum
+        })
+    });
+    let mut fast = vec![ProposedController::<F64x4>::for_lanes(&cascade, &params); AGENTS / LANES];
+    let mut k = 0;
+    g.bench_function("fast", |b| {
+        b.iter(|| {
+            let step = &packed[k % packed.len()];
+            k += 1;
+            let mut sum = F64x4::splat(0.0);
+            for (controller, input) in fast.iter_mut().zip(step) {
+                sum += controller.step_lanes(black_box(input), H).yaw.command;
+            }
+            sum
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, law);
+criterion_main!(benches);
