@@ -1,8 +1,9 @@
 //! Transcendental functions written once over any [`Lane`], for the batched engine.
 //!
-//! Each is a classic argument reduction plus a polynomial or rational kernel, evaluated without
-//! branches (both sides of a case are computed and one is selected per lane), so four agents
-//! cost little more than one. The kernels' coefficients are the published minimax fits of
+//! Each is a classic argument reduction plus a polynomial or rational kernel. Where a function
+//! has two cases, both are computed and one selected per lane only when the lanes disagree
+//! ([`Lane::choose`]); otherwise only the case every lane needs is. Four agents cost little
+//! more than one, and a lane's result never depends on the other lanes. The kernels' coefficients are the published minimax fits of
 //! Sun's fdlibm (sin, cos, exp, asin) and of Cody & Waite (tanh); the code around them is this
 //! crate's. Why not a crate: the SIMD crates' own functions (`wide`, `sleef` bindings) either
 //! use fused multiply–add where the CPU has it or differ by instruction set, so their results
@@ -157,13 +158,18 @@ const TQ2: f64 = 1.127_447_438_053_494_9e2;
 #[inline]
 pub fn tanh<L: Lane>(x: L) -> L {
     let f = x.abs();
-    let g = f * f;
-    let small = f + f * (g * (L::splat(TP0) + g * (L::splat(TP1) + g * L::splat(TP2))))
-        / (L::splat(TQ0) + g * (L::splat(TQ1) + g * (L::splat(TQ2) + g)));
-    // e^{2|x|} for |x| ≤ 22 (tanh is 1 to double precision beyond).
-    let fc = L::select(L::lt(L::splat(22.0), f), L::splat(22.0), f);
-    let large = L::splat(2.0) * (L::splat(0.5) - L::splat(1.0) / (exp(fc + fc) + L::splat(1.0)));
-    let magnitude = L::select(L::le(f, L::splat(TANH_SPLIT)), small, large);
+    let small = || {
+        let g = f * f;
+        f + f * (g * (L::splat(TP0) + g * (L::splat(TP1) + g * L::splat(TP2))))
+            / (L::splat(TQ0) + g * (L::splat(TQ1) + g * (L::splat(TQ2) + g)))
+    };
+    let large = || {
+        // e^{2|x|} for |x| ≤ 22 (tanh is 1 to double precision beyond).
+        let fc = L::select(L::lt(L::splat(22.0), f), L::splat(22.0), f);
+        L::splat(2.0) * (L::splat(0.5) - L::splat(1.0) / (exp(fc + fc) + L::splat(1.0)))
+    };
+    // Only the side some lane needs (the law's small errors rarely need the exponential).
+    let magnitude = L::choose(L::le(f, L::splat(TANH_SPLIT)), small, large);
     let magnitude = L::select(L::lt(L::splat(22.0), f), L::splat(1.0), magnitude);
     // NaN: both comparisons are false and `large` is NaN, which copysign keeps.
     magnitude.copysign(x)
@@ -199,11 +205,14 @@ fn asin_ratio<L: Lane>(z: L) -> L {
 #[inline]
 pub fn asin<L: Lane>(x: L) -> L {
     let a = x.abs();
-    let inner = a + a * asin_ratio(a * a);
-    let z = (L::splat(1.0) - a) * L::splat(0.5);
-    let s = z.sqrt();
-    let outer = L::splat(PIO2_HI) - (L::splat(2.0) * (s + s * asin_ratio(z)) - L::splat(PIO2_LO));
-    let magnitude = L::select(L::lt(a, L::splat(0.5)), inner, outer);
+    let inner = || a + a * asin_ratio(a * a);
+    let outer = || {
+        let z = (L::splat(1.0) - a) * L::splat(0.5);
+        let s = z.sqrt();
+        L::splat(PIO2_HI) - (L::splat(2.0) * (s + s * asin_ratio(z)) - L::splat(PIO2_LO))
+    };
+    // Only the side some lane needs (the guidance's arguments are mostly below ½).
+    let magnitude = L::choose(L::lt(a, L::splat(0.5)), inner, outer);
     // |x| > 1 gives √(negative) = NaN in `outer`; NaN gives NaN in both.
     magnitude.copysign(x)
 }
