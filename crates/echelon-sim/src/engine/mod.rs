@@ -482,6 +482,7 @@ impl Simulation {
             thrust_params: &self.thrust_params,
             actuator: &self.actuator,
             limits: &self.limits,
+            fast: !self.lanes.is_empty(),
         };
         let agents = &mut self.agents;
         let lanes = &mut self.lanes;

@@ -102,6 +102,8 @@ pub(super) struct StepContext<'a> {
     pub(super) thrust_params: &'a TriggerParams,
     pub(super) actuator: &'a ActuatorLimits,
     pub(super) limits: &'a DivergenceLimits,
+    /// Whether the run computes in the fast arithmetic.
+    pub(super) fast: bool,
 }
 
 /// Desired point from the tracked vertex's motion and the offset (§7.1).
@@ -453,7 +455,7 @@ fn finish(
             torque: applied.torque - yaw.held + disturbance.r,
         },
         network_age: prepared.network_age,
-        formation_error: (s.x - true_point.0).hypot(s.y - true_point.1),
+        formation_error: distance(ctx.fast, s.x - true_point.0, s.y - true_point.1),
     };
     if ctx.is_final {
         return issue;
@@ -471,6 +473,17 @@ fn finish(
             &control,
         )
     })
+}
+
+/// √(dx² + dy²): libm's `hypot` in the exact arithmetic, the exactly rounded square root of the
+/// sum in the fast one (no libm call; the same bits on every machine).
+#[inline]
+fn distance(fast: bool, dx: f64, dy: f64) -> f64 {
+    if fast {
+        (dx * dx + dy * dy).sqrt()
+    } else {
+        dx.hypot(dy)
+    }
 }
 
 /// Where one agent's step writes: its frame, its state at t_k+1 and that state's (sin ψ, cos ψ).
