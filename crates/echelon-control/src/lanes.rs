@@ -33,7 +33,11 @@ pub trait LaneController: Send {
 /// cos were not given is given here, from libm as the caller would have computed it, so every
 /// lane sees the same values whether or not its caller gave them.
 pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
-    let lanes = |f: &dyn Fn(&ControlInput) -> f64| F64x4::from_array(inputs.each_ref().map(f));
+    #[inline(always)]
+    fn lanes_of(inputs: &[ControlInput; LANES], f: impl Fn(&ControlInput) -> f64) -> F64x4 {
+        F64x4::from_array(inputs.each_ref().map(f))
+    }
+    let lanes = |f: fn(&ControlInput) -> f64| lanes_of(inputs, f);
     let course_sin_cos = inputs.each_ref().map(|i| {
         i.hints
             .course_sin_cos
@@ -44,18 +48,18 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
     ControlInput {
         t: inputs[0].t,
         pose: PlanarPose {
-            x: lanes(&|i| i.pose.x),
-            y: lanes(&|i| i.pose.y),
-            psi: lanes(&|i| i.pose.psi),
-            u: lanes(&|i| i.pose.u),
+            x: lanes(|i| i.pose.x),
+            y: lanes(|i| i.pose.y),
+            psi: lanes(|i| i.pose.psi),
+            u: lanes(|i| i.pose.u),
         },
-        yaw_rate: lanes(&|i| i.yaw_rate),
+        yaw_rate: lanes(|i| i.yaw_rate),
         target: TargetPoint {
-            x: lanes(&|i| i.target.x),
-            y: lanes(&|i| i.target.y),
-            course: lanes(&|i| i.target.course),
-            course_rate: lanes(&|i| i.target.course_rate),
-            speed: lanes(&|i| i.target.speed),
+            x: lanes(|i| i.target.x),
+            y: lanes(|i| i.target.y),
+            course: lanes(|i| i.target.course),
+            course_rate: lanes(|i| i.target.course_rate),
+            speed: lanes(|i| i.target.speed),
         },
         hints: StepHints {
             course_sin_cos: Some((
