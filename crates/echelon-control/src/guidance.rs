@@ -334,34 +334,15 @@ pub fn compute_with_pulls<T: Real>(
         Some(b) => b,
         None => StepHints::<f64>::bounds_of(params, t),
     };
-    guide_with_pulls(params, pose, target, course_sin_cos, bounds, pulls)
+    guide(params, pose, target, course_sin_cos, bounds, pulls)
 }
 
 /// The guidance of §7.5/§7.7 for one agent (`L = f64`: exactly [`compute_with`]'s
 /// arithmetic) or for several side by side (SIMD lanes, one agent each, with the fast
-/// functions), given the sin and cos of each desired course and the bounds at the step's time.
+/// functions), given the sin and cos of each desired course, the bounds at the step's time and
+/// the pull gains of `recover` mode per lane.
 #[inline]
 pub fn guide<L: Real>(
-    params: &GuidanceParams,
-    pose: &PlanarPose<L>,
-    target: &TargetPoint<L>,
-    (sin_c, cos_c): (L, L),
-    bounds: (BoundValue, BoundValue),
-) -> GuidanceOutput<L> {
-    let (pull_x, pull_y) = params.recover_gains();
-    guide_with_pulls(
-        params,
-        pose,
-        target,
-        (sin_c, cos_c),
-        bounds,
-        (L::splat(pull_x), L::splat(pull_y)),
-    )
-}
-
-/// [`guide`] with the pull gains of `recover` mode given per lane.
-#[inline]
-pub fn guide_with_pulls<L: Real>(
     params: &GuidanceParams,
     pose: &PlanarPose<L>,
     target: &TargetPoint<L>,
@@ -489,21 +470,17 @@ mod tests {
                         course_rate: tfield(|g| g.course_rate),
                         speed: tfield(|g| g.speed),
                     };
-                    let together = guide(
-                        &params,
-                        &pose,
-                        &target,
-                        Real::sin_cos(target.course),
-                        bounds,
-                    );
+                    let hints = StepHints {
+                        course_sin_cos: Some(Real::sin_cos(target.course)),
+                        bounds: Some(bounds),
+                    };
+                    let together = compute_with(&params, t, &pose, &target, &hints);
                     for i in 0..4 {
-                        let alone = guide(
-                            &params,
-                            &poses[i],
-                            &targets[i],
-                            targets[i].course.sin_cos(),
-                            bounds,
-                        );
+                        let hints = StepHints {
+                            course_sin_cos: Some(targets[i].course.sin_cos()),
+                            bounds: Some(bounds),
+                        };
+                        let alone = compute_with(&params, t, &poses[i], &targets[i], &hints);
                         for (name, lane, one) in [
                             ("e_x", together.e_x, alone.e_x),
                             ("e_y", together.e_y, alone.e_y),
@@ -520,7 +497,8 @@ mod tests {
         }
     }
 
-    /// [`compute_with`] is [`guide`] on one agent with the hints resolved.
+    /// [`compute_with`] is [`guide`] on one agent with the hints resolved and the default
+    /// pull gains k/2.
     #[test]
     fn compute_is_guide_on_one_agent() {
         let params = GuidanceParams::default();
@@ -543,6 +521,7 @@ mod tests {
             &target,
             target.course.sin_cos(),
             StepHints::bounds_of(&params, 2.5),
+            (0.5 * params.k_v, 0.5 * params.k_y),
         );
         assert_eq!(compute(&params, 2.5, &pose, &target), direct);
     }

@@ -71,30 +71,45 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
     }
 }
 
-/// Lane `l` of an inner loop's output.
-fn inner_loop(o: &InnerLoopOutput<F64x4>, l: usize) -> InnerLoopOutput {
-    InnerLoopOutput {
-        error: o.error.to_array()[l],
-        command: o.command.to_array()[l],
-        reference_rate: o.reference_rate.to_array()[l],
-        disturbance_estimate: o.disturbance_estimate.to_array()[l],
-        network_output: o.network_output.to_array()[l],
-    }
+/// An inner loop's output, lane by lane.
+fn inner_loops(o: &InnerLoopOutput<F64x4>) -> [InnerLoopOutput; LANES] {
+    let [error, command, reference_rate, disturbance_estimate, network_output] = [
+        o.error,
+        o.command,
+        o.reference_rate,
+        o.disturbance_estimate,
+        o.network_output,
+    ]
+    .map(|v| v.to_array());
+    core::array::from_fn(|l| InnerLoopOutput {
+        error: error[l],
+        command: command[l],
+        reference_rate: reference_rate[l],
+        disturbance_estimate: disturbance_estimate[l],
+        network_output: network_output[l],
+    })
 }
 
-/// Lane `l` of a guidance output.
-fn guidance(g: &GuidanceOutput<F64x4>, l: usize) -> GuidanceOutput {
-    GuidanceOutput {
-        e_x: g.e_x.to_array()[l],
-        e_y: g.e_y.to_array()[l],
-        b_x: g.b_x.to_array()[l],
-        b_y: g.b_y.to_array()[l],
-        phi_x: g.phi_x.to_array()[l],
-        phi_y: g.phi_y.to_array()[l],
-        beta: g.beta.to_array()[l],
-        psi_d: g.psi_d.to_array()[l],
-        u_d: g.u_d.to_array()[l],
-    }
+/// A guidance output, lane by lane.
+fn guidances(g: &GuidanceOutput<F64x4>) -> [GuidanceOutput; LANES] {
+    let fields = [
+        g.e_x, g.e_y, g.b_x, g.b_y, g.phi_x, g.phi_y, g.beta, g.psi_d, g.u_d,
+    ]
+    .map(|v| v.to_array());
+    core::array::from_fn(|l| {
+        let [e_x, e_y, b_x, b_y, phi_x, phi_y, beta, psi_d, u_d] = fields.map(|f| f[l]);
+        GuidanceOutput {
+            e_x,
+            e_y,
+            b_x,
+            b_y,
+            phi_x,
+            phi_y,
+            beta,
+            psi_d,
+            u_d,
+        }
+    })
 }
 
 /// The four agents' outputs of one call.
@@ -104,19 +119,29 @@ pub fn unpack(out: &ControlOutput<F64x4>) -> [ControlOutput; LANES] {
     agents
 }
 
-/// [`unpack`] into `agents` (no array built and moved).
+/// [`unpack`] into `agents` (each field's lanes taken out once; no array of outputs moved).
 #[inline]
 pub fn unpack_into(out: &ControlOutput<F64x4>, agents: &mut [ControlOutput; LANES]) {
+    let guidance = guidances(&out.guidance);
+    let (yaw, speed) = (inner_loops(&out.yaw), inner_loops(&out.speed));
+    let [psi_d, heading_error, yaw_rate_demand, heading_rate_estimate, heading_estimate] = [
+        out.psi_d,
+        out.heading_error,
+        out.yaw_rate_demand,
+        out.heading_rate_estimate,
+        out.heading_estimate,
+    ]
+    .map(|v| v.to_array());
     for (l, a) in agents.iter_mut().enumerate() {
         *a = ControlOutput {
-            guidance: guidance(&out.guidance, l),
-            psi_d: out.psi_d.to_array()[l],
-            heading_error: out.heading_error.to_array()[l],
-            yaw_rate_demand: out.yaw_rate_demand.to_array()[l],
-            heading_rate_estimate: out.heading_rate_estimate.to_array()[l],
-            heading_estimate: out.heading_estimate.to_array()[l],
-            yaw: inner_loop(&out.yaw, l),
-            speed: inner_loop(&out.speed, l),
+            guidance: guidance[l],
+            psi_d: psi_d[l],
+            heading_error: heading_error[l],
+            yaw_rate_demand: yaw_rate_demand[l],
+            heading_rate_estimate: heading_rate_estimate[l],
+            heading_estimate: heading_estimate[l],
+            yaw: yaw[l],
+            speed: speed[l],
         };
     }
 }

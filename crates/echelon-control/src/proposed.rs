@@ -359,14 +359,6 @@ impl ProposedController {
     pub fn new(cascade: &CascadeParams, params: &ProposedParams) -> Self {
         Self::for_lanes(cascade, params)
     }
-
-    /// ‖Â_r‖ and ‖Â_u‖ (diagnostics; touches every weight).
-    pub fn network_norms(&self) -> (f64, f64) {
-        (
-            self.yaw.network.weight_norms(),
-            self.speed.network.weight_norms(),
-        )
-    }
 }
 
 impl<T: Real> ProposedController<T> {
@@ -397,8 +389,8 @@ impl<T: Real> ProposedController<T> {
         self.speed.network.prefetch();
     }
 
-    /// ‖Â_r‖ and ‖Â_u‖ of each lane (diagnostics; touches every weight).
-    pub fn network_norms_of_lanes(&self) -> (T, T) {
+    /// ‖Â_r‖ and ‖Â_u‖ of each lane's agent (diagnostics; touches every weight).
+    pub fn network_norms(&self) -> (T, T) {
         (
             self.yaw.network.weight_norms(),
             self.speed.network.weight_norms(),

@@ -370,7 +370,7 @@ impl RbfNetwork {
 
     /// Euclidean norm ‖Â‖ (touches every weight; for diagnostics, not the step loop).
     pub fn weight_norm(&self) -> f64 {
-        self.scale * self.stored.iter().map(|w| w * w).sum::<f64>().sqrt()
+        self.weight_norms()
     }
 
     /// Number of nodes active at `x` (≈ 18 for the paper's layout).

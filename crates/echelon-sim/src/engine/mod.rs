@@ -210,7 +210,8 @@ impl Simulation {
         // One controller built, then cloned: every agent has its own state and all share the
         // parameters (and the proposed law's RBF basis). A plant that limits what its vehicle
         // can fly holds the law's virtual commands inside that envelope.
-        let prototype = scenario.flown_controller()?.build();
+        let flown = scenario.flown_controller()?;
+        let prototype = flown.build();
         let fleet = scenario
             .plant
             .fleet(scenario.time.h)
@@ -298,7 +299,7 @@ impl Simulation {
         let lanes = match scenario.engine.arithmetic {
             Arithmetic::Exact => Vec::new(),
             Arithmetic::Fast => {
-                let lanes = scenario.flown_controller()?.build_lanes().ok_or_else(|| {
+                let lanes = flown.build_lanes().ok_or_else(|| {
                     ConfigError::new(
                         "engine.arithmetic",
                         "the controller has no four-agent version; use \"exact\"",
