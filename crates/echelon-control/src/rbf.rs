@@ -269,73 +269,107 @@ impl RbfBasis {
 /// The most lanes a number type may have (four f64 in 256 bits; eight with AVX-512).
 const MAX_LANES: usize = 8;
 
-/// The nearest centre c_k of an input, S_k(x) = g0, q = exp((x − c_k)Δ/σ²), and the number of
-/// window nodes below and above k.
-#[derive(Debug, Clone, Copy)]
-struct Centre {
-    nearest: usize,
-    g0: f64,
-    ratio: f64,
-    below: usize,
-    above: usize,
-}
-
 /// One node of the weight update: returns Â_j·S_j with the old weight and adds push·S_j.
 #[inline(always)]
-fn visit(weight: &mut f64, s: f64, push: f64) -> f64 {
-    let old = *weight;
-    *weight = old + push * s;
+fn visit<W: Real>(weight: &mut [f64], s: W, push: W) -> W {
+    let old = load::<W>(weight);
+    store(old + push * s, weight);
     old * s
 }
 
-/// Sums w_j·S_j over the window around centre `c` and adds push·S_j to each w_j, walking
-/// outwards from the centre on both sides at once: S_{k±m} = g0·q^{±m}·exp(−m²Δ²/(2σ²)), two
+/// The first lanes of `from` as a `W` (as many as `W` has).
+#[inline(always)]
+fn load<W: Real>(from: &[f64]) -> W {
+    let mut lanes = W::Array::default();
+    let width = lanes.as_ref().len();
+    lanes.as_mut().copy_from_slice(&from[..width]);
+    W::from_lanes(lanes)
+}
+
+/// `value`'s lanes into the first lanes of `to`.
+#[inline(always)]
+fn store<W: Real>(value: W, to: &mut [f64]) {
+    let lanes = value.to_lanes();
+    to[..lanes.as_ref().len()].copy_from_slice(lanes.as_ref());
+}
+
+/// The window around a nearest centre c_k, the same k for all of `W`'s lanes: S_k(x) = g0 and
+/// q = exp((x − c_k)Δ/σ²) per lane, and the number of window nodes below and above k.
+#[derive(Debug, Clone, Copy)]
+struct Centre<W = f64> {
+    nearest: usize,
+    below: usize,
+    above: usize,
+    g0: W,
+    ratio: W,
+}
+
+/// Sums w_j·S_j over the window and adds push·S_j to each w_j, for the lanes `lane..lane + W`
+/// of weights stored node by node, `stride` per node (node j's at `j·stride..`). Walks outwards
+/// from the centre on both sides at once: S_{k±m} = g0·q^{±m}·exp(−m²Δ²/(2σ²)), two
 /// independent product chains (no power with a negative exponent, half the dependency length).
-/// `tail` holds exp(−m²Δ²/(2σ²)) for m = 0..=half_window.
+/// `tail` holds exp(−m²Δ²/(2σ²)) for m = 0..=half_window. Every lane gets the operations of
+/// the one-lane walk in the same order, so a lane's result does not depend on `W` or on its
+/// neighbours. q must be positive and finite with a finite 1/q in every lane.
 #[inline]
-fn update_window(stored: &mut [f64], c: Centre, tail: &[f64], push: f64) -> f64 {
-    let k = c.nearest;
-    let (lower, upper) = stored.split_at_mut(k);
-    let Some((centre, upper)) = upper.split_first_mut() else {
-        return 0.0;
-    };
-    let up = &mut upper[..c.above];
-    let down = &mut lower[k - c.below..];
+fn update_window<W: Real>(
+    stored: &mut [f64],
+    (stride, lane): (usize, usize),
+    c: Centre<W>,
+    tail: &[f64],
+    push: W,
+) -> W {
+    let (lower, upper) = stored.split_at_mut(c.nearest * stride);
+    let (centre, upper) = upper.split_at_mut(stride);
     let offsets = &tail[1..];
-    let inv = 1.0 / c.ratio;
-    if !(c.ratio > 0.0 && c.ratio.is_finite() && inv.is_finite()) {
-        // q over- or underflows only when |x − c_k|·Δ/σ² > 709 with |x − c_k| ≤ Δ/2, i.e. when
-        // the neighbouring Gaussians are below e^(−177), far under ACTIVATION_FLOOR: the centre
-        // node is the whole window.
-        return visit(centre, c.g0 * tail[0], push);
-    }
-    let mut acc_up = visit(centre, c.g0 * tail[0], push);
-    let mut acc_down = 0.0;
+    let inv = W::splat(1.0) / c.ratio;
+    let mut acc_up = visit(&mut centre[lane..], c.g0 * W::splat(tail[0]), push);
+    let mut acc_down = W::splat(0.0);
     let mut p_up = c.g0 * c.ratio;
     let mut p_down = c.g0 * inv;
     let both = c.above.min(c.below);
-    let (up_both, up_rest) = up.split_at_mut(both);
-    let split = down.len() - both;
-    let (down_rest, down_both) = down.split_at_mut(split);
-    for ((wu, wd), &o) in up_both
-        .iter_mut()
-        .zip(down_both.iter_mut().rev())
-        .zip(&offsets[..both])
-    {
-        acc_up += visit(wu, p_up * o, push);
-        acc_down += visit(wd, p_down * o, push);
-        p_up *= c.ratio;
-        p_down *= inv;
+    let mut up = upper.chunks_exact_mut(stride).take(c.above);
+    let mut down = lower.rchunks_exact_mut(stride).take(c.below);
+    for (&o, (wu, wd)) in offsets[..both].iter().zip(up.by_ref().zip(down.by_ref())) {
+        acc_up = acc_up + visit(&mut wu[lane..], p_up * W::splat(o), push);
+        acc_down = acc_down + visit(&mut wd[lane..], p_down * W::splat(o), push);
+        p_up = p_up * c.ratio;
+        p_down = p_down * inv;
     }
-    for (wu, &o) in up_rest.iter_mut().zip(&offsets[both..]) {
-        acc_up += visit(wu, p_up * o, push);
-        p_up *= c.ratio;
+    for (wu, &o) in up.zip(&offsets[both..]) {
+        acc_up = acc_up + visit(&mut wu[lane..], p_up * W::splat(o), push);
+        p_up = p_up * c.ratio;
     }
-    for (wd, &o) in down_rest.iter_mut().rev().zip(&offsets[both..]) {
-        acc_down += visit(wd, p_down * o, push);
-        p_down *= inv;
+    for (wd, &o) in down.zip(&offsets[both..]) {
+        acc_down = acc_down + visit(&mut wd[lane..], p_down * W::splat(o), push);
+        p_down = p_down * inv;
     }
     acc_up + acc_down
+}
+
+/// Whether q and 1/q are usable for the product chains. They over- or underflow only when
+/// |x − c_k|·Δ/σ² > 709 with |x − c_k| ≤ Δ/2, i.e. when the neighbouring Gaussians are below
+/// e^(−177), far under ACTIVATION_FLOOR: the centre node is then the whole window.
+fn chains_finite(ratio: f64) -> bool {
+    let inv = 1.0 / ratio;
+    ratio > 0.0 && ratio.is_finite() && inv.is_finite()
+}
+
+/// One lane's window update ([`update_window`] for lane `lane` of weights stored `stride`
+/// per node), the centre node alone where q is unusable ([`chains_finite`]).
+#[inline]
+fn update_lane(
+    stored: &mut [f64],
+    (stride, lane): (usize, usize),
+    c: Centre,
+    tail: &[f64],
+    push: f64,
+) -> f64 {
+    if !chains_finite(c.ratio) {
+        let centre = &mut stored[c.nearest * stride + lane..];
+        return visit(centre, c.g0 * tail[0], push);
+    }
+    update_window(stored, (stride, lane), c, tail, push)
 }
 
 /// The adaptive network (one per lane for SIMD lanes: the networks of several agents side by
@@ -349,7 +383,9 @@ fn update_window(stored: &mut [f64], c: Centre, tail: &[f64], push: f64) -> f64 
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfNetwork<T = f64> {
     basis: Arc<RbfBasis>,
-    /// The stored weights w of lane l at `l·n..(l + 1)·n`.
+    /// The stored weights w, node by node: node j of lane l at `j·lanes + l`. Neighbouring
+    /// agents' windows mostly sit on the same nodes (near zero error), where the lanes' weights
+    /// share cache lines and one vector walk updates them all.
     stored: Vec<f64>,
     scale: f64,
     /// First node of each lane's latest window (where its next step will most likely look).
@@ -417,9 +453,10 @@ impl<T: Real> RbfNetwork<T> {
     /// ‖Â‖ of each lane's network (touches every weight; for diagnostics).
     pub fn weight_norms(&self) -> T {
         let mut norms = T::Array::default();
-        let n = self.basis.layout.nodes;
-        for (norm, weights) in norms.as_mut().iter_mut().zip(self.stored.chunks_exact(n)) {
-            *norm = self.scale * weights.iter().map(|w| w * w).sum::<f64>().sqrt();
+        let lanes = norms.as_ref().len();
+        for (lane, norm) in norms.as_mut().iter_mut().enumerate() {
+            let weights = self.stored.iter().skip(lane).step_by(lanes);
+            *norm = self.scale * weights.map(|w| w * w).sum::<f64>().sqrt();
         }
         T::from_lanes(norms)
     }
@@ -428,12 +465,25 @@ impl<T: Real> RbfNetwork<T> {
     /// of every lane's latest window into cache. Changes nothing; a no-op off x86-64.
     #[inline]
     pub fn prefetch(&self) {
-        let n = self.basis.layout.nodes;
+        let lanes = T::Array::default().as_ref().len();
         let len = self.basis.offsets.len();
-        for (lane, weights) in self.stored.chunks_exact(n).enumerate() {
-            let lo = self.last_lo[lane] as usize;
-            if let Some(window) = weights.get(lo..(lo + len).min(n)) {
-                crate::hint::prefetch(window);
+        let last = &self.last_lo[..lanes];
+        let (lo, hi) = last
+            .iter()
+            .fold((u32::MAX, 0), |(lo, hi), &l| (lo.min(l), hi.max(l)));
+        let window = |lo: usize, hi: usize| self.stored.get(lo * lanes..(hi + len) * lanes);
+        let (lo, hi) = (lo as usize, hi as usize);
+        if hi - lo <= len {
+            // The lanes' windows overlap (the usual case): their union.
+            if let Some(w) = window(lo, hi).or_else(|| self.stored.get(lo * lanes..)) {
+                crate::hint::prefetch(w);
+            }
+        } else {
+            for &l in last {
+                let l = l as usize;
+                if let Some(w) = window(l, l).or_else(|| self.stored.get(l * lanes..)) {
+                    crate::hint::prefetch(w);
+                }
             }
         }
     }
@@ -447,22 +497,36 @@ impl<T: Real> RbfNetwork<T> {
         let new_scale = old_scale * (1.0 - h * gains.leak);
         let push = (T::splat(h * gains.learn) * error / T::splat(new_scale)).to_lanes();
         let basis = &*self.basis;
-        let n = basis.layout.nodes;
         let tail = &basis.offsets[basis.half_window..];
         let centres = basis.centres(x);
         let mut acc = T::Array::default();
-        for (lane, (sum, weights)) in acc
-            .as_mut()
-            .iter_mut()
-            .zip(self.stored.chunks_exact_mut(n))
-            .enumerate()
-        {
-            if let Some(c) = centres[lane] {
+        let lanes = acc.as_ref().len();
+        let centres = &centres[..lanes];
+        for (lane, c) in centres.iter().enumerate() {
+            if let Some(c) = c {
                 // Node counts are at most 10⁶ (RbfLayout::validate).
                 self.last_lo[lane] = (c.nearest - c.below) as u32;
-                *sum = update_window(weights, c, tail, push.as_ref()[lane]);
             }
         }
+        let sum = match shared_centre::<T>(centres) {
+            // Every lane on the same nearest centre: one walk over all of them.
+            Some(centre) => update_window(
+                &mut self.stored,
+                (lanes, 0),
+                centre,
+                tail,
+                T::from_lanes(push),
+            ),
+            None => {
+                for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
+                    if let Some(c) = *c {
+                        let push = push.as_ref()[lane];
+                        *sum = update_lane(&mut self.stored, (lanes, lane), c, tail, push);
+                    }
+                }
+                T::from_lanes(acc)
+            }
+        };
         self.scale = new_scale;
         if self.scale < RENORMALISE_BELOW {
             for w in &mut self.stored {
@@ -470,8 +534,29 @@ impl<T: Real> RbfNetwork<T> {
             }
             self.scale = 1.0;
         }
-        T::splat(old_scale) * T::from_lanes(acc)
+        T::splat(old_scale) * sum
     }
+}
+
+/// The lanes' centres as one, when every lane has a window around the same nearest centre
+/// with usable product chains ([`chains_finite`]); `None` when any lane differs.
+#[inline]
+fn shared_centre<T: Real>(centres: &[Option<Centre>]) -> Option<Centre<T>> {
+    let first = centres.first().copied().flatten()?;
+    let mut g0 = T::Array::default();
+    let mut ratio = T::Array::default();
+    for (lane, c) in centres.iter().enumerate() {
+        let c = (*c).filter(|c| c.nearest == first.nearest && chains_finite(c.ratio))?;
+        g0.as_mut()[lane] = c.g0;
+        ratio.as_mut()[lane] = c.ratio;
+    }
+    Some(Centre {
+        nearest: first.nearest,
+        below: first.below,
+        above: first.above,
+        g0: T::from_lanes(g0),
+        ratio: T::from_lanes(ratio),
+    })
 }
 
 #[cfg(test)]
@@ -550,6 +635,81 @@ mod tests {
             sparse.weight_norm() > 1.0,
             "the test must have exercised learning"
         );
+    }
+
+    /// Four networks side by side in lanes give each lane's network alone (its input in every
+    /// lane), bit for bit: while the lanes' inputs share their nearest centre (one walk over
+    /// all four), while they do not (one walk per lane), with lanes out of reach or NaN, and
+    /// with q unusable in some lanes. (Alone means in lanes too: lanes compute their Gaussians
+    /// with the fast `exp`, `f64` with libm's.)
+    #[test]
+    fn lanes_side_by_side_give_each_network_alone_bit_for_bit() {
+        use echelon_lanes::F64x4;
+        for layout in [
+            RbfLayout::default(),
+            // σ = 0.001 with Δ = 1: q over- or underflows for most inputs.
+            RbfLayout {
+                nodes: 11,
+                center_min: -5.0,
+                center_max: 5.0,
+                width: 0.001,
+            },
+        ] {
+            let gains = RbfGains {
+                learn: 8.0,
+                leak: 0.01,
+            };
+            let spacing = layout.spacing();
+            let nearest = |x: f64| ((x - layout.center_min) / spacing).round();
+            let mut lanes = RbfNetwork::<F64x4>::with_basis(Arc::new(RbfBasis::new(layout)));
+            let mut alone: Vec<RbfNetwork<F64x4>> = (0..4)
+                .map(|_| RbfNetwork::with_basis(Arc::clone(lanes.shared_basis())))
+                .collect();
+            let mut seed = 11u64;
+            let (mut shared, mut apart) = (0, 0);
+            for k in 0..6000 {
+                let centre = (splitmix(&mut seed) - 0.5) * 2.0 * layout.center_max;
+                let x: [f64; 4] = core::array::from_fn(|l| match (k / 500) % 4 {
+                    // Close together: mostly one nearest centre.
+                    0 | 2 => centre + (splitmix(&mut seed) - 0.5) * 0.2 * spacing,
+                    // Far apart, sometimes out of reach or NaN.
+                    1 => match splitmix(&mut seed) {
+                        u if u < 0.05 => f64::NAN,
+                        u if u < 0.1 => 3.0 * layout.center_max,
+                        u => (u - 0.5) * 2.2 * layout.center_max,
+                    },
+                    _ => centre + (l as f64 - 1.5) * spacing,
+                });
+                if x.iter().all(|&v| nearest(v) == nearest(x[0])) {
+                    shared += 1;
+                } else {
+                    apart += 1;
+                }
+                let e: [f64; 4] = core::array::from_fn(|_| (splitmix(&mut seed) - 0.5) * 4.0);
+                lanes.prefetch();
+                let out = lanes
+                    .step(&gains, F64x4::from(x), F64x4::from(e), 0.01)
+                    .to_array();
+                for l in 0..4 {
+                    let (x, e) = (F64x4::splat(x[l]), F64x4::splat(e[l]));
+                    let want = alone[l].step(&gains, x, e, 0.01).to_array()[0];
+                    assert_eq!(out[l].to_bits(), want.to_bits(), "step {k} lane {l}");
+                }
+            }
+            assert!(
+                shared > 1000 && apart > 1000,
+                "{shared} shared, {apart} apart"
+            );
+            let norms = lanes.weight_norms().to_array();
+            for l in 0..4 {
+                let want = alone[l].weight_norms().to_array()[0];
+                assert_eq!(norms[l].to_bits(), want.to_bits(), "lane {l}");
+            }
+            assert!(
+                norms.iter().all(|&n| n > 0.0),
+                "learning was exercised: {norms:?}"
+            );
+        }
     }
 
     #[test]
