@@ -304,47 +304,58 @@ struct Centre<W = f64> {
     ratio: W,
 }
 
-/// Sums w_j·S_j over the window and adds push·S_j to each w_j, for the lanes `lane..lane + W`
-/// of weights stored node by node, `stride` per node (node j's at `j·stride..`). Walks outwards
-/// from the centre on both sides at once: S_{k±m} = g0·q^{±m}·exp(−m²Δ²/(2σ²)), two
-/// independent product chains (no power with a negative exponent, half the dependency length).
-/// `tail` holds exp(−m²Δ²/(2σ²)) for m = 0..=half_window. Every lane gets the operations of
-/// the one-lane walk in the same order, so a lane's result does not depend on `W` or on its
-/// neighbours. q must be positive and finite with a finite 1/q in every lane.
+/// Sums w_j·S_j over the window and adds push·S_j to each w_j, walking outwards from the
+/// centre on both sides at once: S_{k±m} = g0·q^{±m}·exp(−m²Δ²/(2σ²)), two independent product
+/// chains (no power with a negative exponent, half the dependency length). `centre` holds the
+/// weights of node k, `up` those of nodes k + 1, k + 2, … and `down` those of k − 1, k − 2, …
+/// (`c.above` and `c.below` of them), each as the first `W` lanes of a slice. `tail` holds
+/// exp(−m²Δ²/(2σ²)) for m = 0..=half_window. Every lane gets the operations of the one-lane
+/// walk in the same order, so a lane's result depends neither on `W` nor on its neighbours.
+/// q must be positive and finite with a finite 1/q in every lane.
 #[inline]
-fn update_window<W: Real>(
-    stored: &mut [f64],
-    (stride, lane): (usize, usize),
+fn update_window<'w, W: Real>(
+    centre: &mut [f64],
+    mut up: impl Iterator<Item = &'w mut [f64]>,
+    mut down: impl Iterator<Item = &'w mut [f64]>,
     c: Centre<W>,
     tail: &[f64],
     push: W,
 ) -> W {
-    let (lower, upper) = stored.split_at_mut(c.nearest * stride);
-    let (centre, upper) = upper.split_at_mut(stride);
     let offsets = &tail[1..];
     let inv = W::splat(1.0) / c.ratio;
-    let mut acc_up = visit(&mut centre[lane..], c.g0 * W::splat(tail[0]), push);
+    let mut acc_up = visit(centre, c.g0 * W::splat(tail[0]), push);
     let mut acc_down = W::splat(0.0);
     let mut p_up = c.g0 * c.ratio;
     let mut p_down = c.g0 * inv;
     let both = c.above.min(c.below);
-    let mut up = upper.chunks_exact_mut(stride).take(c.above);
-    let mut down = lower.rchunks_exact_mut(stride).take(c.below);
+    // `offsets` first: once it ends, neither side gives up a node it still needs.
     for (&o, (wu, wd)) in offsets[..both].iter().zip(up.by_ref().zip(down.by_ref())) {
-        acc_up = acc_up + visit(&mut wu[lane..], p_up * W::splat(o), push);
-        acc_down = acc_down + visit(&mut wd[lane..], p_down * W::splat(o), push);
+        acc_up = acc_up + visit(wu, p_up * W::splat(o), push);
+        acc_down = acc_down + visit(wd, p_down * W::splat(o), push);
         p_up = p_up * c.ratio;
         p_down = p_down * inv;
     }
     for (wu, &o) in up.zip(&offsets[both..]) {
-        acc_up = acc_up + visit(&mut wu[lane..], p_up * W::splat(o), push);
+        acc_up = acc_up + visit(wu, p_up * W::splat(o), push);
         p_up = p_up * c.ratio;
     }
     for (wd, &o) in down.zip(&offsets[both..]) {
-        acc_down = acc_down + visit(&mut wd[lane..], p_down * W::splat(o), push);
+        acc_down = acc_down + visit(wd, p_down * W::splat(o), push);
         p_down = p_down * inv;
     }
     acc_up + acc_down
+}
+
+/// [`update_window`] for all `W`'s lanes of weights stored node by node with `W` lanes per
+/// node, around a centre they share.
+#[inline]
+fn update_shared<W: Real>(stored: &mut [f64], c: Centre<W>, tail: &[f64], push: W) -> W {
+    let lanes = W::Array::default().as_ref().len();
+    let (lower, upper) = stored.split_at_mut(c.nearest * lanes);
+    let (centre, upper) = upper.split_at_mut(lanes);
+    let up = upper.chunks_exact_mut(lanes).take(c.above);
+    let down = lower.rchunks_exact_mut(lanes).take(c.below);
+    update_window(centre, up, down, c, tail, push)
 }
 
 /// Whether q and 1/q are usable for the product chains. They over- or underflow only when
@@ -356,7 +367,7 @@ fn chains_finite(ratio: f64) -> bool {
 }
 
 /// One lane's window update ([`update_window`] for lane `lane` of weights stored `stride`
-/// per node), the centre node alone where q is unusable ([`chains_finite`]).
+/// lanes per node), the centre node alone where q is unusable ([`chains_finite`]).
 #[inline]
 fn update_lane(
     stored: &mut [f64],
@@ -365,11 +376,27 @@ fn update_lane(
     tail: &[f64],
     push: f64,
 ) -> f64 {
+    let (lower, upper) = stored.split_at_mut(c.nearest * stride);
+    let (centre, upper) = upper.split_at_mut(stride);
+    let centre = &mut centre[lane..];
     if !chains_finite(c.ratio) {
-        let centre = &mut stored[c.nearest * stride + lane..];
         return visit(centre, c.g0 * tail[0], push);
     }
-    update_window(stored, (stride, lane), c, tail, push)
+    let node = core::slice::from_mut;
+    let up = upper.iter_mut().skip(lane).step_by(stride).take(c.above);
+    let down = lower
+        .iter_mut()
+        .rev()
+        .skip(stride - 1 - lane)
+        .step_by(stride);
+    update_window(
+        centre,
+        up.map(node),
+        down.take(c.below).map(node),
+        c,
+        tail,
+        push,
+    )
 }
 
 /// The adaptive network (one per lane for SIMD lanes: the networks of several agents side by
@@ -510,13 +537,7 @@ impl<T: Real> RbfNetwork<T> {
         }
         let sum = match shared_centre::<T>(centres) {
             // Every lane on the same nearest centre: one walk over all of them.
-            Some(centre) => update_window(
-                &mut self.stored,
-                (lanes, 0),
-                centre,
-                tail,
-                T::from_lanes(push),
-            ),
+            Some(centre) => update_shared(&mut self.stored, centre, tail, T::from_lanes(push)),
             None => {
                 for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
                     if let Some(c) = *c {
