@@ -2,7 +2,8 @@
 //! iteration, one agent per call (`ProposedController<f64>`, libm) against four per call
 //! (`ProposedController<F64x4>`, the fast functions), on inputs that move from step to step.
 //! No engine around it: what the law's arithmetic costs, the ceiling of what batching the
-//! rest of the engine can gain from it (docs/performance.md, "Fast arithmetic").
+//! rest of the engine can gain from it (docs/performance.md, "Fast arithmetic"). Twice: agents
+//! whose errors differ widely, and a formation at rest (see [`input`]).
 //!
 //! `cargo bench -p echelon-control --bench law`
 // criterion's macros generate undocumented items.
@@ -18,19 +19,21 @@ use echelon_lanes::F64x4;
 const AGENTS: usize = 1000;
 const H: f64 = 0.01;
 
-/// Agent i's input at step k: a follower circling near its slot.
-fn input(i: usize, k: u64) -> ControlInput {
+/// Agent i's input at step k: a follower circling near its slot, `spread` the size of its
+/// excursions (1: errors that differ from agent to agent by more than the RBF spacing, so four
+/// agents' windows rarely share a centre; 0.01: a formation at rest, where they mostly do).
+fn input(i: usize, k: u64, spread: f64) -> ControlInput {
     let t = k as f64 * H;
     let phase = i as f64 * 0.37;
     ControlInput {
         t,
         pose: PlanarPose {
-            x: 10.0 * t + (phase + t).sin(),
-            y: (phase - 0.5 * t).cos(),
-            psi: 0.2 * (phase + 0.3 * t).sin(),
-            u: 10.0 + 0.5 * (phase + t).cos(),
+            x: 10.0 * t + spread * (phase + t).sin(),
+            y: spread * (phase - 0.5 * t).cos(),
+            psi: spread * 0.2 * (phase + 0.3 * t).sin(),
+            u: 10.0 + spread * 0.5 * (phase + t).cos(),
         },
-        yaw_rate: 0.1 * (phase + 2.0 * t).sin(),
+        yaw_rate: spread * 0.1 * (phase + 2.0 * t).sin(),
         target: TargetPoint {
             x: 10.0 * t,
             y: 0.0,
@@ -42,11 +45,12 @@ fn input(i: usize, k: u64) -> ControlInput {
     }
 }
 
-fn law(c: &mut Criterion) {
+/// Exact against fast on inputs of one `spread` ([`input`]).
+fn law_on(c: &mut Criterion, group: &str, spread: f64) {
     let cascade = CascadeParams::default();
     let params = ProposedParams::default();
     let inputs: Vec<Vec<ControlInput>> = (0..64)
-        .map(|k| (0..AGENTS).map(|i| input(i, k)).collect())
+        .map(|k| (0..AGENTS).map(|i| input(i, k, spread)).collect())
         .collect();
     let packed: Vec<Vec<ControlInput<F64x4>>> = inputs
         .iter()
@@ -56,7 +60,7 @@ fn law(c: &mut Criterion) {
                 .collect()
         })
         .collect();
-    let mut g = c.benchmark_group("law_1000_agents");
+    let mut g = c.benchmark_group(group);
     g.throughput(Throughput::Elements(AGENTS as u64));
     let mut exact = vec![ProposedController::new(&cascade, &params); AGENTS];
     let mut k = 0;
@@ -85,6 +89,11 @@ fn law(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+fn law(c: &mut Criterion) {
+    law_on(c, "law_1000_agents", 1.0);
+    law_on(c, "law_1000_agents_at_rest", 0.01);
 }
 
 criterion_group!(benches, law);
