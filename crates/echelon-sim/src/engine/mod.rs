@@ -17,6 +17,7 @@ use crate::ConfigError;
 use echelon_control::controller::ControlOutput;
 use echelon_control::guidance::{GuidanceParams, StepHints, TargetPoint};
 use echelon_control::lanes::{LaneController, LANES};
+use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, TriggerStats};
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
@@ -170,8 +171,11 @@ pub struct Simulation {
     limits: DivergenceLimits,
     parallelism: Parallelism,
     agents: Vec<Agent>,
+    /// The exact arithmetic's controllers, one per agent in frame order (empty in the fast
+    /// arithmetic).
+    controllers: Vec<Box<dyn AgentController>>,
     /// The fast arithmetic's controllers, one per four agents in frame order (empty in the
-    /// exact arithmetic, where every agent steps its own).
+    /// exact arithmetic).
     lanes: Vec<Box<dyn LaneController>>,
     /// States at t_k, in frame order.
     states: Vec<PointMassState>,
@@ -211,7 +215,6 @@ impl Simulation {
         // parameters (and the proposed law's RBF basis). A plant that limits what its vehicle
         // can fly holds the law's virtual commands inside that envelope.
         let flown = scenario.flown_controller()?;
-        let prototype = flown.build();
         let fleet = scenario
             .plant
             .fleet(scenario.time.h)
@@ -238,7 +241,6 @@ impl Simulation {
                 id: 0,
                 is_follower: false,
                 plant,
-                controller: prototype.clone_box(),
                 yaw_trigger: EventTrigger::default(),
                 thrust_trigger: EventTrigger::default(),
                 fault: FaultSlot::None,
@@ -265,7 +267,6 @@ impl Simulation {
                 id: k + 1,
                 is_follower: true,
                 plant,
-                controller: prototype.clone_box(),
                 yaw_trigger: EventTrigger::default(),
                 thrust_trigger: EventTrigger::default(),
                 fault,
@@ -295,9 +296,12 @@ impl Simulation {
                     .then(|| Box::new(CommandLine::new(&net.actuator, net.seed, a.id, h)));
             }
         }
-        progress(total, total);
-        let lanes = match scenario.engine.arithmetic {
-            Arithmetic::Exact => Vec::new(),
+        let (controllers, lanes) = match scenario.engine.arithmetic {
+            Arithmetic::Exact => {
+                let prototype = flown.build();
+                let controllers = (0..agents.len()).map(|_| prototype.clone_box()).collect();
+                (controllers, Vec::new())
+            }
             Arithmetic::Fast => {
                 let lanes = flown.build_lanes().ok_or_else(|| {
                     ConfigError::new(
@@ -305,11 +309,13 @@ impl Simulation {
                         "the controller has no four-agent version; use \"exact\"",
                     )
                 })?;
-                (0..agents.len().div_ceil(LANES))
+                let groups = (0..agents.len().div_ceil(LANES))
                     .map(|_| lanes.clone_box())
-                    .collect()
+                    .collect();
+                (Vec::new(), groups)
             }
         };
+        progress(total, total);
         let frames = vec![AgentFrame::default(); agents.len()];
         let next = states.clone();
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
@@ -327,6 +333,7 @@ impl Simulation {
             limits: scenario.divergence,
             parallelism: Parallelism::Auto,
             agents,
+            controllers,
             lanes,
             states,
             next,
@@ -486,6 +493,7 @@ impl Simulation {
             fast: !self.lanes.is_empty(),
         };
         let agents = &mut self.agents;
+        let controllers = &mut self.controllers;
         let lanes = &mut self.lanes;
         let frames = &mut self.frames;
         let next = &mut self.next;
@@ -494,6 +502,7 @@ impl Simulation {
             let all = Chunk {
                 base: 0,
                 agents,
+                controllers,
                 lanes,
                 frames,
                 next,
@@ -508,23 +517,27 @@ impl Simulation {
             .max(agents.len().div_ceil(MAX_PARTS))
             .max(16)
             .next_multiple_of(LANES);
-        // Exact arithmetic: no lane controllers, an empty slice for every chunk.
-        let lane_chunks = lanes
-            .chunks_mut(chunk / LANES)
-            .map(Some)
-            .chain(core::iter::repeat_with(|| None));
+        // The arithmetic not in use has no controllers: an empty slice for every chunk.
+        fn chunks_or_empty<T>(v: &mut [T], size: usize) -> impl Iterator<Item = &mut [T]> {
+            v.chunks_mut(size.max(1))
+                .map(Some)
+                .chain(core::iter::repeat_with(|| None))
+                .map(Option::unwrap_or_default)
+        }
         let parts = agents
             .chunks_mut(chunk)
             .zip(frames.chunks_mut(chunk))
             .zip(next.chunks_mut(chunk))
             .zip(next_trig.chunks_mut(chunk))
-            .zip(lane_chunks)
-            .map(|((((a, f), n), nt), l)| (a, l.unwrap_or_default(), f, n, nt, None));
+            .zip(chunks_or_empty(controllers, chunk))
+            .zip(chunks_or_empty(lanes, chunk / LANES))
+            .map(|(((((a, f), n), nt), e), l)| (a, e, l, f, n, nt, None));
         Spread::on(workers)
-            .parts(parts, |c, (a, l, f, n, nt, issue)| {
+            .parts(parts, |c, (a, e, l, f, n, nt, issue)| {
                 let part = Chunk {
                     base: c * chunk,
                     agents: a,
+                    controllers: e,
                     lanes: l,
                     frames: f,
                     next: n,
@@ -533,7 +546,7 @@ impl Simulation {
                 *issue = step::step_chunk(&ctx, part);
             })
             .into_iter()
-            .filter_map(|p| p.5)
+            .filter_map(|p| p.6)
             .min_by_key(|(i, x)| (x.kind, *i))
     }
 

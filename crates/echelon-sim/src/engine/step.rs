@@ -42,7 +42,6 @@ pub(super) struct Agent {
     pub(super) id: usize,
     pub(super) is_follower: bool,
     pub(super) plant: Box<dyn Plant>,
-    pub(super) controller: Box<dyn AgentController>,
     pub(super) yaw_trigger: EventTrigger,
     pub(super) thrust_trigger: EventTrigger,
     pub(super) fault: FaultSlot,
@@ -496,10 +495,15 @@ pub(super) struct Out<'a> {
 /// Steps one agent with its own controller (exact arithmetic): its commands, triggers and
 /// fault at t_k into `out.frame`, and (unless this is the final step) its state at t_k+1.
 /// Reads only `ctx`; writes only its arguments.
-fn step_agent(ctx: &StepContext<'_>, idx: usize, agent: &mut Agent, out: Out<'_>) -> Option<Issue> {
+fn step_agent(
+    ctx: &StepContext<'_>,
+    idx: usize,
+    (agent, controller): (&mut Agent, &mut dyn AgentController),
+    out: Out<'_>,
+) -> Option<Issue> {
     let mut input = ControlInput::default();
     let prepared = prepare(ctx, idx, agent, &mut input);
-    let control = agent.controller.step(&input, ctx.h);
+    let control = controller.step(&input, ctx.h);
     finish(ctx, idx, agent, (input.target, prepared), &control, out)
 }
 
@@ -517,11 +521,13 @@ fn keep_first(first: &mut Option<(usize, Issue)>, idx: usize, issue: Option<Issu
 const PREFETCH_AHEAD: usize = 8;
 
 /// The agents of one chunk and where their steps write (agent `base + i` is `agents[i]`). In
-/// the fast arithmetic `lanes[g]` controls agents `4g..4g + 4` of the chunk (`base` is then a
-/// multiple of four).
+/// the exact arithmetic `controllers[i]` controls agent i of the chunk; in the fast one
+/// `lanes[g]` controls agents `4g..4g + 4` (`base` is then a multiple of four). The other is
+/// empty.
 pub(super) struct Chunk<'a> {
     pub(super) base: usize,
     pub(super) agents: &'a mut [Agent],
+    pub(super) controllers: &'a mut [Box<dyn AgentController>],
     pub(super) lanes: &'a mut [Box<dyn LaneController>],
     pub(super) frames: &'a mut [AgentFrame],
     pub(super) next: &'a mut [PointMassState],
@@ -541,22 +547,24 @@ fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
     let Chunk {
         base,
         agents,
+        controllers,
         frames,
         next,
         next_trig,
         ..
     } = chunk;
     let mut first: Option<(usize, Issue)> = None;
-    for i in 0..agents.len() {
-        if let Some(ahead) = agents.get(i + PREFETCH_AHEAD) {
-            ahead.controller.prefetch();
+    debug_assert_eq!(controllers.len(), agents.len(), "one controller per agent");
+    for i in 0..agents.len().min(controllers.len()) {
+        if let Some(ahead) = controllers.get(i + PREFETCH_AHEAD) {
+            ahead.prefetch();
         }
         let out = Out {
             frame: &mut frames[i],
             next: &mut next[i],
             next_trig: &mut next_trig[i],
         };
-        let issue = step_agent(ctx, base + i, &mut agents[i], out);
+        let issue = step_agent(ctx, base + i, (&mut agents[i], &mut *controllers[i]), out);
         keep_first(&mut first, base + i, issue);
     }
     first
@@ -573,6 +581,7 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
         frames,
         next,
         next_trig,
+        ..
     } = chunk;
     let mut first: Option<(usize, Issue)> = None;
     // Written in place (no per-group arrays built and moved).
