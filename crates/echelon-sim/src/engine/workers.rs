@@ -413,6 +413,13 @@ pub(super) struct Adaptive {
 impl Adaptive {
     /// Probe steps of each kind per period.
     const PROBES: u32 = 24;
+    /// Every thread is chosen only when its probes were at least this much faster than the
+    /// caller's alone. Beside a busy core the two are about equally fast on average, and a
+    /// window of probes that happened to favour every thread then held for a whole period of
+    /// slower steps (measured: 1 000 agents, a busy loop on one core, in 2 of 6 runs every
+    /// thread was chosen for a third of the steps at 0.36–0.39 ms against 0.33–0.35 ms
+    /// alone). On a quiet machine every thread takes about half the time.
+    const PARALLEL_MARGIN: f64 = 0.9;
     /// The shortest and longest periods \[steps\].
     const SHORTEST: u32 = 256;
     const LONGEST: u32 = 4096;
@@ -460,7 +467,7 @@ impl Adaptive {
         }
         self.step += 1;
         if self.step == 2 * Self::PROBES {
-            let choice = self.mean(true) < self.mean(false);
+            let choice = self.mean(true) < Self::PARALLEL_MARGIN * self.mean(false);
             // A choice that holds is probed less often; one that changes, soon again.
             self.period = if choice == self.parallel {
                 (self.period * 4).min(Self::LONGEST)
@@ -582,10 +589,16 @@ mod tests {
     }
 
     /// The faster kind is chosen after each pair of probes, whichever it is, and a choice
-    /// that holds is probed less and less often.
+    /// that holds is probed less and less often. Every thread must be clearly faster: 5 %
+    /// is not enough, 15 % is.
     #[test]
     fn the_faster_stepping_is_chosen() {
-        for (serial, parallel, want) in [(2.0, 1.0, true), (1.0, 1.5, false)] {
+        for (serial, parallel, want) in [
+            (2.0, 1.0, true),
+            (1.0, 1.5, false),
+            (1.0, 0.95, false),
+            (1.0, 0.85, true),
+        ] {
             let mut a = Adaptive::new();
             let mut chosen = Vec::new();
             let mut probes = 0;
