@@ -384,19 +384,11 @@ fn update_lane(
     }
     let node = core::slice::from_mut;
     let up = upper.iter_mut().skip(lane).step_by(stride).take(c.above);
-    let down = lower
-        .iter_mut()
-        .rev()
-        .skip(stride - 1 - lane)
-        .step_by(stride);
-    update_window(
-        centre,
-        up.map(node),
-        down.take(c.below).map(node),
-        c,
-        tail,
-        push,
-    )
+    // Below the centre, nearest first: lane `lane` of node k − 1 is the (stride − lane)-th
+    // value from the end of `lower`.
+    let down = lower.iter_mut().rev().skip(stride - 1 - lane);
+    let down = down.step_by(stride).take(c.below);
+    update_window(centre, up.map(node), down.map(node), c, tail, push)
 }
 
 /// The adaptive network (one per lane for SIMD lanes: the networks of several agents side by

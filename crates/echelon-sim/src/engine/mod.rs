@@ -518,12 +518,6 @@ impl Simulation {
             .max(16)
             .next_multiple_of(LANES);
         // The arithmetic not in use has no controllers: an empty slice for every chunk.
-        fn chunks_or_empty<T>(v: &mut [T], size: usize) -> impl Iterator<Item = &mut [T]> {
-            v.chunks_mut(size.max(1))
-                .map(Some)
-                .chain(core::iter::repeat_with(|| None))
-                .map(Option::unwrap_or_default)
-        }
         let parts = agents
             .chunks_mut(chunk)
             .zip(frames.chunks_mut(chunk))
@@ -609,4 +603,13 @@ impl Simulation {
         }
         RunStatus::Completed
     }
+}
+
+/// `v` in chunks of `size`, then empty slices for ever (the controllers of the arithmetic not
+/// in use, zipped with the agents' chunks).
+fn chunks_or_empty<T>(v: &mut [T], size: usize) -> impl Iterator<Item = &mut [T]> {
+    v.chunks_mut(size.max(1))
+        .map(Some)
+        .chain(core::iter::repeat_with(|| None))
+        .map(Option::unwrap_or_default)
 }

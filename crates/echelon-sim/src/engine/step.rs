@@ -554,8 +554,8 @@ fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
         ..
     } = chunk;
     let mut first: Option<(usize, Issue)> = None;
-    debug_assert_eq!(controllers.len(), agents.len(), "one controller per agent");
-    for i in 0..agents.len().min(controllers.len()) {
+    // One controller per agent (engine invariant; an index out of range is a bug, not input).
+    for i in 0..agents.len() {
         if let Some(ahead) = controllers.get(i + PREFETCH_AHEAD) {
             ahead.prefetch();
         }

@@ -390,7 +390,8 @@ impl<'a> Spread<'a> {
 }
 
 /// Chooses, step by step, between stepping on every thread and on the caller alone, by
-/// timing both: a few steps of each now and then, the faster for the steps in between.
+/// timing both: a few steps of each now and then, and for the steps in between every thread
+/// only where it was clearly faster ([`Adaptive::PARALLEL_MARGIN`]), else the caller alone.
 /// Either choice gives the same results (the module note); this only keeps a second thread
 /// from costing time when another process holds its core, where waiting for a chunk that a
 /// descheduled thread holds is dearer than the chunks it would have stepped.
@@ -413,8 +414,8 @@ pub(super) struct Adaptive {
 impl Adaptive {
     /// Probe steps of each kind per period.
     const PROBES: u32 = 24;
-    /// Every thread is chosen only when its probes were at least this much faster than the
-    /// caller's alone. Beside a busy core the two are about equally fast on average, and a
+    /// Every thread is chosen only when its probes took less than this fraction of the time
+    /// of the caller's alone. Beside a busy core the two are about equally fast on average, and a
     /// window of probes that happened to favour every thread then held for a whole period of
     /// slower steps (measured: 1 000 agents, a busy loop on one core, in 2 of 6 runs every
     /// thread was chosen for a third of the steps at 0.36–0.39 ms against 0.33–0.35 ms
@@ -455,13 +456,14 @@ impl Adaptive {
         if self.step < 2 * Self::PROBES {
             self.probes[usize::from(parallel)] += seconds;
             self.probed[usize::from(parallel)] += 1;
-            // The parallel probes (after the serial ones) already took longer than all the
-            // serial ones, or are clearly slower on average after two (one unlucky step
-            // decides nothing): parallel cannot win, so the window ends here. Beside a busy
-            // core a parallel step can wait milliseconds for a descheduled thread's chunk, and
-            // a full window of them would cost more than the steps it decides.
+            // The parallel probes (after the serial ones) already took longer than the margin
+            // allows for all of them, or are clearly slower on average after two (one unlucky
+            // step decides nothing): parallel cannot win, so the window ends here. Beside a
+            // busy core a parallel step can wait milliseconds for a descheduled thread's
+            // chunk, and a full window of them would cost more than the steps it decides.
+            let too_long = self.probes[1] > Self::PARALLEL_MARGIN * self.probes[0];
             let clearly_slower = self.probed[1] >= 2 && self.mean(true) > 1.5 * self.mean(false);
-            if parallel && (self.probes[1] > self.probes[0] || clearly_slower) {
+            if parallel && (too_long || clearly_slower) {
                 self.step = 2 * Self::PROBES - 1;
             }
         }
@@ -588,9 +590,9 @@ mod tests {
         }
     }
 
-    /// The faster kind is chosen after each pair of probes, whichever it is, and a choice
-    /// that holds is probed less and less often. Every thread must be clearly faster: 5 %
-    /// is not enough, 15 % is.
+    /// After each pair of probes every thread is chosen where it was clearly faster and the
+    /// caller alone otherwise (0.95 of the caller's time is not enough, 0.85 is), and a choice
+    /// that holds is probed less and less often.
     #[test]
     fn the_faster_stepping_is_chosen() {
         for (serial, parallel, want) in [
@@ -645,16 +647,16 @@ mod tests {
             }
             a.record(p, if p { parallel } else { serial });
         }
-        // 1.2 times slower: not clearly, so the window runs until the parallel probes' total
-        // passes the serial one (24 s: the 21st probe).
+        // 1.25 times slower: not clearly, so the window runs until the parallel probes' total
+        // passes what the margin allows (0.9 · 24 s: the 18th probe).
         let mut a = Adaptive::new();
         let mut taken = 0;
         while a.step < 2 * Adaptive::PROBES && taken < 100 {
             let p = a.parallel();
             taken += u32::from(p);
-            a.record(p, if p { 1.2 } else { 1.0 });
+            a.record(p, if p { 1.25 } else { 1.0 });
         }
-        assert_eq!(taken, 21);
+        assert_eq!(taken, 18);
     }
 
     /// Rounds far apart in time (the workers park between them) still complete.
