@@ -709,10 +709,14 @@ mod tests {
                     assert_eq!(out[l].to_bits(), want.to_bits(), "step {k} lane {l}");
                 }
             }
-            assert!(
-                shared > 1000 && apart > 1000,
-                "{shared} shared, {apart} apart"
-            );
+            // Both walks exercised (with the narrow layout most inputs are out of reach, so the
+            // count says nothing there).
+            if layout == RbfLayout::default() {
+                assert!(
+                    shared > 1000 && apart > 1000,
+                    "{shared} shared, {apart} apart"
+                );
+            }
             let norms = lanes.weight_norms().to_array();
             for l in 0..4 {
                 let want = alone[l].weight_norms().to_array()[0];
