@@ -254,6 +254,55 @@ impl RbfBasis {
         out
     }
 
+    /// The window every lane of `x` shares, when all lanes have the same nearest centre, are
+    /// within reach of it and have usable product chains ([`chains_finite`]); `None` otherwise
+    /// (then [`RbfBasis::centres`] sorts the lanes out one by one). Decided with vector
+    /// compares, so the usual case (neighbouring agents near zero error) builds no per-lane
+    /// centres. Gives exactly the values `centres` and [`shared_centre`] would.
+    #[inline]
+    fn shared_window<T: Real>(&self, x: T) -> Option<Centre<T>> {
+        // A single node (Δ = 0), or a NaN spacing: the lane-by-lane route.
+        if self.spacing.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
+            return None;
+        }
+        let n = self.layout.nodes;
+        let position = ((x - T::splat(self.layout.center_min)) / T::splat(self.spacing))
+            .clamp(T::splat(0.0), T::splat((n - 1) as f64));
+        // As in `centres`: truncating position + ½ (non-negative, or NaN) rounds to nearest.
+        let rounded = position + T::splat(0.5);
+        let k = rounded.to_lanes().as_ref()[0] as usize;
+        let kf = k as f64;
+        // Every lane truncates to k: k ≤ rounded < k + 1 (false for NaN).
+        if !T::all(T::and(
+            T::splat(kf).le(rounded),
+            rounded.lt(T::splat(kf + 1.0)),
+        )) {
+            return None;
+        }
+        let d = x - (T::splat(self.layout.center_min) + T::splat(self.spacing) * T::splat(kf));
+        if !T::all(d.abs().le(T::splat(self.reach))) {
+            return None;
+        }
+        let inv = T::splat(self.inv_two_var);
+        let ratio = (T::splat(2.0) * d * T::splat(self.spacing) * inv).exp();
+        // `chains_finite` in every lane.
+        let infinity = T::splat(f64::INFINITY);
+        let usable = T::and(
+            T::and(T::splat(0.0).lt(ratio), ratio.lt(infinity)),
+            (T::splat(1.0) / ratio).lt(infinity),
+        );
+        if !T::all(usable) {
+            return None;
+        }
+        Some(Centre {
+            nearest: k,
+            below: k.min(self.half_window),
+            above: (n - 1 - k).min(self.half_window),
+            g0: (-d * d * inv).exp(),
+            ratio,
+        })
+    }
+
     /// Calls `visit(j, S_j(x))` for every node of the window of x, in index order.
     pub fn for_each_active(&self, x: f64, mut visit: impl FnMut(usize, f64)) {
         if let Some(w) = self.window(x) {
@@ -351,11 +400,44 @@ fn update_window<'w, W: Real>(
 #[inline]
 fn update_shared<W: Real>(stored: &mut [f64], c: Centre<W>, tail: &[f64], push: W) -> W {
     let lanes = W::Array::default().as_ref().len();
+    let half = tail.len() - 1;
+    if c.below == half && c.above == half {
+        let window = (c.nearest - half) * lanes..(c.nearest + half + 1) * lanes;
+        if let Some(window) = stored.get_mut(window) {
+            return update_interior(window, c, tail, push);
+        }
+    }
     let (lower, upper) = stored.split_at_mut(c.nearest * lanes);
     let (centre, upper) = upper.split_at_mut(lanes);
     let up = upper.chunks_exact_mut(lanes).take(c.above);
     let down = lower.rchunks_exact_mut(lanes).take(c.below);
     update_window(centre, up, down, c, tail, push)
+}
+
+/// [`update_window`] for a window that lies inside the grid (as many nodes on each side of the
+/// centre as `tail` has offsets beyond m = 0, the usual case): `window` holds exactly its
+/// nodes, `W` lanes per node. The same operations in the same order as `update_window`, in one
+/// loop of fixed length (no adaptors deciding per node which side still has nodes).
+#[inline(always)]
+fn update_interior<W: Real>(window: &mut [f64], c: Centre<W>, tail: &[f64], push: W) -> W {
+    let lanes = W::Array::default().as_ref().len();
+    let half = tail.len() - 1;
+    let (lower, upper) = window.split_at_mut(half * lanes);
+    let (centre, upper) = upper.split_at_mut(lanes);
+    let inv = W::splat(1.0) / c.ratio;
+    let mut acc_up = visit(centre, c.g0 * W::splat(tail[0]), push);
+    let mut acc_down = W::splat(0.0);
+    let mut p_up = c.g0 * c.ratio;
+    let mut p_down = c.g0 * inv;
+    let up = upper.chunks_exact_mut(lanes);
+    let down = lower.rchunks_exact_mut(lanes);
+    for ((&o, wu), wd) in tail[1..].iter().zip(up).zip(down) {
+        acc_up = acc_up + visit(wu, p_up * W::splat(o), push);
+        acc_down = acc_down + visit(wd, p_down * W::splat(o), push);
+        p_up = p_up * c.ratio;
+        p_down = p_down * inv;
+    }
+    acc_up + acc_down
 }
 
 /// Whether q and 1/q are usable for the product chains. They over- or underflow only when
@@ -517,27 +599,32 @@ impl<T: Real> RbfNetwork<T> {
         let push = (T::splat(h * gains.learn) * error / T::splat(new_scale)).to_lanes();
         let basis = &*self.basis;
         let tail = &basis.offsets[basis.half_window..];
-        let centres = basis.centres(x);
         let mut acc = T::Array::default();
         let lanes = acc.as_ref().len();
-        let centres = &centres[..lanes];
-        for (lane, c) in centres.iter().enumerate() {
-            if let Some(c) = c {
-                // Node counts are at most 10⁶ (RbfLayout::validate).
-                self.last_lo[lane] = (c.nearest - c.below) as u32;
-            }
-        }
-        let sum = match shared_centre::<T>(centres) {
+        let sum = if let Some(centre) = basis.shared_window(x) {
             // Every lane on the same nearest centre: one walk over all of them.
-            Some(centre) => update_shared(&mut self.stored, centre, tail, T::from_lanes(push)),
-            None => {
-                for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
-                    if let Some(c) = *c {
-                        let push = push.as_ref()[lane];
-                        *sum = update_lane(&mut self.stored, (lanes, lane), c, tail, push);
-                    }
+            // Node counts are at most 10⁶ (RbfLayout::validate).
+            self.last_lo[..lanes].fill((centre.nearest - centre.below) as u32);
+            update_shared(&mut self.stored, centre, tail, T::from_lanes(push))
+        } else {
+            let centres = basis.centres(x);
+            let centres = &centres[..lanes];
+            for (lane, c) in centres.iter().enumerate() {
+                if let Some(c) = c {
+                    self.last_lo[lane] = (c.nearest - c.below) as u32;
                 }
-                T::from_lanes(acc)
+            }
+            match shared_centre::<T>(centres) {
+                Some(centre) => update_shared(&mut self.stored, centre, tail, T::from_lanes(push)),
+                None => {
+                    for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
+                        if let Some(c) = *c {
+                            let push = push.as_ref()[lane];
+                            *sum = update_lane(&mut self.stored, (lanes, lane), c, tail, push);
+                        }
+                    }
+                    T::from_lanes(acc)
+                }
             }
         };
         self.scale = new_scale;
@@ -655,9 +742,112 @@ mod tests {
     /// all four), while they do not (one walk per lane), with lanes out of reach or NaN, and
     /// with q unusable in some lanes. (Alone means in lanes too: lanes compute their Gaussians
     /// with the fast `exp`, `f64` with libm's.)
+    /// The vector check for a shared window and the lane-by-lane route (`centres`, then
+    /// `shared_centre`) find a shared window for the same inputs, with the same values.
+    #[test]
+    fn shared_window_is_the_lane_by_lane_shared_centre() {
+        use echelon_lanes::F64x4;
+        let narrow = RbfLayout {
+            nodes: 11,
+            center_min: -5.0,
+            center_max: 5.0,
+            width: 0.001,
+        };
+        for layout in [RbfLayout::default(), narrow] {
+            let basis = RbfBasis::new(layout);
+            let spacing = layout.spacing();
+            let mut seed = 5u64;
+            let mut found = 0;
+            for k in 0..20_000 {
+                let centre = (splitmix(&mut seed) - 0.5) * 2.4 * layout.center_max;
+                let x: [f64; 4] = core::array::from_fn(|_| match k % 5 {
+                    // Around one centre; ties at half the spacing now and then.
+                    0 | 1 => centre + (splitmix(&mut seed) - 0.5) * 0.3 * spacing,
+                    2 => layout.center_min + (centre / spacing).round() * spacing + 0.5 * spacing,
+                    // At the grid's ends and beyond.
+                    3 => layout.center_max + (splitmix(&mut seed) - 0.3) * 12.0 * spacing,
+                    _ => match splitmix(&mut seed) {
+                        u if u < 0.1 => f64::NAN,
+                        u if u < 0.2 => f64::INFINITY,
+                        _ => centre,
+                    },
+                });
+                let x = F64x4::from(x);
+                let fast = basis.shared_window(x);
+                let centres = basis.centres(x);
+                let slow = shared_centre::<F64x4>(&centres[..4]);
+                match (fast, slow) {
+                    (None, None) => {}
+                    (Some(a), Some(b)) => {
+                        found += 1;
+                        assert_eq!((a.nearest, a.below, a.above), (b.nearest, b.below, b.above));
+                        for (u, v) in [(a.g0, b.g0), (a.ratio, b.ratio)] {
+                            let (u, v) = (u.to_array(), v.to_array());
+                            assert_eq!(u.map(f64::to_bits), v.map(f64::to_bits), "step {k}");
+                        }
+                    }
+                    (a, b) => panic!("step {k}: {a:?} against {b:?}"),
+                }
+            }
+            // (The narrow layout's chains are mostly unusable: the count says nothing there.)
+            if layout == RbfLayout::default() {
+                assert!(found > 1000, "{found} shared windows");
+            }
+        }
+    }
+
+    /// The fixed-length walk of an interior window and the general walk give the same sum and
+    /// the same weights, bit for bit.
+    #[test]
+    fn interior_walk_is_the_general_walk() {
+        use echelon_lanes::F64x4;
+        let basis = RbfBasis::new(RbfLayout::default());
+        let tail = &basis.offsets[basis.half_window..];
+        let half = basis.half_window;
+        let mut seed = 9u64;
+        for _ in 0..200 {
+            let lanes = |seed: &mut u64, scale: f64| {
+                F64x4::from(core::array::from_fn::<f64, 4, _>(|_| {
+                    (splitmix(seed) - 0.5) * scale
+                }))
+            };
+            let c = Centre {
+                nearest: 100,
+                below: half,
+                above: half,
+                g0: lanes(&mut seed, 1.0).abs(),
+                ratio: lanes(&mut seed, 2.0).abs() + F64x4::splat(0.1),
+            };
+            let push = lanes(&mut seed, 3.0);
+            let weights: Vec<f64> = (0..4 * 301).map(|_| splitmix(&mut seed) - 0.5).collect();
+            let (mut a, mut b) = (weights.clone(), weights);
+            let sum_a = update_shared(&mut a, c, tail, push);
+            let (lower, upper) = b.split_at_mut(c.nearest * 4);
+            let (centre, upper) = upper.split_at_mut(4);
+            let up = upper.chunks_exact_mut(4).take(c.above);
+            let down = lower.rchunks_exact_mut(4).take(c.below);
+            let sum_b = update_window(centre, up, down, c, tail, push);
+            let bits = |v: F64x4| v.to_array().map(f64::to_bits);
+            assert_eq!(bits(sum_a), bits(sum_b));
+            assert!(a.iter().zip(&b).all(|(u, v)| u.to_bits() == v.to_bits()));
+            assert!(a.iter().zip(&b).filter(|(u, _)| u.to_bits() != 0).count() > 0);
+        }
+    }
+
     #[test]
     fn lanes_side_by_side_give_each_network_alone_bit_for_bit() {
-        use echelon_lanes::F64x4;
+        side_by_side::<echelon_lanes::F64x4>();
+        side_by_side::<echelon_lanes::F64x8>();
+    }
+
+    /// [`lanes_side_by_side_give_each_network_alone_bit_for_bit`] for one vector type.
+    fn side_by_side<T: Real>() {
+        let width = T::Array::default().as_ref().len();
+        let vector = |values: &[f64]| {
+            let mut lanes = T::Array::default();
+            lanes.as_mut().copy_from_slice(values);
+            T::from_lanes(lanes)
+        };
         for layout in [
             RbfLayout::default(),
             // σ = 0.001 with Δ = 1: q over- or underflows for most inputs.
@@ -674,39 +864,45 @@ mod tests {
             };
             let spacing = layout.spacing();
             let nearest = |x: f64| ((x - layout.center_min) / spacing).round();
-            let mut lanes = RbfNetwork::<F64x4>::with_basis(Arc::new(RbfBasis::new(layout)));
-            let mut alone: Vec<RbfNetwork<F64x4>> = (0..4)
+            let mut lanes = RbfNetwork::<T>::with_basis(Arc::new(RbfBasis::new(layout)));
+            let mut alone: Vec<RbfNetwork<T>> = (0..width)
                 .map(|_| RbfNetwork::with_basis(Arc::clone(lanes.shared_basis())))
                 .collect();
             let mut seed = 11u64;
             let (mut shared, mut apart) = (0, 0);
             for k in 0..6000 {
                 let centre = (splitmix(&mut seed) - 0.5) * 2.0 * layout.center_max;
-                let x: [f64; 4] = core::array::from_fn(|l| match (k / 500) % 4 {
-                    // Close together: mostly one nearest centre.
-                    0 | 2 => centre + (splitmix(&mut seed) - 0.5) * 0.2 * spacing,
-                    // Far apart, sometimes out of reach or NaN.
-                    1 => match splitmix(&mut seed) {
-                        u if u < 0.05 => f64::NAN,
-                        u if u < 0.1 => 3.0 * layout.center_max,
-                        u => (u - 0.5) * 2.2 * layout.center_max,
-                    },
-                    _ => centre + (l as f64 - 1.5) * spacing,
-                });
+                let x: Vec<f64> = (0..width)
+                    .map(|l| match (k / 500) % 4 {
+                        // Close together: mostly one nearest centre.
+                        0 | 2 => centre + (splitmix(&mut seed) - 0.5) * 0.2 * spacing,
+                        // Far apart, sometimes out of reach or NaN.
+                        1 => match splitmix(&mut seed) {
+                            u if u < 0.05 => f64::NAN,
+                            u if u < 0.1 => 3.0 * layout.center_max,
+                            u => (u - 0.5) * 2.2 * layout.center_max,
+                        },
+                        _ => centre + (l as f64 - 1.5) * spacing,
+                    })
+                    .collect();
                 if x.iter().all(|&v| nearest(v) == nearest(x[0])) {
                     shared += 1;
                 } else {
                     apart += 1;
                 }
-                let e: [f64; 4] = core::array::from_fn(|_| (splitmix(&mut seed) - 0.5) * 4.0);
+                let e: Vec<f64> = (0..width)
+                    .map(|_| (splitmix(&mut seed) - 0.5) * 4.0)
+                    .collect();
                 lanes.prefetch();
-                let out = lanes
-                    .step(&gains, F64x4::from(x), F64x4::from(e), 0.01)
-                    .to_array();
-                for l in 0..4 {
-                    let (x, e) = (F64x4::splat(x[l]), F64x4::splat(e[l]));
-                    let want = alone[l].step(&gains, x, e, 0.01).to_array()[0];
-                    assert_eq!(out[l].to_bits(), want.to_bits(), "step {k} lane {l}");
+                let out = lanes.step(&gains, vector(&x), vector(&e), 0.01).to_lanes();
+                for l in 0..width {
+                    let (x, e) = (T::splat(x[l]), T::splat(e[l]));
+                    let want = alone[l].step(&gains, x, e, 0.01).to_lanes().as_ref()[0];
+                    assert_eq!(
+                        out.as_ref()[l].to_bits(),
+                        want.to_bits(),
+                        "step {k} lane {l}"
+                    );
                 }
             }
             // Both walks exercised (with the narrow layout most inputs are out of reach, so the
@@ -717,14 +913,15 @@ mod tests {
                     "{shared} shared, {apart} apart"
                 );
             }
-            let norms = lanes.weight_norms().to_array();
-            for l in 0..4 {
-                let want = alone[l].weight_norms().to_array()[0];
-                assert_eq!(norms[l].to_bits(), want.to_bits(), "lane {l}");
+            let norms = lanes.weight_norms().to_lanes();
+            for (l, (one, norm)) in alone.iter().zip(norms.as_ref()).enumerate() {
+                let want = one.weight_norms().to_lanes().as_ref()[0];
+                assert_eq!(norm.to_bits(), want.to_bits(), "lane {l}");
             }
             assert!(
-                norms.iter().all(|&n| n > 0.0),
-                "learning was exercised: {norms:?}"
+                norms.as_ref().iter().all(|&n| n > 0.0),
+                "learning was exercised: {:?}",
+                norms.as_ref()
             );
         }
     }

@@ -220,7 +220,7 @@ pub fn asin<L: Lane>(x: L) -> L {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lane::F64x4;
+    use crate::lane::{F64x4, F64x8};
 
     /// How many representable doubles lie between `a` and `b` (0 when equal; both finite).
     fn ulps(a: f64, b: f64) -> u64 {
@@ -380,31 +380,41 @@ mod tests {
         }
     }
 
-    /// Four lanes give, lane by lane, the bits one lane gives: results do not depend on how
-    /// many agents are evaluated together, nor (the operations being exactly rounded) on the
-    /// instruction set. One lane beyond the fast range sends all four to libm, which is still
-    /// the same per-lane result.
+    /// Four and eight lanes give, lane by lane, the bits one lane gives: results do not depend
+    /// on how many agents are evaluated together, nor (the operations being exactly rounded)
+    /// on the instruction set. One lane beyond the fast range sends all of them to libm, which
+    /// is still the same per-lane result.
     #[test]
-    fn four_lanes_give_the_bits_of_one() {
-        let mut xs: Vec<f64> = uniform(14, -30.0, 30.0, 40_000).collect();
-        xs.extend([f64::NAN, 1e7, -0.0, f64::INFINITY, 0.75, -0.3, 21.9, -745.5]);
-        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
-        for chunk in xs.chunks_exact(4) {
-            let v = F64x4::from_array([chunk[0], chunk[1], chunk[2], chunk[3]]);
-            let (vs, vc) = sin_cos(v);
-            let ve = exp(v).to_array();
-            let vt = tanh(v).to_array();
-            let va = asin(v * F64x4::splat(1.0 / 30.0)).to_array();
-            for (i, &x) in chunk.iter().enumerate() {
-                let (s, c) = sin_cos(x);
-                assert!(
-                    same(vs.to_array()[i], s) && same(vc.to_array()[i], c),
-                    "sin_cos {x}"
-                );
-                assert!(same(ve[i], exp(x)), "exp {x}");
-                assert!(same(vt[i], tanh(x)), "tanh {x}");
-                assert!(same(va[i], asin(x * (1.0 / 30.0))), "asin {x}");
+    fn vector_lanes_give_the_bits_of_one() {
+        fn check<L: Lane>() {
+            let width = L::Array::default().as_ref().len();
+            let mut xs: Vec<f64> = uniform(14, -30.0, 30.0, 40_000).collect();
+            xs.extend([f64::NAN, 1e7, -0.0, f64::INFINITY, 0.75, -0.3, 21.9, -745.5]);
+            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            let lanes = |v: L| v.to_lanes();
+            for chunk in xs.chunks_exact(width) {
+                let mut array = L::Array::default();
+                array.as_mut().copy_from_slice(chunk);
+                let v = L::from_lanes(array);
+                let (vs, vc) = sin_cos(v);
+                let (vs, vc) = (lanes(vs), lanes(vc));
+                let ve = lanes(exp(v));
+                let vt = lanes(tanh(v));
+                let va = lanes(asin(v * L::splat(1.0 / 30.0)));
+                for (i, &x) in chunk.iter().enumerate() {
+                    let (s, c) = sin_cos(x);
+                    assert!(
+                        same(vs.as_ref()[i], s) && same(vc.as_ref()[i], c),
+                        "{width} lanes: sin_cos {x}"
+                    );
+                    assert!(same(ve.as_ref()[i], exp(x)), "{width} lanes: exp {x}");
+                    assert!(same(vt.as_ref()[i], tanh(x)), "{width} lanes: tanh {x}");
+                    let a = asin(x * (1.0 / 30.0));
+                    assert!(same(va.as_ref()[i], a), "{width} lanes: asin {x}");
+                }
             }
         }
+        check::<F64x4>();
+        check::<F64x8>();
     }
 }

@@ -1,10 +1,13 @@
-//! The [`Lane`] trait: what the fast functions compute with, for one value or four at once.
+//! The [`Lane`] trait: what the fast functions compute with, for one value or several at once.
 
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Four f64 lanes (`wide::f64x4`: two SSE2 registers, or one AVX register when the build
 /// enables AVX).
 pub type F64x4 = wide::f64x4;
+
+/// Eight f64 lanes (`wide::f64x8`: four SSE2 registers, two AVX or one AVX-512 register).
+pub type F64x8 = wide::f64x8;
 
 /// A number type the fast functions are written over: `f64`, or SIMD lanes of f64 where every
 /// operation acts on each lane independently.
@@ -169,79 +172,88 @@ impl Lane for f64 {
 /// 2⁵² + 1023: see [`Lane::pow2i`].
 const POW2_BIAS: f64 = 4_503_599_627_371_519.0;
 
-impl Lane for F64x4 {
-    type Mask = F64x4;
-    type Array = [f64; 4];
+/// The [`Lane`] impl of a `wide` vector of `$n` f64 (every operation lane-wise, exactly
+/// rounded, so each lane gives the bits of the `f64` impl).
+macro_rules! vector_lane {
+    ($t:ty, $n:literal) => {
+        impl Lane for $t {
+            type Mask = $t;
+            type Array = [f64; $n];
 
-    #[inline(always)]
-    fn splat(v: f64) -> Self {
-        F64x4::splat(v)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        F64x4::abs(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        F64x4::sqrt(self)
-    }
-    #[inline(always)]
-    fn lt(self, other: Self) -> Self {
-        self.simd_lt(other)
-    }
-    #[inline(always)]
-    fn le(self, other: Self) -> Self {
-        self.simd_le(other)
-    }
-    #[inline(always)]
-    fn eq(self, other: Self) -> Self {
-        self.simd_eq(other)
-    }
-    #[inline(always)]
-    fn or(a: Self, b: Self) -> Self {
-        a | b
-    }
-    #[inline(always)]
-    fn and(a: Self, b: Self) -> Self {
-        a & b
-    }
-    #[inline(always)]
-    fn to_lanes(self) -> [f64; 4] {
-        self.to_array()
-    }
-    #[inline(always)]
-    fn from_lanes(lanes: [f64; 4]) -> Self {
-        F64x4::from_array(lanes)
-    }
-    #[inline(always)]
-    fn none(mask: Self) -> bool {
-        mask.none()
-    }
-    #[inline(always)]
-    fn all(mask: Self) -> bool {
-        mask.all()
-    }
-    #[inline(always)]
-    fn select(mask: Self, if_true: Self, if_false: Self) -> Self {
-        mask.select(if_true, if_false)
-    }
-    #[inline(always)]
-    fn copysign(self, sign: Self) -> Self {
-        F64x4::copysign(self, sign)
-    }
-    #[inline(always)]
-    fn pow2i(k: Self) -> Self {
-        F64x4::from_bits((k + F64x4::splat(POW2_BIAS)).to_bits() << 52)
-    }
-    #[inline]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        let pairs = self.to_array().map(f);
-        (
-            F64x4::from_array(pairs.map(|p| p.0)),
-            F64x4::from_array(pairs.map(|p| p.1)),
-        )
-    }
+            #[inline(always)]
+            fn splat(v: f64) -> Self {
+                <$t>::splat(v)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                <$t>::abs(self)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                <$t>::sqrt(self)
+            }
+            #[inline(always)]
+            fn lt(self, other: Self) -> Self {
+                self.simd_lt(other)
+            }
+            #[inline(always)]
+            fn le(self, other: Self) -> Self {
+                self.simd_le(other)
+            }
+            #[inline(always)]
+            fn eq(self, other: Self) -> Self {
+                self.simd_eq(other)
+            }
+            #[inline(always)]
+            fn or(a: Self, b: Self) -> Self {
+                a | b
+            }
+            #[inline(always)]
+            fn and(a: Self, b: Self) -> Self {
+                a & b
+            }
+            #[inline(always)]
+            fn to_lanes(self) -> [f64; $n] {
+                self.to_array()
+            }
+            #[inline(always)]
+            fn from_lanes(lanes: [f64; $n]) -> Self {
+                <$t>::from_array(lanes)
+            }
+            #[inline(always)]
+            fn none(mask: Self) -> bool {
+                mask.none()
+            }
+            #[inline(always)]
+            fn all(mask: Self) -> bool {
+                mask.all()
+            }
+            #[inline(always)]
+            fn select(mask: Self, if_true: Self, if_false: Self) -> Self {
+                mask.select(if_true, if_false)
+            }
+            #[inline(always)]
+            fn copysign(self, sign: Self) -> Self {
+                <$t>::copysign(self, sign)
+            }
+            #[inline(always)]
+            fn pow2i(k: Self) -> Self {
+                <$t>::from_bits((k + <$t>::splat(POW2_BIAS)).to_bits() << 52)
+            }
+            #[inline]
+            fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+                let pairs = self.to_array().map(f);
+                (
+                    <$t>::from_array(pairs.map(|p| p.0)),
+                    <$t>::from_array(pairs.map(|p| p.1)),
+                )
+            }
+        }
+    };
 }
+
+vector_lane!(F64x4, 4);
+vector_lane!(F64x8, 8);
 
 #[cfg(test)]
 mod tests {

@@ -1,18 +1,18 @@
 //! Echelon's numeric base layer.
 //!
 //! - [`Lane`]: the arithmetic the fast functions need, implemented for `f64` (one agent) and for
-//!   [`F64x4`] (four agents side by side in SIMD registers).
+//!   [`F64x4`] and [`F64x8`] (four or eight agents side by side in SIMD registers).
 //! - [`fast`]: sin, cos, sin_cos, exp, tanh and asin written once over any [`Lane`]. Every lane
 //!   type gives the same bits for the same input (a test checks it), and the functions use only
 //!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
 //!   results do not depend on whether the machine runs SSE2, AVX2 or AVX-512.
 //! - [`Real`]: a lane with the functions a law needs: Rust's own for `f64` (exact arithmetic,
-//!   the bits of code written for `f64`), the fast ones for [`F64x4`] (and libm's `pow` lane
+//!   the bits of code written for `f64`), the fast ones for the vectors (and libm's `pow` lane
 //!   by lane, which has no fast version).
 //!
 //! This is the numeric base of the batched engine (the issue "Batch the agents"): the laws of
 //! `echelon-control` are written over [`Real`], and the simulator's fast arithmetic
-//! (`[engine] arithmetic = "fast"`) evaluates them four agents per call with these functions.
+//! (`[engine] arithmetic = "fast"`) evaluates them eight agents per call with these functions.
 //! Their accuracy and speed are measured here (docs/performance.md, "Lane-generic
 //! transcendental functions").
 //!
@@ -21,5 +21,5 @@ pub mod fast;
 pub mod lane;
 pub mod real;
 
-pub use lane::{F64x4, Lane};
+pub use lane::{F64x4, F64x8, Lane};
 pub use real::Real;

@@ -1,14 +1,14 @@
 //! [`Real`]: a [`Lane`] with the functions a control law needs, so that the law can be written
-//! once for one agent (`f64`, exact) and for four at a time ([`F64x4`], fast).
+//! once for one agent (`f64`, exact) and for several at a time ([`F64x4`], [`F64x8`]: fast).
 
 use crate::fast;
-use crate::lane::{round_half_even, F64x4, Lane};
+use crate::lane::{round_half_even, F64x4, F64x8, Lane};
 
 /// The numbers a law is written over. For `f64` every function is Rust's (the platform's
 /// libm, and `f64::max`/`min`/`clamp`), so a law instantiated for `f64` gives exactly the bits
-/// it gave before it was generic: the exact arithmetic. For [`F64x4`] they are the
+/// it gave before it was generic: the exact arithmetic. For [`F64x4`] and [`F64x8`] they are the
 /// [`crate::fast`] functions and lane-wise selects with `f64`'s semantics (a NaN operand of
-/// `max`/`min` gives the other one): the fast arithmetic, four agents per call.
+/// `max`/`min` gives the other one): the fast arithmetic, several agents per call.
 pub trait Real: Lane {
     /// sin x.
     fn sin(self) -> Self;
@@ -83,62 +83,71 @@ impl Real for f64 {
     }
 }
 
-impl Real for F64x4 {
-    #[inline(always)]
-    fn sin(self) -> Self {
-        fast::sin(self)
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        fast::cos(self)
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        fast::sin_cos(self)
-    }
-    #[inline(always)]
-    fn asin(self) -> Self {
-        fast::asin(self)
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        fast::exp(self)
-    }
-    #[inline(always)]
-    fn tanh(self) -> Self {
-        fast::tanh(self)
-    }
-    #[inline(always)]
-    fn max(self, other: Self) -> Self {
-        let larger = Self::select(self.lt(other), other, self);
-        Self::select(self.eq(self), larger, other)
-    }
-    #[inline(always)]
-    fn min(self, other: Self) -> Self {
-        let smaller = Self::select(other.lt(self), other, self);
-        Self::select(self.eq(self), smaller, other)
-    }
-    #[inline(always)]
-    fn clamp(self, lo: Self, hi: Self) -> Self {
-        let x = Self::select(self.lt(lo), lo, self);
-        Self::select(hi.lt(x), hi, x)
-    }
-    #[inline(always)]
-    fn round(self) -> Self {
-        // Ties to even, then a tie that went towards zero moves one away from it: exact
-        // operations only, so every instruction set gives f64::round's bits.
-        let magnitude = self.abs();
-        let even = round_half_even(magnitude);
-        let half = Self::splat(0.5);
-        let tie_down = Self::and((magnitude - even).eq(half), even.lt(magnitude));
-        let away = Self::select(tie_down, even + Self::splat(1.0), even);
-        away.copysign(self)
-    }
-    #[inline]
-    fn powf(self, a: f64) -> Self {
-        F64x4::from_array(self.to_array().map(|x| x.powf(a)))
-    }
+/// The [`Real`] impl of a `wide` vector: the fast functions, and `f64`'s semantics for the
+/// selects.
+macro_rules! vector_real {
+    ($t:ty) => {
+        impl Real for $t {
+            #[inline(always)]
+            fn sin(self) -> Self {
+                fast::sin(self)
+            }
+            #[inline(always)]
+            fn cos(self) -> Self {
+                fast::cos(self)
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                fast::sin_cos(self)
+            }
+            #[inline(always)]
+            fn asin(self) -> Self {
+                fast::asin(self)
+            }
+            #[inline(always)]
+            fn exp(self) -> Self {
+                fast::exp(self)
+            }
+            #[inline(always)]
+            fn tanh(self) -> Self {
+                fast::tanh(self)
+            }
+            #[inline(always)]
+            fn max(self, other: Self) -> Self {
+                let larger = Self::select(self.lt(other), other, self);
+                Self::select(self.eq(self), larger, other)
+            }
+            #[inline(always)]
+            fn min(self, other: Self) -> Self {
+                let smaller = Self::select(other.lt(self), other, self);
+                Self::select(self.eq(self), smaller, other)
+            }
+            #[inline(always)]
+            fn clamp(self, lo: Self, hi: Self) -> Self {
+                let x = Self::select(self.lt(lo), lo, self);
+                Self::select(hi.lt(x), hi, x)
+            }
+            #[inline(always)]
+            fn round(self) -> Self {
+                // Ties to even, then a tie that went towards zero moves one away from it: exact
+                // operations only, so every instruction set gives f64::round's bits.
+                let magnitude = self.abs();
+                let even = round_half_even(magnitude);
+                let half = Self::splat(0.5);
+                let tie_down = Self::and((magnitude - even).eq(half), even.lt(magnitude));
+                let away = Self::select(tie_down, even + Self::splat(1.0), even);
+                away.copysign(self)
+            }
+            #[inline]
+            fn powf(self, a: f64) -> Self {
+                <$t>::from_array(self.to_array().map(|x| x.powf(a)))
+            }
+        }
+    };
 }
+
+vector_real!(F64x4);
+vector_real!(F64x8);
 
 #[cfg(test)]
 mod tests {
@@ -199,7 +208,7 @@ mod tests {
         }
     }
 
-    /// f64's functions are Rust's own, bit for bit; four lanes use the fast ones.
+    /// f64's functions are Rust's own, bit for bit; vector lanes use the fast ones.
     #[test]
     fn f64_is_libm_and_lanes_are_the_fast_functions() {
         for i in 0..500 {
