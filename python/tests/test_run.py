@@ -151,7 +151,7 @@ def test_a_swarm_is_the_same_for_any_number_of_threads(cli: Path, tmp_path: Path
 
 def test_the_fast_arithmetic_is_the_command_lines(cli: Path, tmp_path: Path) -> None:
     """`set={"engine.arithmetic": "fast"}` is `echelon run --fast`, bit for bit, on one thread
-    and two (70 followers: 17 groups of four and one of two), and is not the exact run."""
+    and two (70 followers: 8 groups of eight and one of six), and is not the exact run."""
     args = ("--agents", "70", "--formation", "grid", "--horizon", "3", "--record-every", "10")
     outputs = cli_run(cli, tmp_path / "fast", *args, "--fast")
     assert '[engine]\narithmetic = "fast"' in outputs[2]

@@ -1,6 +1,7 @@
 //! The control law alone, exact against fast: 1 000 followers' controllers stepped once per
-//! iteration, one agent per call (`ProposedController<f64>`, libm) against four per call
-//! (`ProposedController<F64x4>`, the fast functions), on inputs that move from step to step.
+//! iteration, one agent per call (`ProposedController<f64>`, libm) against `LANES` (eight) per
+//! call (`ProposedController<LaneVector>`, the fast functions), on inputs that move from step
+//! to step.
 //! No engine around it: what the law's arithmetic costs, the ceiling of what batching the
 //! rest of the engine can gain from it (docs/performance.md, "Fast arithmetic"). Twice: agents
 //! whose errors differ widely, and a formation at rest (see [`input`]).
@@ -12,9 +13,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughpu
 use echelon_control::cascade::CascadeParams;
 use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, LANES};
+use echelon_control::lanes::{pack, LaneVector, LANES};
 use echelon_control::proposed::{ProposedController, ProposedParams};
-use echelon_lanes::F64x4;
 
 const AGENTS: usize = 1000;
 const H: f64 = 0.01;
@@ -52,11 +52,11 @@ fn law_on(c: &mut Criterion, group: &str, spread: f64) {
     let inputs: Vec<Vec<ControlInput>> = (0..64)
         .map(|k| (0..AGENTS).map(|i| input(i, k, spread)).collect())
         .collect();
-    let packed: Vec<Vec<ControlInput<F64x4>>> = inputs
+    let packed: Vec<Vec<ControlInput<LaneVector>>> = inputs
         .iter()
         .map(|step| {
             step.chunks_exact(LANES)
-                .map(|c| pack(&[c[0], c[1], c[2], c[3]]))
+                .map(|c| pack(&core::array::from_fn(|l| c[l])))
                 .collect()
         })
         .collect();
@@ -75,13 +75,14 @@ fn law_on(c: &mut Criterion, group: &str, spread: f64) {
             sum
         })
     });
-    let mut fast = vec![ProposedController::<F64x4>::for_lanes(&cascade, &params); AGENTS / LANES];
+    let mut fast =
+        vec![ProposedController::<LaneVector>::for_lanes(&cascade, &params); AGENTS / LANES];
     let mut k = 0;
     g.bench_function("fast", |b| {
         b.iter(|| {
             let step = &packed[k % packed.len()];
             k += 1;
-            let mut sum = F64x4::splat(0.0);
+            let mut sum = LaneVector::splat(0.0);
             for (controller, input) in fast.iter_mut().zip(step) {
                 sum += controller.step_lanes(black_box(input), H).yaw.command;
             }

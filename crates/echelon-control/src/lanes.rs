@@ -1,5 +1,5 @@
-//! Four agents per call: the controllers of the fast arithmetic, and the packing of four
-//! agents' inputs into SIMD lanes and of the lanes' outputs back into four agents' outputs.
+//! [`LANES`] (eight) agents per call: the controllers of the fast arithmetic, and the packing
+//! of their inputs into SIMD lanes and of the lanes' outputs back into each agent's outputs.
 //!
 //! A law written over [`echelon_lanes::Real`] evaluates every lane with the same operations as
 //! it evaluates one `f64`, lane by lane, so an agent's result does not depend on which agents
@@ -9,16 +9,22 @@
 
 use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
 use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
-use echelon_lanes::F64x4;
+/// The number type of the fast arithmetic: eight f64 lanes. Eight rather than four because the
+/// law is a long chain of dependent operations per agent (guidance, then filters, then the
+/// networks): eight agents give the processor twice the independent work per instruction
+/// window, measured at 0.90× the time of four lanes for `run --fast --agents 1000`
+/// (docs/performance.md, "Eight lanes"). Any lane count gives each agent the same bits.
+pub use echelon_lanes::F64x8 as LaneVector;
 
-/// Agents per call.
-pub const LANES: usize = 4;
+/// Agents per call (the lanes of [`LaneVector`]).
+pub const LANES: usize = 8;
 
 /// A controller of [`LANES`] agents at once, one per lane (the engine's fast arithmetic).
 pub trait LaneController: Send {
     /// Computes the commands of every lane's agent at t_k and advances their states to
-    /// t_k + h ([`crate::controller::FormationController::step`] for four).
-    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4>;
+    /// t_k + h ([`crate::controller::FormationController::step`] for every lane).
+    fn step_lanes(&mut self, input: &ControlInput<LaneVector>, h: f64)
+        -> ControlOutput<LaneVector>;
 
     /// A copy with its own state.
     fn clone_box(&self) -> Box<dyn LaneController>;
@@ -29,13 +35,13 @@ pub trait LaneController: Send {
     fn prefetch(&self) {}
 }
 
-/// The four inputs side by side. They must be of one step (one `t`). A course whose sin and
+/// The [`LANES`] inputs side by side. They must be of one step (one `t`). A course whose sin and
 /// cos were not given is given here, from libm as the caller would have computed it, so every
 /// lane sees the same values whether or not its caller gave them.
-pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
+pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<LaneVector> {
     #[inline(always)]
-    fn lanes_of(inputs: &[ControlInput; LANES], f: impl Fn(&ControlInput) -> f64) -> F64x4 {
-        F64x4::from_array(inputs.each_ref().map(f))
+    fn lanes_of(inputs: &[ControlInput; LANES], f: impl Fn(&ControlInput) -> f64) -> LaneVector {
+        LaneVector::from_array(inputs.each_ref().map(f))
     }
     let lanes = |f: fn(&ControlInput) -> f64| lanes_of(inputs, f);
     let course_sin_cos = inputs.each_ref().map(|i| {
@@ -63,8 +69,8 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
         },
         hints: StepHints {
             course_sin_cos: Some((
-                F64x4::from_array(course_sin_cos.map(|sc| sc.0)),
-                F64x4::from_array(course_sin_cos.map(|sc| sc.1)),
+                LaneVector::from_array(course_sin_cos.map(|sc| sc.0)),
+                LaneVector::from_array(course_sin_cos.map(|sc| sc.1)),
             )),
             bounds: if same_bounds { bounds } else { None },
         },
@@ -72,7 +78,7 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<F64x4> {
 }
 
 /// An inner loop's output, lane by lane.
-fn inner_loops(o: &InnerLoopOutput<F64x4>) -> [InnerLoopOutput; LANES] {
+fn inner_loops(o: &InnerLoopOutput<LaneVector>) -> [InnerLoopOutput; LANES] {
     let [error, command, reference_rate, disturbance_estimate, network_output] = [
         o.error,
         o.command,
@@ -91,7 +97,7 @@ fn inner_loops(o: &InnerLoopOutput<F64x4>) -> [InnerLoopOutput; LANES] {
 }
 
 /// A guidance output, lane by lane.
-fn guidances(g: &GuidanceOutput<F64x4>) -> [GuidanceOutput; LANES] {
+fn guidances(g: &GuidanceOutput<LaneVector>) -> [GuidanceOutput; LANES] {
     let fields = [
         g.e_x, g.e_y, g.b_x, g.b_y, g.phi_x, g.phi_y, g.beta, g.psi_d, g.u_d,
     ]
@@ -112,8 +118,8 @@ fn guidances(g: &GuidanceOutput<F64x4>) -> [GuidanceOutput; LANES] {
     })
 }
 
-/// The four agents' outputs of one call.
-pub fn unpack(out: &ControlOutput<F64x4>) -> [ControlOutput; LANES] {
+/// The [`LANES`] agents' outputs of one call.
+pub fn unpack(out: &ControlOutput<LaneVector>) -> [ControlOutput; LANES] {
     let mut agents = [ControlOutput::default(); LANES];
     unpack_into(out, &mut agents);
     agents
@@ -121,7 +127,7 @@ pub fn unpack(out: &ControlOutput<F64x4>) -> [ControlOutput; LANES] {
 
 /// [`unpack`] into `agents` (each field's lanes taken out once; no array of outputs moved).
 #[inline]
-pub fn unpack_into(out: &ControlOutput<F64x4>, agents: &mut [ControlOutput; LANES]) {
+pub fn unpack_into(out: &ControlOutput<LaneVector>, agents: &mut [ControlOutput; LANES]) {
     let guidance = guidances(&out.guidance);
     let (yaw, speed) = (inner_loops(&out.yaw), inner_loops(&out.speed));
     let [psi_d, heading_error, yaw_rate_demand, heading_rate_estimate, heading_estimate] = [
@@ -184,13 +190,13 @@ mod tests {
     }
 
     /// Every lane's output, unpacked, is the same bits whichever agents share the call and in
-    /// which lane each sits: four agents stepped as [a, b, c, d] and as [d, c, b, a].
+    /// which lane each sits: the agents stepped as [a, b, …, h] and as [h, …, b, a].
     #[test]
     fn an_agent_gets_the_same_bits_in_any_lane() {
         let cascade = CascadeParams::default();
         let params = ProposedParams::default();
-        let mut forward = ProposedController::<F64x4>::for_lanes(&cascade, &params);
-        let mut backward = ProposedController::<F64x4>::for_lanes(&cascade, &params);
+        let mut forward = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
+        let mut backward = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
         let mut state = 11u64;
         for k in 0..300 {
             let inp = inputs(&mut state, 0.01 * f64::from(k));
@@ -215,13 +221,13 @@ mod tests {
         }
     }
 
-    /// Four agents per call (fast functions) follow each agent stepped alone (f64, libm) to a
+    /// [`LANES`] agents per call (fast functions) follow each agent stepped alone (f64, libm) to a
     /// few units in the last place per step, in every guidance mode, with and without an
     /// envelope that clamps: the same law. Over 1 s of made-up inputs the commands stay
     /// within 1e-9 relative (the inputs do not feed back, so nothing amplifies the
     /// difference).
     #[test]
-    fn four_agents_at_once_follow_each_alone() {
+    fn agents_in_lanes_follow_each_alone() {
         let mut overall = 0.0f64;
         for mode in [
             GuidanceMode::Paper,
@@ -242,7 +248,7 @@ mod tests {
                 cascade.guidance.mode = mode;
                 cascade.envelope = envelope;
                 let params = ProposedParams::default();
-                let mut lanes = ProposedController::<F64x4>::for_lanes(&cascade, &params);
+                let mut lanes = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
                 let mut alone: [ProposedController; LANES] =
                     core::array::from_fn(|_| ProposedController::new(&cascade, &params));
                 let mut state = 5u64;

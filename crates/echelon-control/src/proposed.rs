@@ -6,10 +6,11 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
+use crate::lanes::LaneVector;
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
-use echelon_lanes::{F64x4, Real};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -339,7 +340,7 @@ impl<T: Real> InnerLoop<T> {
 }
 
 /// The proposed controller of one follower (`T = f64`, the exact arithmetic), or of one
-/// follower per lane (`T` SIMD lanes: four agents per call with the fast functions).
+/// follower per lane (`T` SIMD lanes: several agents per call with the fast functions).
 ///
 /// A clone has its own state (filters, estimates, weights) but shares the parameters and the
 /// RBF basis with the original, so cloning one controller per agent keeps one copy of them.
@@ -480,9 +481,13 @@ impl FormationController for ProposedController {
     }
 }
 
-impl LaneController for ProposedController<F64x4> {
+impl LaneController for ProposedController<LaneVector> {
     #[inline]
-    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
+    fn step_lanes(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector> {
         ProposedController::step_lanes(self, input, h)
     }
 
@@ -612,7 +617,7 @@ impl Law for ProposedController {
     }
 
     fn lanes(cascade: &CascadeParams, params: &ProposedParams) -> Option<Box<dyn LaneController>> {
-        Some(Box::new(ProposedController::<F64x4>::for_lanes(
+        Some(Box::new(ProposedController::<LaneVector>::for_lanes(
             cascade, params,
         )))
     }

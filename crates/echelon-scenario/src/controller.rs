@@ -143,8 +143,8 @@ impl ControllerSpec {
         self.law.build(&self.cascade)
     }
 
-    /// Controllers at rest for four agents at once in the fast arithmetic, if the law has
-    /// them; clone it for every four agents.
+    /// Controllers at rest for `LANES` (eight) agents at once in the fast arithmetic, if the
+    /// law has them; clone it for every group of `LANES` agents.
     pub fn build_lanes(&self) -> Option<Box<dyn LaneController>> {
         self.law.build_lanes(&self.cascade)
     }

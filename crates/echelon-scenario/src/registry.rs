@@ -68,7 +68,7 @@ pub trait ErasedLaw: Send + Sync + Debug {
     fn forced_update_policy(&self) -> Option<UpdatePolicy>;
     /// A controller at rest for these parameters and `cascade` (both validated).
     fn build(&self, cascade: &CascadeParams) -> Box<dyn AgentController>;
-    /// Controllers at rest for four agents at once in the fast arithmetic ([`Law::lanes`]),
+    /// Controllers at rest for `LANES` (eight) agents at once in the fast arithmetic ([`Law::lanes`]),
     /// if the law has them.
     fn build_lanes(&self, cascade: &CascadeParams) -> Option<Box<dyn LaneController>>;
     /// The parameters as a TOML table (the law's own keys of `[controller]`).

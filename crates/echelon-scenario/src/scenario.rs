@@ -400,7 +400,7 @@ pub enum Arithmetic {
     /// One agent at a time in `f64` with the platform's libm: the reference results.
     #[default]
     Exact,
-    /// Four agents per call in SIMD lanes with Echelon's own transcendental functions
+    /// Eight agents per call in SIMD lanes with Echelon's own transcendental functions
     /// (`echelon_lanes::fast`): deterministic, the same bits on every x86-64 instruction set,
     /// within a few units in the last place of `exact` per step.
     Fast,

@@ -1,4 +1,4 @@
-//! The fast arithmetic (`[engine] arithmetic = "fast"`): the control law four agents per call
+//! The fast arithmetic (`[engine] arithmetic = "fast"`): the control law eight agents per call
 //! in SIMD lanes. Deterministic whatever the thread count, close to the exact arithmetic
 //! before the event-triggered loop amplifies differences (a law without a four-agent version is
 //! refused: tests/plugins.rs).
@@ -20,7 +20,7 @@ fn with_arithmetic(mut s: Scenario, arithmetic: Arithmetic) -> Scenario {
     s
 }
 
-/// 255 followers (63 groups of four and one of three, whose spare lane is padding) on random
+/// 255 followers (31 groups of eight and one of seven, whose spare lane is padding) on random
 /// slots wired by nearest neighbours: every byte of the time series and the summary are the
 /// serial loop's on pools of 1 to 4 threads, and the fast run is not the exact one.
 #[test]

@@ -20,9 +20,10 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
+use crate::lanes::LaneVector;
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
-use echelon_lanes::{F64x4, Real};
+use echelon_lanes::Real;
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
@@ -327,9 +328,13 @@ impl FormationController for FixedTimeSmcController {
     }
 }
 
-impl LaneController for FixedTimeSmcController<F64x4> {
+impl LaneController for FixedTimeSmcController<LaneVector> {
     #[inline]
-    fn step_lanes(&mut self, input: &ControlInput<F64x4>, h: f64) -> ControlOutput<F64x4> {
+    fn step_lanes(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector> {
         FixedTimeSmcController::step_lanes(self, input, h)
     }
 
@@ -380,7 +385,7 @@ impl Law for FixedTimeSmcController {
         cascade: &CascadeParams,
         params: &FixedTimeSmcParams,
     ) -> Option<Box<dyn LaneController>> {
-        Some(Box::new(FixedTimeSmcController::<F64x4>::for_lanes(
+        Some(Box::new(FixedTimeSmcController::<LaneVector>::for_lanes(
             cascade, params,
         )))
     }

@@ -174,7 +174,7 @@ pub struct Simulation {
     /// The exact arithmetic's controllers, one per agent in frame order (empty in the fast
     /// arithmetic).
     controllers: Vec<Box<dyn AgentController>>,
-    /// The fast arithmetic's controllers, one per four agents in frame order (empty in the
+    /// The fast arithmetic's controllers, one per `LANES` (eight) agents in frame order (empty in the
     /// exact arithmetic).
     lanes: Vec<Box<dyn LaneController>>,
     /// States at t_k, in frame order.
@@ -511,8 +511,8 @@ impl Simulation {
             return step::step_chunk(&ctx, all);
         };
         // Chunks claimed by whichever thread is free: several per thread, so that a thread
-        // slowed by another process leaves its share to the others. A multiple of four agents,
-        // so that the fast arithmetic's groups of four do not straddle two chunks.
+        // slowed by another process leaves its share to the others. A multiple of `LANES` agents,
+        // so that the fast arithmetic's groups do not straddle two chunks.
         let chunk = (agents.len() / (16 * workers.threads()))
             .max(agents.len().div_ceil(MAX_PARTS))
             .max(16)

@@ -522,7 +522,7 @@ const PREFETCH_AHEAD: usize = 8;
 
 /// The agents of one chunk and where their steps write (agent `base + i` is `agents[i]`). In
 /// the exact arithmetic `controllers[i]` controls agent i of the chunk; in the fast one
-/// `lanes[g]` controls agents `4g..4g + 4` (`base` is then a multiple of four). The other is
+/// `lanes[g]` controls agents `8g..8g + 8` (`LANES` = 8; `base` is then a multiple of it). The other is
 /// empty.
 pub(super) struct Chunk<'a> {
     pub(super) base: usize,
@@ -570,8 +570,8 @@ fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
     first
 }
 
-/// The fast arithmetic: phase 1 for four agents, their controllers in one call, then phases 3–6
-/// for each. A last group of fewer than four fills its spare lanes with its first agent's input
+/// The fast arithmetic: phase 1 for `LANES` agents, their controllers in one call, then phases 3–6
+/// for each. A last group of fewer than `LANES` fills its spare lanes with its first agent's input
 /// and drops what they compute.
 fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
     let Chunk {

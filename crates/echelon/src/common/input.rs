@@ -54,7 +54,7 @@ pub struct ScaleArgs {
     /// the graph; keeps deep chains stable). Sets `tracking.desired_motion`.
     #[arg(long, value_name = "NAME", value_parser = motion_parser())]
     pub desired_motion: Option<DesiredMotion>,
-    /// Evaluate the control law four agents per call in SIMD lanes with Echelon's own
+    /// Evaluate the control law eight agents per call in SIMD lanes with Echelon's own
     /// transcendental functions: faster, deterministic, within a few units in the last place
     /// of the exact arithmetic per step (docs/performance.md, "Fast arithmetic"). Sets
     /// `engine.arithmetic = "fast"`.
