@@ -45,7 +45,7 @@ const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4); // -1.1359647557788195e-11
 
 /// (sin x, cos x) per lane. Lanes with |x| > [`SIN_COS_LIMIT`] (or not finite) are computed by
 /// the platform's libm instead, so every input has a correct result.
-#[inline]
+#[inline(always)]
 pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     // Large, infinite or NaN in any lane: the platform's libm for all four.
     if !L::all(L::le(x.abs(), L::splat(SIN_COS_LIMIT))) {
@@ -92,13 +92,13 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
 }
 
 /// sin x per lane; see [`sin_cos`].
-#[inline]
+#[inline(always)]
 pub fn sin<L: Lane>(x: L) -> L {
     sin_cos(x).0
 }
 
 /// cos x per lane; see [`sin_cos`].
-#[inline]
+#[inline(always)]
 pub fn cos<L: Lane>(x: L) -> L {
     sin_cos(x).1
 }
@@ -115,7 +115,7 @@ const P5: f64 = f64::from_bits(0x3E663769_72BEA4D0); // 4.1381367970572385e-08
 
 /// e^x per lane: overflows to +∞ above about 709.78, underflows to 0 below about −745.13 (with
 /// one extra rounding for subnormal results), and keeps NaN.
-#[inline]
+#[inline(always)]
 pub fn exp<L: Lane>(x: L) -> L {
     // Past these every result is ∞ or 0; clamping keeps k in the range 2^k is built for.
     let xc = L::select(L::lt(x, L::splat(-746.0)), L::splat(-746.0), x);
@@ -155,7 +155,7 @@ const TQ1: f64 = 2.233_772_071_896_231_3e3;
 const TQ2: f64 = 1.127_447_438_053_494_9e2;
 
 /// tanh x per lane: exactly ±1 beyond |x| = 22, odd, and NaN for NaN.
-#[inline]
+#[inline(always)]
 pub fn tanh<L: Lane>(x: L) -> L {
     let f = x.abs();
     let small = || {
@@ -202,7 +202,7 @@ fn asin_ratio<L: Lane>(z: L) -> L {
 }
 
 /// asin x per lane for x in [−1, 1]; NaN outside it and for NaN.
-#[inline]
+#[inline(always)]
 pub fn asin<L: Lane>(x: L) -> L {
     let a = x.abs();
     let inner = || a + a * asin_ratio(a * a);
@@ -416,5 +416,6 @@ mod tests {
         }
         check::<F64x4>();
         check::<F64x8>();
+        check::<crate::Lanes8>();
     }
 }

@@ -64,12 +64,14 @@ pub trait Lane:
         if_true: impl FnOnce() -> Self,
         if_false: impl FnOnce() -> Self,
     ) -> Self {
-        if Self::all(mask) {
-            if_true()
-        } else if Self::none(mask) {
-            if_false()
-        } else {
-            Self::select(mask, if_true(), if_false())
+        // Each side evaluated at one place only, so the compiler inlines it (and so compiles
+        // it for the caller's instruction set, see `Isa::run`).
+        let (all, none) = (Self::all(mask), Self::none(mask));
+        let when_true = (!none).then(if_true);
+        let when_false = (!all).then(if_false);
+        match (when_true, when_false) {
+            (Some(t), Some(f)) => Self::select(mask, t, f),
+            (one, other) => one.or(other).unwrap_or_default(),
         }
     }
     /// The magnitude of `self` with the sign bit of `sign`, per lane.
@@ -79,6 +81,25 @@ pub trait Lane:
     /// `f`, a function of two results, applied to every lane: the scalar fallback for inputs
     /// outside a fast path's range.
     fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
+}
+
+/// [`Lane::choose`] with both sides written in place instead of passed as closures:
+/// `choose!(L, mask, if_true, if_false)`. The same result, but the compiler always inlines the
+/// sides (a closure used at several places may stay a call, compiled for the baseline
+/// instruction set even where its caller was compiled for AVX2, see `Isa::run`). Each side may
+/// be expanded twice; use it on the hot path.
+#[macro_export]
+macro_rules! choose {
+    ($lane:ty, $mask:expr, $if_true:expr, $if_false:expr $(,)?) => {{
+        let mask = $mask;
+        if <$lane as $crate::Lane>::all(mask) {
+            $if_true
+        } else if <$lane as $crate::Lane>::none(mask) {
+            $if_false
+        } else {
+            <$lane as $crate::Lane>::select(mask, $if_true, $if_false)
+        }
+    }};
 }
 
 /// 1.5 · 2⁵²: adding and subtracting it rounds |x| < 2⁵¹ to the nearest integer (ties to

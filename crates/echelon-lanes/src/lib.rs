@@ -17,9 +17,11 @@
 //! transcendental functions").
 //!
 //! No I/O and no allocation.
+pub mod array;
 pub mod fast;
 pub mod lane;
 pub mod real;
 
+pub use array::{Isa, Kernel, Lanes8};
 pub use lane::{F64x4, F64x8, Lane};
 pub use real::Real;

@@ -1,6 +1,7 @@
 //! [`Real`]: a [`Lane`] with the functions a control law needs, so that the law can be written
 //! once for one agent (`f64`, exact) and for several at a time ([`F64x4`], [`F64x8`]: fast).
 
+use crate::array::Lanes8;
 use crate::fast;
 use crate::lane::{round_half_even, F64x4, F64x8, Lane};
 
@@ -148,6 +149,7 @@ macro_rules! vector_real {
 
 vector_real!(F64x4);
 vector_real!(F64x8);
+vector_real!(Lanes8);
 
 #[cfg(test)]
 mod tests {
