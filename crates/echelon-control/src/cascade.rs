@@ -154,7 +154,7 @@ impl<T: Real> CommandChain<T> {
     /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
     /// law's desired yaw rate r_d; clamps u_d and r_d to `envelope` (r_d's limit at the
     /// measured speed) and returns every reference at t_k. Does not advance the filters.
-    #[inline]
+    #[inline(always)]
     pub fn references(
         &mut self,
         guidance_params: &GuidanceParams,
@@ -233,7 +233,7 @@ impl<T: Real> CommandChain<T> {
     }
 
     /// Advances the filters X ← ψ_d, Y ← r_d, Z ← u_d by one step `h` (§15.5 step 6).
-    #[inline]
+    #[inline(always)]
     pub fn advance(&mut self, filters: [&FilterParams; 3], references: &References<T>, h: f64) {
         let [heading, yaw_rate, speed] = filters;
         self.heading.step(heading, references.heading.psi_d, h);
@@ -255,7 +255,7 @@ pub fn validate_filters(filters: [&FilterParams; 3], h: f64) -> Result<(), Confi
 }
 
 /// The robust term γ̄·tanh(γ̄·e/ξ) that dominates the event-sampling error (§9.5, §11.2).
-#[inline]
+#[inline(always)]
 pub fn robust_term<T: Real>(gain: f64, xi: f64, error: T) -> T {
     T::splat(gain) * (T::splat(gain) * error / T::splat(xi)).tanh()
 }

@@ -182,7 +182,7 @@ impl Envelope {
     }
 
     /// [`Envelope::yaw_rate_limit`] of each lane's speed.
-    #[inline]
+    #[inline(always)]
     pub fn yaw_rate_limit_of<T: Real>(&self, u: T) -> T {
         let lateral = self.lateral_accel_max.map_or(T::splat(f64::INFINITY), |a| {
             T::splat(a) / u.abs().max(T::splat(LATERAL_LIMIT_SPEED_FLOOR))
@@ -212,7 +212,7 @@ impl Envelope {
     }
 
     /// [`Envelope::ground_speed_range`] along each lane's heading.
-    #[inline]
+    #[inline(always)]
     pub fn ground_speed_range_of<T: Real>(&self, heading: T) -> (T, T) {
         let lo = self.speed_min.unwrap_or(f64::NEG_INFINITY);
         let hi = self.speed_max.unwrap_or(f64::INFINITY);

@@ -4,7 +4,7 @@
 use crate::bound::{BoundValue, PerformanceBound};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use core::f64::consts::{FRAC_1_SQRT_2, PI};
-use echelon_lanes::Real;
+use echelon_lanes::{choose, Real};
 use serde::{Deserialize, Serialize};
 
 /// How Φ behaves once |e| leaves the inner half of the bound (§7.7, A7).
@@ -207,7 +207,7 @@ pub fn barrier_phi<L: Real>(e: L, b: L, b_dot: L, k: f64, mode: GuidanceMode) ->
 }
 
 /// [`barrier_phi`] with the pull gain of `recover` mode given (ignored in the other modes).
-#[inline]
+#[inline(always)]
 pub fn barrier_phi_with_pull<L: Real>(
     e: L,
     b: L,
@@ -218,30 +218,44 @@ pub fn barrier_phi_with_pull<L: Real>(
 ) -> L {
     let ratio = e / b;
     let series = ratio.abs().lt(L::splat(PHI_SERIES_THRESHOLD));
-    L::choose(
+    choose!(
+        L,
         series,
-        || (b_dot / b - L::splat(0.5 * k)) * e,
-        || {
-            let angle = L::splat(PI) * ratio * ratio;
-            let outside = L::splat(0.5 * PI).lt(angle);
-            let s = match mode {
-                GuidanceMode::Robust | GuidanceMode::Recover => {
-                    L::choose(outside, || L::splat(1.0), || angle.sin())
-                }
-                GuidanceMode::Paper => angle.sin(),
-            };
-            let phi = b_dot * ratio - L::splat(k) * b * s / (L::splat(2.0 * PI) * ratio);
-            if mode == GuidanceMode::Recover {
-                L::choose(
-                    outside,
-                    || phi - pull * (e - L::splat(FRAC_1_SQRT_2) * b.copysign(e)),
-                    || phi,
-                )
-            } else {
-                phi
-            }
-        },
+        (b_dot / b - L::splat(0.5 * k)) * e,
+        barrier_phi_full(e, b, b_dot, k, mode, pull, ratio),
     )
+}
+
+/// [`barrier_phi_with_pull`] away from e = 0 (its closed form), given e/b.
+#[inline(always)]
+fn barrier_phi_full<L: Real>(
+    e: L,
+    b: L,
+    b_dot: L,
+    k: f64,
+    mode: GuidanceMode,
+    pull: L,
+    ratio: L,
+) -> L {
+    let angle = L::splat(PI) * ratio * ratio;
+    let outside = L::splat(0.5 * PI).lt(angle);
+    let s = match mode {
+        GuidanceMode::Robust | GuidanceMode::Recover => {
+            choose!(L, outside, L::splat(1.0), angle.sin())
+        }
+        GuidanceMode::Paper => angle.sin(),
+    };
+    let phi = b_dot * ratio - L::splat(k) * b * s / (L::splat(2.0 * PI) * ratio);
+    if mode == GuidanceMode::Recover {
+        choose!(
+            L,
+            outside,
+            phi - pull * (e - L::splat(FRAC_1_SQRT_2) * b.copysign(e)),
+            phi,
+        )
+    } else {
+        phi
+    }
 }
 
 /// Path-frame errors \[e_x, e_y\] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
@@ -317,7 +331,7 @@ pub fn compute_with<T: Real>(
 
 /// [`compute_with`] with the pull gains of `recover` mode given per lane (a vehicle's
 /// envelope may cap its cross-track pull, [`crate::cascade::CommandChain::references`]).
-#[inline]
+#[inline(always)]
 pub fn compute_with_pulls<T: Real>(
     params: &GuidanceParams,
     t: f64,
@@ -341,7 +355,7 @@ pub fn compute_with_pulls<T: Real>(
 /// arithmetic) or for several side by side (SIMD lanes, one agent each, with the fast
 /// functions), given the sin and cos of each desired course, the bounds at the step's time and
 /// the pull gains of `recover` mode per lane.
-#[inline]
+#[inline(always)]
 pub fn guide<L: Real>(
     params: &GuidanceParams,
     pose: &PlanarPose<L>,

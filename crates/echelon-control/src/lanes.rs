@@ -14,7 +14,7 @@ use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
 /// networks): eight agents give the processor twice the independent work per instruction
 /// window, measured at 0.90× the time of four lanes for `run --fast --agents 1000`
 /// (docs/performance.md, "Eight lanes"). Any lane count gives each agent the same bits.
-pub use echelon_lanes::F64x8 as LaneVector;
+pub use echelon_lanes::Lanes8 as LaneVector;
 
 /// Agents per call (the lanes of [`LaneVector`]).
 pub const LANES: usize = 8;
@@ -187,6 +187,78 @@ mod tests {
                 hints: StepHints::default(),
             }
         })
+    }
+
+    /// The law compiled for each instruction set this processor has (`Isa::run`: the
+    /// baseline, AVX2, AVX-512) gives the same bits, step after step, for both lane laws, in
+    /// every guidance mode.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        use crate::baseline::fixed_time_smc::{FixedTimeSmcController, FixedTimeSmcParams};
+        use echelon_lanes::{Isa, Kernel};
+        struct Step<'a, C>(&'a mut C, &'a ControlInput<LaneVector>);
+        impl Kernel for Step<'_, ProposedController<LaneVector>> {
+            type Output = ControlOutput<LaneVector>;
+            #[inline(always)]
+            fn compute(self) -> Self::Output {
+                self.0.step_lanes(self.1, 0.01)
+            }
+        }
+        impl Kernel for Step<'_, FixedTimeSmcController<LaneVector>> {
+            type Output = ControlOutput<LaneVector>;
+            #[inline(always)]
+            fn compute(self) -> Self::Output {
+                self.0.step_lanes(self.1, 0.01)
+            }
+        }
+        let bits = |o: &ControlOutput<LaneVector>| {
+            unpack(o)
+                .iter()
+                .flat_map(|a| {
+                    [
+                        a.yaw.command,
+                        a.speed.command,
+                        a.psi_d,
+                        a.yaw_rate_demand,
+                        a.yaw.network_output,
+                        a.speed.disturbance_estimate,
+                        a.guidance.phi_x,
+                        a.guidance.u_d,
+                    ]
+                })
+                .map(f64::to_bits)
+                .collect::<Vec<u64>>()
+        };
+        let isas = Isa::available();
+        for mode in [
+            GuidanceMode::Paper,
+            GuidanceMode::Robust,
+            GuidanceMode::Recover,
+        ] {
+            let mut cascade = CascadeParams::default();
+            cascade.guidance.mode = mode;
+            let params = ProposedParams::default();
+            let smc = FixedTimeSmcParams::default();
+            let mut proposed: Vec<_> = isas
+                .iter()
+                .map(|_| ProposedController::<LaneVector>::for_lanes(&cascade, &params))
+                .collect();
+            let mut baseline: Vec<_> = isas
+                .iter()
+                .map(|_| FixedTimeSmcController::<LaneVector>::for_lanes(&cascade, &smc))
+                .collect();
+            let mut state = 23u64;
+            for k in 0..400 {
+                let input = pack(&inputs(&mut state, 0.01 * f64::from(k)));
+                let mut first = None;
+                for (i, isa) in isas.iter().enumerate() {
+                    let p = bits(&isa.run(Step(&mut proposed[i], &input)));
+                    let b = bits(&isa.run(Step(&mut baseline[i], &input)));
+                    let want = first.get_or_insert_with(|| (p.clone(), b.clone()));
+                    assert!(*want == (p, b), "{mode:?} step {k}: {isa:?} differs");
+                }
+            }
+        }
     }
 
     /// Every lane's output, unpacked, is the same bits whichever agents share the call and in

@@ -6,7 +6,7 @@ use echelon_lanes::Real;
 /// Wraps an angle to (−π, π] (§2.1): `atan2(sin a, cos a)` without the two trigonometric calls.
 /// The control law's convention; see [`wrap_angle_half_open`] for the aircraft's. For SIMD
 /// lanes each lane is wrapped alike (the work is skipped when every lane is in range).
-#[inline]
+#[inline(always)]
 pub fn wrap_angle<T: Real>(a: T) -> T {
     let (pi, two_pi) = (T::splat(PI), T::splat(2.0 * PI));
     let in_range = T::and((-pi).lt(a), a.le(pi));

@@ -10,7 +10,7 @@ use crate::lanes::LaneVector;
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
-use echelon_lanes::Real;
+use echelon_lanes::{Isa, Kernel, Real};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -292,7 +292,7 @@ impl<T: Real> InnerLoop<T> {
     /// `reference_rate` (Y₂ or Z₂); `extra` is added to the command (the optional cross-term).
     /// Advances the estimate and the network.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn step(
         &mut self,
         x: T,
@@ -399,8 +399,9 @@ impl<T: Real> ProposedController<T> {
     }
 
     /// Computes the commands at t_k and advances the internal state to t_k + h, for every
-    /// lane's agent at once ([`FormationController::step`] for one).
-    #[inline]
+    /// lane's agent at once ([`FormationController::step`] for one). Always inlined, so that
+    /// the fast arithmetic's call compiles it for the processor's instruction set.
+    #[inline(always)]
     pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
         let p = &self.params;
         let c = &self.cascade;
@@ -481,6 +482,21 @@ impl FormationController for ProposedController {
     }
 }
 
+/// One call of the law for every lane, compiled for each instruction set ([`Isa::run`]).
+struct LaneStep<'a, T: Real> {
+    controller: &'a mut ProposedController<T>,
+    input: &'a ControlInput<T>,
+    h: f64,
+}
+
+impl<T: Real> Kernel for LaneStep<'_, T> {
+    type Output = ControlOutput<T>;
+    #[inline(always)]
+    fn compute(self) -> ControlOutput<T> {
+        self.controller.step_lanes(self.input, self.h)
+    }
+}
+
 impl LaneController for ProposedController<LaneVector> {
     #[inline]
     fn step_lanes(
@@ -488,7 +504,12 @@ impl LaneController for ProposedController<LaneVector> {
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector> {
-        ProposedController::step_lanes(self, input, h)
+        let controller = self;
+        Isa::current().run(LaneStep {
+            controller,
+            input,
+            h,
+        })
     }
 
     fn clone_box(&self) -> Box<dyn LaneController> {

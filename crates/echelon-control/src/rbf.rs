@@ -212,7 +212,7 @@ impl RbfBasis {
     /// For each lane of `x`: the nearest centre and how far the window reaches on each side of
     /// it, or None when x is out of reach of every centre or NaN (as [`RbfBasis::window`]).
     /// The two `exp` calls are made once for all lanes.
-    #[inline]
+    #[inline(always)]
     fn centres<T: Real>(&self, x: T) -> [Option<Centre>; MAX_LANES] {
         let n = self.layout.nodes;
         let mut nearest = T::Array::default();
@@ -259,7 +259,7 @@ impl RbfBasis {
     /// (then [`RbfBasis::centres`] sorts the lanes out one by one). Decided with vector
     /// compares, so the usual case (neighbouring agents near zero error) builds no per-lane
     /// centres. Gives exactly the values `centres` and [`shared_centre`] would.
-    #[inline]
+    #[inline(always)]
     fn shared_window<T: Real>(&self, x: T) -> Option<Centre<T>> {
         // A single node (Δ = 0), or a NaN spacing: the lane-by-lane route.
         if self.spacing.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
@@ -397,7 +397,7 @@ fn update_window<'w, W: Real>(
 
 /// [`update_window`] for all `W`'s lanes of weights stored node by node with `W` lanes per
 /// node, around a centre they share.
-#[inline]
+#[inline(always)]
 fn update_shared<W: Real>(stored: &mut [f64], c: Centre<W>, tail: &[f64], push: W) -> W {
     let lanes = W::Array::default().as_ref().len();
     let half = tail.len() - 1;
@@ -592,7 +592,7 @@ impl<T: Real> RbfNetwork<T> {
     /// Returns ÂᵀS(x) with the current weights, then advances the weights by one explicit-Euler
     /// step of Â̇ = k₁ S(x) e − k₂ Â (§9.4); the leakage reaches every weight. Each lane's
     /// network sees its own x and e.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, gains: &RbfGains, x: T, error: T, h: f64) -> T {
         let old_scale = self.scale;
         let new_scale = old_scale * (1.0 - h * gains.leak);

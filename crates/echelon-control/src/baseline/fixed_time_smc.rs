@@ -23,7 +23,7 @@ use crate::lanes::LaneController;
 use crate::lanes::LaneVector;
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
-use echelon_lanes::Real;
+use echelon_lanes::{Isa, Kernel, Real};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
@@ -282,8 +282,9 @@ impl<T: Real> FixedTimeSmcController<T> {
     }
 
     /// Computes the commands at t_k and advances the filters to t_k + h, for every lane's
-    /// agent at once ([`FormationController::step`] for one).
-    #[inline]
+    /// agent at once ([`FormationController::step`] for one). Always inlined, so that the fast
+    /// arithmetic's call compiles it for the processor's instruction set.
+    #[inline(always)]
     pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
         let p = &self.params;
         let c = &self.cascade;
@@ -328,6 +329,21 @@ impl FormationController for FixedTimeSmcController {
     }
 }
 
+/// One call of the law for every lane, compiled for each instruction set ([`Isa::run`]).
+struct LaneStep<'a, T: Real> {
+    controller: &'a mut FixedTimeSmcController<T>,
+    input: &'a ControlInput<T>,
+    h: f64,
+}
+
+impl<T: Real> Kernel for LaneStep<'_, T> {
+    type Output = ControlOutput<T>;
+    #[inline(always)]
+    fn compute(self) -> ControlOutput<T> {
+        self.controller.step_lanes(self.input, self.h)
+    }
+}
+
 impl LaneController for FixedTimeSmcController<LaneVector> {
     #[inline]
     fn step_lanes(
@@ -335,7 +351,12 @@ impl LaneController for FixedTimeSmcController<LaneVector> {
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector> {
-        FixedTimeSmcController::step_lanes(self, input, h)
+        let controller = self;
+        Isa::current().run(LaneStep {
+            controller,
+            input,
+            h,
+        })
     }
 
     fn clone_box(&self) -> Box<dyn LaneController> {
