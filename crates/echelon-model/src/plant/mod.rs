@@ -19,6 +19,7 @@ pub use point_mass::{derivative, rk4_step, rk4_step_with};
 use crate::reference::Trajectory;
 use crate::ConfigError;
 use echelon_control::envelope::Envelope;
+use echelon_lanes::Real;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
@@ -26,20 +27,22 @@ use std::fmt::Debug;
 /// The 5-component state of one UAV (§4.1): position \[m\], heading \[rad\], speed \[m/s\], yaw rate \[rad/s\].
 ///
 /// Also used to hold a time derivative (see [`point_mass::derivative`]). All fields default to 0.
-/// When deserialised, every field must be given and unknown fields are rejected.
+/// When deserialised, every field must be given and unknown fields are rejected. `T` is the
+/// number type: `f64` for one agent, SIMD lanes (`echelon_lanes::Real`) for several side by
+/// side in the fast arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct PointMassState {
+pub struct PointMassState<T = f64> {
     /// Inertial x position \[m\].
-    pub x: f64,
+    pub x: T,
     /// Inertial y position \[m\].
-    pub y: f64,
+    pub y: T,
     /// Heading ψ from the +x axis, counter-clockwise positive \[rad\] (§2.1). Not wrapped.
-    pub psi: f64,
+    pub psi: T,
     /// Airspeed u along the heading \[m/s\].
-    pub u: f64,
+    pub u: T,
     /// Yaw rate r \[rad/s\].
-    pub r: f64,
+    pub r: T,
 }
 
 impl PointMassState {
@@ -60,9 +63,13 @@ impl PointMassState {
             .find(|(v, _)| !v.is_finite())
             .map(|(_, name)| name)
     }
+}
 
+impl<T: Real> PointMassState<T> {
     /// `self + a·k`, component-wise (RK4 stage helper).
+    #[inline(always)]
     fn add_scaled(&self, k: &Self, a: f64) -> Self {
+        let a = T::splat(a);
         Self {
             x: self.x + a * k.x,
             y: self.y + a * k.y,
@@ -75,22 +82,22 @@ impl PointMassState {
 
 /// Applied plant inputs of §4.1, held over one step: already include the fault deviation (§12.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct PlantInput {
+pub struct PlantInput<T = f64> {
     /// Applied normalised thrust T \[m/s²\] (enters as u̇ = T, A21).
-    pub thrust: f64,
+    pub thrust: T,
     /// Applied normalised yaw moment τ \[rad/s²\] (enters as ṙ = τ, A21).
-    pub torque: f64,
+    pub torque: T,
 }
 
 /// Additive external disturbances at one instant (§12.3): terms in u̇, ṙ and ψ̇. Default zeros.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ChannelDisturbance {
+pub struct ChannelDisturbance<T = f64> {
     /// Term added to u̇ \[m/s²\] (d_u, plus v_id for followers).
-    pub u: f64,
+    pub u: T,
     /// Term added to ṙ \[rad/s²\] (d_r, plus ψ_id for followers when `psi_id_channel = yaw_rate`).
-    pub r: f64,
+    pub r: T,
     /// Term added to ψ̇ \[rad/s\] (ψ_id for followers when `psi_id_channel = heading`).
-    pub psi: f64,
+    pub psi: T,
 }
 
 /// One agent's vehicle as the engine steps it. The engine owns the agent's planar state and
@@ -116,6 +123,13 @@ pub trait Plant: Send {
     /// divergence reports; none by default.
     fn first_non_finite(&self) -> Option<&'static str> {
         None
+    }
+
+    /// Whether this is the bare §4.1 point mass ([`point_mass::PointMass`]): no state beyond
+    /// the planar one, measured as it is and stepped by [`rk4_step_with`], so that the fast
+    /// arithmetic may step several such agents at once in SIMD lanes. False by default.
+    fn is_point_mass(&self) -> bool {
+        false
     }
 }
 

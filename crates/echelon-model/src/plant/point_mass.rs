@@ -12,6 +12,7 @@
 
 use super::{ChannelDisturbance, Plant, PlantFleet, PlantInput, PlantModel, PointMassState};
 use crate::ConfigError;
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// Time derivative of the §4.1 model, packed in a [`PointMassState`]:
@@ -24,14 +25,14 @@ pub fn derivative(
     derivative_with(s, s.psi.sin_cos(), input, d)
 }
 
-/// [`derivative`] with `(sin ψ, cos ψ)` of `s` given.
-#[inline]
-fn derivative_with(
-    s: &PointMassState,
-    (sin_psi, cos_psi): (f64, f64),
-    input: &PlantInput,
-    d: &ChannelDisturbance,
-) -> PointMassState {
+/// [`derivative`] with `(sin ψ, cos ψ)` of `s` given, for any number type.
+#[inline(always)]
+fn derivative_with<T: Real>(
+    s: &PointMassState<T>,
+    (sin_psi, cos_psi): (T, T),
+    input: &PlantInput<T>,
+    d: &ChannelDisturbance<T>,
+) -> PointMassState<T> {
     PointMassState {
         x: s.u * cos_psi,
         y: s.u * sin_psi,
@@ -57,26 +58,30 @@ pub fn rk4_step(
 
 /// [`rk4_step`] with `(sin ψ, cos ψ)` of `s` given (computed once per step and shared with the
 /// guidance of the followers tracking this agent); bit-identical to [`rk4_step`] when
-/// `sin_cos_psi` is `s.psi.sin_cos()`.
-pub fn rk4_step_with(
-    s: &PointMassState,
-    sin_cos_psi: (f64, f64),
-    input: &PlantInput,
-    d: &[ChannelDisturbance; 3],
+/// `sin_cos_psi` is `s.psi.sin_cos()`. Written once over the number type: `f64` (libm's
+/// sin and cos, the exact arithmetic) or SIMD lanes of several agents (the fast functions), each
+/// lane getting the operations of the one-agent step.
+#[inline(always)]
+pub fn rk4_step_with<T: Real>(
+    s: &PointMassState<T>,
+    sin_cos_psi: (T, T),
+    input: &PlantInput<T>,
+    d: &[ChannelDisturbance<T>; 3],
     h: f64,
-) -> PointMassState {
+) -> PointMassState<T> {
     let half = 0.5 * h;
+    let stage = |s: &PointMassState<T>, d| derivative_with(s, s.psi.sin_cos(), input, d);
     let k1 = derivative_with(s, sin_cos_psi, input, &d[0]);
-    let k2 = derivative(&s.add_scaled(&k1, half), input, &d[1]);
-    let k3 = derivative(&s.add_scaled(&k2, half), input, &d[1]);
-    let k4 = derivative(&s.add_scaled(&k3, h), input, &d[2]);
-    let w = h / 6.0;
+    let k2 = stage(&s.add_scaled(&k1, half), &d[1]);
+    let k3 = stage(&s.add_scaled(&k2, half), &d[1]);
+    let k4 = stage(&s.add_scaled(&k3, h), &d[2]);
+    let (w, two) = (T::splat(h / 6.0), T::splat(2.0));
     PointMassState {
-        x: s.x + w * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
-        y: s.y + w * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
-        psi: s.psi + w * (k1.psi + 2.0 * k2.psi + 2.0 * k3.psi + k4.psi),
-        u: s.u + w * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u),
-        r: s.r + w * (k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r),
+        x: s.x + w * (k1.x + two * k2.x + two * k3.x + k4.x),
+        y: s.y + w * (k1.y + two * k2.y + two * k3.y + k4.y),
+        psi: s.psi + w * (k1.psi + two * k2.psi + two * k3.psi + k4.psi),
+        u: s.u + w * (k1.u + two * k2.u + two * k3.u + k4.u),
+        r: s.r + w * (k1.r + two * k2.r + two * k3.r + k4.r),
     }
 }
 
@@ -101,6 +106,10 @@ impl Plant for PointMass {
         h: f64,
     ) -> PointMassState {
         rk4_step_with(planar, sin_cos_psi, applied, disturbance, h)
+    }
+
+    fn is_point_mass(&self) -> bool {
+        true
     }
 }
 

@@ -177,6 +177,9 @@ pub struct Simulation {
     /// The fast arithmetic's controllers, one per `LANES` (eight) agents in frame order (empty in the
     /// exact arithmetic).
     lanes: Vec<Box<dyn LaneController>>,
+    /// Whether every agent flies the bare point mass, whose RK4 the fast arithmetic then runs
+    /// `LANES` agents at a time (`echelon_model::plant::Plant::is_point_mass`).
+    point_masses: bool,
     /// States at t_k, in frame order.
     states: Vec<PointMassState>,
     /// States at t_k+1 being written during a step; swapped with `states` after it.
@@ -321,6 +324,7 @@ impl Simulation {
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
         let next_trig = trig.clone();
         let trigger = scenario.effective_trigger();
+        let point_masses = agents.iter().all(|a| a.plant.is_point_mass());
         Ok(Self {
             h: scenario.time.h,
             n_steps: scenario.time.steps(),
@@ -335,6 +339,7 @@ impl Simulation {
             agents,
             controllers,
             lanes,
+            point_masses,
             states,
             next,
             trig,
@@ -491,6 +496,7 @@ impl Simulation {
             actuator: &self.actuator,
             limits: &self.limits,
             fast: !self.lanes.is_empty(),
+            lane_plants: !self.lanes.is_empty() && self.point_masses,
         };
         let agents = &mut self.agents;
         let controllers = &mut self.controllers;

@@ -6,13 +6,14 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, unpack_into, LaneController, LANES};
+use echelon_control::lanes::{pack, unpack_into, LaneController, LaneVector, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
+use echelon_lanes::{Isa, Kernel, Real};
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::DesiredMotion;
 use echelon_model::network::{Channel, CommandLine, Snapshot};
-use echelon_model::plant::{ChannelDisturbance, Plant, PlantInput, PointMassState};
+use echelon_model::plant::{rk4_step_with, ChannelDisturbance, Plant, PlantInput, PointMassState};
 use echelon_model::reference::ReferenceState;
 use echelon_scenario::scenario::{ActuatorLimits, DivergenceLimits};
 
@@ -103,6 +104,9 @@ pub(super) struct StepContext<'a> {
     pub(super) limits: &'a DivergenceLimits,
     /// Whether the run computes in the fast arithmetic.
     pub(super) fast: bool,
+    /// Whether the fast arithmetic also integrates the plants `LANES` agents at a time (every
+    /// agent flies the bare point mass).
+    pub(super) lane_plants: bool,
 }
 
 /// Desired point from the tracked vertex's motion and the offset (§7.1).
@@ -416,10 +420,43 @@ fn finish(
     ctx: &StepContext<'_>,
     idx: usize,
     agent: &mut Agent,
-    (target, prepared): (TargetPoint, Prepared),
+    prepared: (TargetPoint, Prepared),
     control: &ControlOutput,
     out: Out<'_>,
 ) -> Option<Issue> {
+    let (issue, applied) = actuate_and_record(ctx, idx, agent, prepared, control, out.frame);
+    if ctx.is_final {
+        return issue;
+    }
+    // Phase 6: integrate over [t_k, t_k + h] (§15.5 step 5) and check for runaway.
+    let s = ctx.states[idx];
+    let samples = ctx.disturbances.for_agent(agent.is_follower);
+    *out.next = agent
+        .plant
+        .step(&s, ctx.trig[idx], &applied, samples, ctx.h);
+    *out.next_trig = out.next.psi.sin_cos();
+    issue.or_else(|| {
+        state_issue(
+            ctx.limits,
+            agent.plant.first_non_finite(),
+            out.next,
+            control,
+        )
+    })
+}
+
+/// Phases 3–5 of agent `idx` given its commands: the triggers, the actuator channel and the
+/// fault at t_k, and what the observers see into `frame`. Returns the first issue so far and
+/// the inputs applied over [t_k, t_k+1).
+#[inline]
+fn actuate_and_record(
+    ctx: &StepContext<'_>,
+    idx: usize,
+    agent: &mut Agent,
+    (target, prepared): (TargetPoint, Prepared),
+    control: &ControlOutput,
+    frame: &mut AgentFrame,
+) -> (Option<Issue>, PlantInput) {
     let s = ctx.states[idx];
     let control = *control;
     let mut issue = command_issue(&target, &control);
@@ -440,7 +477,7 @@ fn finish(
     let samples = ctx.disturbances.for_agent(agent.is_follower);
     let disturbance = samples[0];
     let true_point = prepared.true_point;
-    *out.frame = AgentFrame {
+    *frame = AgentFrame {
         id: agent.id,
         state: s,
         target,
@@ -456,22 +493,122 @@ fn finish(
         network_age: prepared.network_age,
         formation_error: distance(ctx.fast, s.x - true_point.0, s.y - true_point.1),
     };
-    if ctx.is_final {
-        return issue;
+    (issue, applied)
+}
+
+/// `f` of each of the group's agents side by side, the spare lanes of a short group (`count`
+/// agents) taking the first agent's value.
+#[inline(always)]
+fn gather(count: usize, f: impl Fn(usize) -> f64) -> LaneVector {
+    LaneVector::from_array(core::array::from_fn(|l| f(if l < count { l } else { 0 })))
+}
+
+/// Phase 6 for a group of point-mass agents (`ctx.lane_plants`), agents `first..` of the
+/// swarm: one RK4 step (§15.1, [`rk4_step_with`]) for all of them in SIMD lanes, with the fast
+/// sin and cos, and the new headings' sin and cos; their states at t_k+1 into `next` and
+/// `next_trig`. Each lane gets the operations of the one-agent step. Compiled for the
+/// processor's instruction set ([`Isa::run`]).
+fn integrate_lanes(
+    ctx: &StepContext<'_>,
+    first: usize,
+    agents: &[Agent],
+    applied: &[PlantInput; LANES],
+    next: &mut [PointMassState],
+    next_trig: &mut [(f64, f64)],
+) {
+    Isa::current().run(LaneIntegration {
+        ctx,
+        first,
+        agents,
+        applied,
+        next,
+        next_trig,
+    });
+}
+
+/// The arguments of [`integrate_lanes`], as the computation [`Isa::run`] compiles.
+struct LaneIntegration<'a, 'c> {
+    ctx: &'a StepContext<'c>,
+    first: usize,
+    agents: &'a [Agent],
+    applied: &'a [PlantInput; LANES],
+    next: &'a mut [PointMassState],
+    next_trig: &'a mut [(f64, f64)],
+}
+
+impl Kernel for LaneIntegration<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn compute(self) {
+        let LaneIntegration {
+            ctx,
+            first,
+            agents,
+            applied,
+            next,
+            next_trig,
+        } = self;
+        integrate_lanes_here(ctx, first, agents, applied, next, next_trig);
     }
-    // Phase 6: integrate over [t_k, t_k + h] (§15.5 step 5) and check for runaway.
-    *out.next = agent
-        .plant
-        .step(&s, ctx.trig[idx], &applied, samples, ctx.h);
-    *out.next_trig = out.next.psi.sin_cos();
-    issue.or_else(|| {
-        state_issue(
-            ctx.limits,
-            agent.plant.first_non_finite(),
-            out.next,
-            &control,
-        )
-    })
+}
+
+/// [`integrate_lanes`] compiled for its caller's instruction set.
+#[inline(always)]
+fn integrate_lanes_here(
+    ctx: &StepContext<'_>,
+    first: usize,
+    agents: &[Agent],
+    applied: &[PlantInput; LANES],
+    next: &mut [PointMassState],
+    next_trig: &mut [(f64, f64)],
+) {
+    let count = agents.len();
+    let states = &ctx.states[first..first + count];
+    let trig = &ctx.trig[first..first + count];
+    let s = PointMassState {
+        x: gather(count, |l| states[l].x),
+        y: gather(count, |l| states[l].y),
+        psi: gather(count, |l| states[l].psi),
+        u: gather(count, |l| states[l].u),
+        r: gather(count, |l| states[l].r),
+    };
+    let sin_cos = (gather(count, |l| trig[l].0), gather(count, |l| trig[l].1));
+    let input = PlantInput {
+        thrust: gather(count, |l| applied[l].thrust),
+        torque: gather(count, |l| applied[l].torque),
+    };
+    let followers = agents.iter().all(|a| a.is_follower);
+    let leaders = agents.iter().all(|a| !a.is_follower);
+    let disturbance: [ChannelDisturbance<LaneVector>; 3] = core::array::from_fn(|stage| {
+        if followers || leaders {
+            let d = ctx.disturbances.for_agent(followers)[stage];
+            ChannelDisturbance {
+                u: LaneVector::splat(d.u),
+                r: LaneVector::splat(d.r),
+                psi: LaneVector::splat(d.psi),
+            }
+        } else {
+            let d = |l: usize| ctx.disturbances.for_agent(agents[l].is_follower)[stage];
+            ChannelDisturbance {
+                u: gather(count, |l| d(l).u),
+                r: gather(count, |l| d(l).r),
+                psi: gather(count, |l| d(l).psi),
+            }
+        }
+    });
+    let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
+    let (sin, cos) = Real::sin_cos(n.psi);
+    let [x, y, psi, u, r, sin, cos] = [n.x, n.y, n.psi, n.u, n.r, sin, cos].map(|v| v.to_array());
+    for (l, (state, sc)) in next.iter_mut().zip(next_trig.iter_mut()).enumerate() {
+        *state = PointMassState {
+            x: x[l],
+            y: y[l],
+            psi: psi[l],
+            u: u[l],
+            r: r[l],
+        };
+        *sc = (sin[l], cos[l]);
+    }
 }
 
 /// √(dx² + dy²): libm's `hypot` in the exact arithmetic, the exactly rounded square root of the
@@ -606,6 +743,30 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             inputs[l] = inputs[0];
         }
         unpack_into(&lanes[g].step_lanes(&pack(&inputs), ctx.h), &mut outputs);
+        if ctx.lane_plants && !ctx.is_final {
+            let mut issues = [None; LANES];
+            let mut applied = [PlantInput::default(); LANES];
+            for (i, agent) in agents[start..end].iter_mut().enumerate() {
+                let k = start + i;
+                let prepared = (inputs[i].target, prepared[i]);
+                (issues[i], applied[i]) =
+                    actuate_and_record(ctx, base + k, agent, prepared, &outputs[i], &mut frames[k]);
+            }
+            let (group, next, next_trig) = (
+                &agents[start..end],
+                &mut next[start..end],
+                &mut next_trig[start..end],
+            );
+            integrate_lanes(ctx, base + start, group, &applied, next, next_trig);
+            for (i, agent) in group.iter().enumerate() {
+                let issue = issues[i].or_else(|| {
+                    let plant_state = agent.plant.first_non_finite();
+                    state_issue(ctx.limits, plant_state, &next[i], &outputs[i])
+                });
+                keep_first(&mut first, base + start + i, issue);
+            }
+            continue;
+        }
         for (i, agent) in agents[start..end].iter_mut().enumerate() {
             let k = start + i;
             let out = Out {
