@@ -13,7 +13,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughpu
 use echelon_control::cascade::CascadeParams;
 use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, LaneVector, LANES};
+use echelon_control::lanes::{pack, LaneController, LaneVector, LANES};
 use echelon_control::proposed::{ProposedController, ProposedParams};
 
 const AGENTS: usize = 1000;
@@ -84,7 +84,9 @@ fn law_on(c: &mut Criterion, group: &str, spread: f64) {
             k += 1;
             let mut sum = LaneVector::splat(0.0);
             for (controller, input) in fast.iter_mut().zip(step) {
-                sum += controller.step_lanes(black_box(input), H).yaw.command;
+                sum += LaneController::step_lanes(controller, black_box(input), H)
+                    .yaw
+                    .command;
             }
             sum
         })
