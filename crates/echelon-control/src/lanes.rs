@@ -15,6 +15,7 @@ use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
 /// window, measured at 0.90× the time of four lanes for `run --fast --agents 1000`
 /// (docs/performance.md, "Eight lanes"). Any lane count gives each agent the same bits.
 pub use echelon_lanes::Lanes8 as LaneVector;
+use echelon_lanes::{Isa, Kernel};
 
 /// Agents per call (the lanes of [`LaneVector`]).
 pub const LANES: usize = 8;
@@ -33,6 +34,45 @@ pub trait LaneController: Send {
     /// its working memory into cache. Changes no result; nothing by default.
     #[inline]
     fn prefetch(&self) {}
+}
+
+/// A law written over [`echelon_lanes::Real`] whose lane step can be compiled for the
+/// processor's instruction set: [`LaneLaw::step_inlined`] must be `#[inline(always)]`, and so must
+/// the law's hot path, so that the copy [`step_on`] compiles for AVX2 holds all of it.
+pub trait LaneLaw {
+    /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined.
+    fn step_inlined(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector>;
+}
+
+/// One call of a lane law, as the computation [`Isa::run`] compiles.
+struct LaneStep<'a, C> {
+    law: &'a mut C,
+    input: &'a ControlInput<LaneVector>,
+    h: f64,
+}
+
+impl<C: LaneLaw> Kernel for LaneStep<'_, C> {
+    type Output = ControlOutput<LaneVector>;
+    #[inline(always)]
+    fn compute(self) -> ControlOutput<LaneVector> {
+        self.law.step_inlined(self.input, self.h)
+    }
+}
+
+/// `law`'s step for every lane, compiled for `isa` (the baseline where the processor lacks it):
+/// what a [`LaneController`] runs, with [`Isa::current`].
+#[inline]
+pub fn step_on<C: LaneLaw>(
+    isa: Isa,
+    law: &mut C,
+    input: &ControlInput<LaneVector>,
+    h: f64,
+) -> ControlOutput<LaneVector> {
+    isa.run(LaneStep { law, input, h })
 }
 
 /// The [`LANES`] inputs side by side. They must be of one step (one `t`). A course whose sin and
@@ -195,22 +235,7 @@ mod tests {
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         use crate::baseline::fixed_time_smc::{FixedTimeSmcController, FixedTimeSmcParams};
-        use echelon_lanes::{Isa, Kernel};
-        struct Step<'a, C>(&'a mut C, &'a ControlInput<LaneVector>);
-        impl Kernel for Step<'_, ProposedController<LaneVector>> {
-            type Output = ControlOutput<LaneVector>;
-            #[inline(always)]
-            fn compute(self) -> Self::Output {
-                self.0.step_lanes(self.1, 0.01)
-            }
-        }
-        impl Kernel for Step<'_, FixedTimeSmcController<LaneVector>> {
-            type Output = ControlOutput<LaneVector>;
-            #[inline(always)]
-            fn compute(self) -> Self::Output {
-                self.0.step_lanes(self.1, 0.01)
-            }
-        }
+        use echelon_lanes::Isa;
         let bits = |o: &ControlOutput<LaneVector>| {
             unpack(o)
                 .iter()
@@ -252,8 +277,8 @@ mod tests {
                 let input = pack(&inputs(&mut state, 0.01 * f64::from(k)));
                 let mut first = None;
                 for (i, isa) in isas.iter().enumerate() {
-                    let p = bits(&isa.run(Step(&mut proposed[i], &input)));
-                    let b = bits(&isa.run(Step(&mut baseline[i], &input)));
+                    let p = bits(&step_on(*isa, &mut proposed[i], &input, 0.01));
+                    let b = bits(&step_on(*isa, &mut baseline[i], &input, 0.01));
                     let want = first.get_or_insert_with(|| (p.clone(), b.clone()));
                     assert!(*want == (p, b), "{mode:?} step {k}: {isa:?} differs");
                 }

@@ -6,11 +6,11 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::LaneVector;
+use crate::lanes::{step_on, LaneLaw, LaneVector};
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
-use echelon_lanes::{Isa, Kernel, Real};
+use echelon_lanes::{Isa, Real};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -482,18 +482,14 @@ impl FormationController for ProposedController {
     }
 }
 
-/// One call of the law for every lane, compiled for each instruction set ([`Isa::run`]).
-struct LaneStep<'a, T: Real> {
-    controller: &'a mut ProposedController<T>,
-    input: &'a ControlInput<T>,
-    h: f64,
-}
-
-impl<T: Real> Kernel for LaneStep<'_, T> {
-    type Output = ControlOutput<T>;
+impl LaneLaw for ProposedController<LaneVector> {
     #[inline(always)]
-    fn compute(self) -> ControlOutput<T> {
-        self.controller.step_lanes(self.input, self.h)
+    fn step_inlined(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector> {
+        ProposedController::step_lanes(self, input, h)
     }
 }
 
@@ -504,12 +500,7 @@ impl LaneController for ProposedController<LaneVector> {
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector> {
-        let controller = self;
-        Isa::current().run(LaneStep {
-            controller,
-            input,
-            h,
-        })
+        step_on(Isa::current(), self, input, h)
     }
 
     fn clone_box(&self) -> Box<dyn LaneController> {

@@ -1,8 +1,8 @@
-//! [`Lanes8`]: eight f64 lanes as a plain array, every operation a loop over the lanes.
+//! [`Lanes8`]: eight f64 lanes as a plain array, every operation written out lane by lane.
 //!
 //! `wide`'s vectors pick their instructions when `wide` is compiled (SSE2 pairs in a build for
 //! the x86-64 baseline), so code that uses them runs SSE2 even inside a function compiled for
-//! AVX2. These loops are vectorised by the compiler for the function they are inlined into:
+//! AVX2. These operations are vectorised by the compiler for the function they are inlined into:
 //! SSE2 in a baseline function, AVX2 or AVX-512 in one compiled with `#[target_feature]`. That
 //! lets one build choose the instruction set at run time (`echelon-control`'s lane
 //! controllers do), while every lane keeps the bits of the `f64` arithmetic: each operation is
@@ -50,56 +50,32 @@ impl Lanes8 {
 
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        let a = self.0;
-        Self([
-            f(a[0]),
-            f(a[1]),
-            f(a[2]),
-            f(a[3]),
-            f(a[4]),
-            f(a[5]),
-            f(a[6]),
-            f(a[7]),
-        ])
+        Self(each(|i| f(self.0[i])))
     }
 
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let (a, b) = (self.0, other.0);
-        Self([
-            f(a[0], b[0]),
-            f(a[1], b[1]),
-            f(a[2], b[2]),
-            f(a[3], b[3]),
-            f(a[4], b[4]),
-            f(a[5], b[5]),
-            f(a[6], b[6]),
-            f(a[7], b[7]),
-        ])
+        Self(each(|i| f(self.0[i], other.0[i])))
     }
 
     #[inline(always)]
     fn compare(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Mask8 {
-        let (a, b) = (self.0, other.0);
-        let m = |i: usize| (f(a[i], b[i]) as u64).wrapping_neg();
-        Mask8([m(0), m(1), m(2), m(3), m(4), m(5), m(6), m(7)])
+        Mask8(each(|i| (f(self.0[i], other.0[i]) as u64).wrapping_neg()))
     }
+}
+
+/// `[f(0), f(1), …, f(7)]`, written out: straight-line code, which the compiler turns into
+/// vector instructions. (With a loop over the array it kept the lanes in memory: sin_cos and
+/// exp about 1.5× slower under AVX2, measured in a scratch benchmark.)
+#[inline(always)]
+fn each<R>(f: impl Fn(usize) -> R) -> [R; N] {
+    [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)]
 }
 
 impl Mask8 {
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(u64, u64) -> u64) -> Self {
-        let (a, b) = (self.0, other.0);
-        Self([
-            f(a[0], b[0]),
-            f(a[1], b[1]),
-            f(a[2], b[2]),
-            f(a[3], b[3]),
-            f(a[4], b[4]),
-            f(a[5], b[5]),
-            f(a[6], b[6]),
-            f(a[7], b[7]),
-        ])
+        Self(each(|i| f(self.0[i], other.0[i])))
     }
 
     /// The lanes' bits OR-ed (non-zero if the condition holds in some lane) and AND-ed (all
@@ -200,17 +176,9 @@ impl Lane for Lanes8 {
     #[inline(always)]
     fn select(mask: Mask8, if_true: Self, if_false: Self) -> Self {
         let (m, t, f) = (mask.0, if_true.0, if_false.0);
-        let pick = |i: usize| f64::from_bits((m[i] & t[i].to_bits()) | (!m[i] & f[i].to_bits()));
-        Self([
-            pick(0),
-            pick(1),
-            pick(2),
-            pick(3),
-            pick(4),
-            pick(5),
-            pick(6),
-            pick(7),
-        ])
+        Self(each(|i| {
+            f64::from_bits((m[i] & t[i].to_bits()) | (!m[i] & f[i].to_bits()))
+        }))
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {

@@ -20,10 +20,10 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::LaneVector;
+use crate::lanes::{step_on, LaneLaw, LaneVector};
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
-use echelon_lanes::{Isa, Kernel, Real};
+use echelon_lanes::{Isa, Real};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
@@ -329,18 +329,14 @@ impl FormationController for FixedTimeSmcController {
     }
 }
 
-/// One call of the law for every lane, compiled for each instruction set ([`Isa::run`]).
-struct LaneStep<'a, T: Real> {
-    controller: &'a mut FixedTimeSmcController<T>,
-    input: &'a ControlInput<T>,
-    h: f64,
-}
-
-impl<T: Real> Kernel for LaneStep<'_, T> {
-    type Output = ControlOutput<T>;
+impl LaneLaw for FixedTimeSmcController<LaneVector> {
     #[inline(always)]
-    fn compute(self) -> ControlOutput<T> {
-        self.controller.step_lanes(self.input, self.h)
+    fn step_inlined(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector> {
+        FixedTimeSmcController::step_lanes(self, input, h)
     }
 }
 
@@ -351,12 +347,7 @@ impl LaneController for FixedTimeSmcController<LaneVector> {
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector> {
-        let controller = self;
-        Isa::current().run(LaneStep {
-            controller,
-            input,
-            h,
-        })
+        step_on(Isa::current(), self, input, h)
     }
 
     fn clone_box(&self) -> Box<dyn LaneController> {

@@ -506,27 +506,8 @@ fn gather(count: usize, f: impl Fn(usize) -> f64) -> LaneVector {
 /// Phase 6 for a group of point-mass agents (`ctx.lane_plants`), agents `first..` of the
 /// swarm: one RK4 step (§15.1, [`rk4_step_with`]) for all of them in SIMD lanes, with the fast
 /// sin and cos, and the new headings' sin and cos; their states at t_k+1 into `next` and
-/// `next_trig`. Each lane gets the operations of the one-agent step. Compiled for the
-/// processor's instruction set ([`Isa::run`]).
-fn integrate_lanes(
-    ctx: &StepContext<'_>,
-    first: usize,
-    agents: &[Agent],
-    applied: &[PlantInput; LANES],
-    next: &mut [PointMassState],
-    next_trig: &mut [(f64, f64)],
-) {
-    Isa::current().run(LaneIntegration {
-        ctx,
-        first,
-        agents,
-        applied,
-        next,
-        next_trig,
-    });
-}
-
-/// The arguments of [`integrate_lanes`], as the computation [`Isa::run`] compiles.
+/// `next_trig`. Each lane gets the operations of the one-agent step. A [`Kernel`], so that
+/// `Isa::run` compiles it for the processor's instruction set.
 struct LaneIntegration<'a, 'c> {
     ctx: &'a StepContext<'c>,
     first: usize,
@@ -548,66 +529,54 @@ impl Kernel for LaneIntegration<'_, '_> {
             next,
             next_trig,
         } = self;
-        integrate_lanes_here(ctx, first, agents, applied, next, next_trig);
-    }
-}
-
-/// [`integrate_lanes`] compiled for its caller's instruction set.
-#[inline(always)]
-fn integrate_lanes_here(
-    ctx: &StepContext<'_>,
-    first: usize,
-    agents: &[Agent],
-    applied: &[PlantInput; LANES],
-    next: &mut [PointMassState],
-    next_trig: &mut [(f64, f64)],
-) {
-    let count = agents.len();
-    let states = &ctx.states[first..first + count];
-    let trig = &ctx.trig[first..first + count];
-    let s = PointMassState {
-        x: gather(count, |l| states[l].x),
-        y: gather(count, |l| states[l].y),
-        psi: gather(count, |l| states[l].psi),
-        u: gather(count, |l| states[l].u),
-        r: gather(count, |l| states[l].r),
-    };
-    let sin_cos = (gather(count, |l| trig[l].0), gather(count, |l| trig[l].1));
-    let input = PlantInput {
-        thrust: gather(count, |l| applied[l].thrust),
-        torque: gather(count, |l| applied[l].torque),
-    };
-    let followers = agents.iter().all(|a| a.is_follower);
-    let leaders = agents.iter().all(|a| !a.is_follower);
-    let disturbance: [ChannelDisturbance<LaneVector>; 3] = core::array::from_fn(|stage| {
-        if followers || leaders {
-            let d = ctx.disturbances.for_agent(followers)[stage];
-            ChannelDisturbance {
-                u: LaneVector::splat(d.u),
-                r: LaneVector::splat(d.r),
-                psi: LaneVector::splat(d.psi),
-            }
-        } else {
-            let d = |l: usize| ctx.disturbances.for_agent(agents[l].is_follower)[stage];
-            ChannelDisturbance {
-                u: gather(count, |l| d(l).u),
-                r: gather(count, |l| d(l).r),
-                psi: gather(count, |l| d(l).psi),
-            }
-        }
-    });
-    let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
-    let (sin, cos) = Real::sin_cos(n.psi);
-    let [x, y, psi, u, r, sin, cos] = [n.x, n.y, n.psi, n.u, n.r, sin, cos].map(|v| v.to_array());
-    for (l, (state, sc)) in next.iter_mut().zip(next_trig.iter_mut()).enumerate() {
-        *state = PointMassState {
-            x: x[l],
-            y: y[l],
-            psi: psi[l],
-            u: u[l],
-            r: r[l],
+        let count = agents.len();
+        let states = &ctx.states[first..first + count];
+        let trig = &ctx.trig[first..first + count];
+        let s = PointMassState {
+            x: gather(count, |l| states[l].x),
+            y: gather(count, |l| states[l].y),
+            psi: gather(count, |l| states[l].psi),
+            u: gather(count, |l| states[l].u),
+            r: gather(count, |l| states[l].r),
         };
-        *sc = (sin[l], cos[l]);
+        let sin_cos = (gather(count, |l| trig[l].0), gather(count, |l| trig[l].1));
+        let input = PlantInput {
+            thrust: gather(count, |l| applied[l].thrust),
+            torque: gather(count, |l| applied[l].torque),
+        };
+        let followers = agents.iter().all(|a| a.is_follower);
+        let leaders = agents.iter().all(|a| !a.is_follower);
+        let disturbance: [ChannelDisturbance<LaneVector>; 3] = core::array::from_fn(|stage| {
+            if followers || leaders {
+                let d = ctx.disturbances.for_agent(followers)[stage];
+                ChannelDisturbance {
+                    u: LaneVector::splat(d.u),
+                    r: LaneVector::splat(d.r),
+                    psi: LaneVector::splat(d.psi),
+                }
+            } else {
+                let d = |l: usize| ctx.disturbances.for_agent(agents[l].is_follower)[stage];
+                ChannelDisturbance {
+                    u: gather(count, |l| d(l).u),
+                    r: gather(count, |l| d(l).r),
+                    psi: gather(count, |l| d(l).psi),
+                }
+            }
+        });
+        let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
+        let (sin, cos) = Real::sin_cos(n.psi);
+        let [x, y, psi, u, r, sin, cos] =
+            [n.x, n.y, n.psi, n.u, n.r, sin, cos].map(|v| v.to_array());
+        for (l, (state, sc)) in next.iter_mut().zip(next_trig.iter_mut()).enumerate() {
+            *state = PointMassState {
+                x: x[l],
+                y: y[l],
+                psi: psi[l],
+                u: u[l],
+                r: r[l],
+            };
+            *sc = (sin[l], cos[l]);
+        }
     }
 }
 
@@ -757,7 +726,14 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
                 &mut next[start..end],
                 &mut next_trig[start..end],
             );
-            integrate_lanes(ctx, base + start, group, &applied, next, next_trig);
+            Isa::current().run(LaneIntegration {
+                ctx,
+                first: base + start,
+                agents: group,
+                applied: &applied,
+                next,
+                next_trig,
+            });
             for (i, agent) in group.iter().enumerate() {
                 let issue = issues[i].or_else(|| {
                     let plant_state = agent.plant.first_non_finite();
