@@ -39,13 +39,38 @@ pub trait LaneController: Send {
 /// A law written over [`echelon_lanes::Real`] whose lane step can be compiled for the
 /// processor's instruction set: [`LaneLaw::step_inlined`] must be `#[inline(always)]`, and so must
 /// the law's hot path, so that the copy [`step_on`] compiles for AVX2 holds all of it.
-pub trait LaneLaw {
+/// Every such law is a [`LaneController`] (stepped with [`Isa::current`]).
+pub trait LaneLaw: Clone + Send + 'static {
     /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined.
     fn step_inlined(
         &mut self,
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector>;
+
+    /// [`LaneController::prefetch`]; nothing by default.
+    #[inline]
+    fn prefetch_lanes(&self) {}
+}
+
+impl<C: LaneLaw> LaneController for C {
+    #[inline]
+    fn step_lanes(
+        &mut self,
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector> {
+        step_on(Isa::current(), self, input, h)
+    }
+
+    fn clone_box(&self) -> Box<dyn LaneController> {
+        Box::new(self.clone())
+    }
+
+    #[inline]
+    fn prefetch(&self) {
+        self.prefetch_lanes();
+    }
 }
 
 /// One call of a lane law, as the computation [`Isa::run`] compiles.

@@ -6,11 +6,11 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::{step_on, LaneLaw, LaneVector};
+use crate::lanes::{LaneLaw, LaneVector};
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
-use echelon_lanes::{Isa, Real};
+use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -491,24 +491,9 @@ impl LaneLaw for ProposedController<LaneVector> {
     ) -> ControlOutput<LaneVector> {
         ProposedController::step_lanes(self, input, h)
     }
-}
-
-impl LaneController for ProposedController<LaneVector> {
-    #[inline]
-    fn step_lanes(
-        &mut self,
-        input: &ControlInput<LaneVector>,
-        h: f64,
-    ) -> ControlOutput<LaneVector> {
-        step_on(Isa::current(), self, input, h)
-    }
-
-    fn clone_box(&self) -> Box<dyn LaneController> {
-        Box::new(self.clone())
-    }
 
     #[inline]
-    fn prefetch(&self) {
+    fn prefetch_lanes(&self) {
         self.prefetch_networks();
     }
 }

@@ -837,7 +837,7 @@ mod tests {
     #[test]
     fn lanes_side_by_side_give_each_network_alone_bit_for_bit() {
         side_by_side::<echelon_lanes::F64x4>();
-        side_by_side::<echelon_lanes::F64x8>();
+        side_by_side::<echelon_lanes::Lanes8>();
     }
 
     /// [`lanes_side_by_side_give_each_network_alone_bit_for_bit`] for one vector type.

@@ -220,7 +220,7 @@ pub fn asin<L: Lane>(x: L) -> L {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lane::{F64x4, F64x8};
+    use crate::lane::F64x4;
 
     /// How many representable doubles lie between `a` and `b` (0 when equal; both finite).
     fn ulps(a: f64, b: f64) -> u64 {
@@ -415,7 +415,6 @@ mod tests {
             }
         }
         check::<F64x4>();
-        check::<F64x8>();
         check::<crate::Lanes8>();
     }
 }

@@ -6,9 +6,6 @@ use core::ops::{Add, Div, Mul, Neg, Sub};
 /// enables AVX).
 pub type F64x4 = wide::f64x4;
 
-/// Eight f64 lanes (`wide::f64x8`: four SSE2 registers, two AVX or one AVX-512 register).
-pub type F64x8 = wide::f64x8;
-
 /// A number type the fast functions are written over: `f64`, or SIMD lanes of f64 where every
 /// operation acts on each lane independently.
 ///
@@ -274,7 +271,6 @@ macro_rules! vector_lane {
 }
 
 vector_lane!(F64x4, 4);
-vector_lane!(F64x8, 8);
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,8 @@
 //! Echelon's numeric base layer.
 //!
 //! - [`Lane`]: the arithmetic the fast functions need, implemented for `f64` (one agent) and for
-//!   [`F64x4`] and [`F64x8`] (four or eight agents side by side in SIMD registers).
+//!   [`F64x4`] (four agents side by side in `wide`'s SIMD registers) and [`Lanes8`] (eight,
+//!   compiled for the caller's instruction set).
 //! - [`fast`]: sin, cos, sin_cos, exp, tanh and asin written once over any [`Lane`]. Every lane
 //!   type gives the same bits for the same input (a test checks it), and the functions use only
 //!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
@@ -23,5 +24,5 @@ pub mod lane;
 pub mod real;
 
 pub use array::{Isa, Kernel, Lanes8};
-pub use lane::{F64x4, F64x8, Lane};
+pub use lane::{F64x4, Lane};
 pub use real::Real;

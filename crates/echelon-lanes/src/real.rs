@@ -1,13 +1,13 @@
 //! [`Real`]: a [`Lane`] with the functions a control law needs, so that the law can be written
-//! once for one agent (`f64`, exact) and for several at a time ([`F64x4`], [`F64x8`]: fast).
+//! once for one agent (`f64`, exact) and for several at a time ([`F64x4`], [`Lanes8`]: fast).
 
 use crate::array::Lanes8;
 use crate::fast;
-use crate::lane::{round_half_even, F64x4, F64x8, Lane};
+use crate::lane::{round_half_even, F64x4, Lane};
 
 /// The numbers a law is written over. For `f64` every function is Rust's (the platform's
 /// libm, and `f64::max`/`min`/`clamp`), so a law instantiated for `f64` gives exactly the bits
-/// it gave before it was generic: the exact arithmetic. For [`F64x4`] and [`F64x8`] they are the
+/// it gave before it was generic: the exact arithmetic. For [`F64x4`] and [`Lanes8`] they are the
 /// [`crate::fast`] functions and lane-wise selects with `f64`'s semantics (a NaN operand of
 /// `max`/`min` gives the other one): the fast arithmetic, several agents per call.
 pub trait Real: Lane {
@@ -148,7 +148,6 @@ macro_rules! vector_real {
 }
 
 vector_real!(F64x4);
-vector_real!(F64x8);
 vector_real!(Lanes8);
 
 #[cfg(test)]

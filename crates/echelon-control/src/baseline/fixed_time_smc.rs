@@ -20,10 +20,10 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::{step_on, LaneLaw, LaneVector};
+use crate::lanes::{LaneLaw, LaneVector};
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
-use echelon_lanes::{Isa, Real};
+use echelon_lanes::Real;
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Fixed-time settling bound T_max = 1/(k₁(1 − a₁)) + 1/(k₂(a₂ − 1)) \[s\] of
@@ -337,21 +337,6 @@ impl LaneLaw for FixedTimeSmcController<LaneVector> {
         h: f64,
     ) -> ControlOutput<LaneVector> {
         FixedTimeSmcController::step_lanes(self, input, h)
-    }
-}
-
-impl LaneController for FixedTimeSmcController<LaneVector> {
-    #[inline]
-    fn step_lanes(
-        &mut self,
-        input: &ControlInput<LaneVector>,
-        h: f64,
-    ) -> ControlOutput<LaneVector> {
-        step_on(Isa::current(), self, input, h)
-    }
-
-    fn clone_box(&self) -> Box<dyn LaneController> {
-        Box::new(self.clone())
     }
 }
 
