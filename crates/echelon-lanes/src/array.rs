@@ -277,6 +277,58 @@ impl Isa {
     }
 }
 
+/// A computation over eight lanes that [`Isa::run_lanes`] compiles once per instruction set,
+/// written once over the lane type: with AVX2 it computes on two AVX registers per value with
+/// one intrinsic per operation (the crate's own type), elsewhere on [`Lanes8`]. Every choice
+/// gives the same bits. The lane type is known only inside `compute`: values of it are made
+/// from arrays (`Lane::from_lanes`) and leave as arrays (`Lane::to_lanes`).
+pub trait LaneKernel {
+    /// What it computes.
+    type Output;
+    /// Computes it over lanes of type `L` (implement it `#[inline(always)]`, and inline what
+    /// it calls on the hot path).
+    fn compute<L: crate::Real<Array = [f64; N]>>(self) -> Self::Output;
+}
+
+/// A [`LaneKernel`] over [`Lanes8`], as a [`Kernel`].
+struct OnLanes8<K>(K);
+
+impl<K: LaneKernel> Kernel for OnLanes8<K> {
+    type Output = K::Output;
+    #[inline(always)]
+    fn compute(self) -> K::Output {
+        self.0.compute::<Lanes8>()
+    }
+}
+
+impl Isa {
+    /// `kernel.compute()` for this instruction set (the baseline where the processor lacks
+    /// it): on AVX2's registers with one intrinsic per operation, on [`Lanes8`] compiled for
+    /// AVX-512 or for the baseline otherwise.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn run_lanes<K: LaneKernel>(self, kernel: K) -> K::Output {
+        match self {
+            // SAFETY: the AVX2 arm runs only where the processor has AVX2 (a cached check);
+            // it is the only place an `Avx2x8` is made (crate::avx2).
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
+                with_avx2_lanes(kernel)
+            },
+            other => other.run(OnLanes8(kernel)),
+        }
+    }
+}
+
+/// `kernel.compute()` over [`crate::avx2::Avx2x8`], compiled with AVX2. Safety: the processor
+/// must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+unsafe fn with_avx2_lanes<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.compute::<crate::avx2::Avx2x8>()
+}
+
 /// A computation [`Isa::run`] compiles once per instruction set. A trait rather than a closure
 /// because a closure's body cannot be marked `#[inline(always)]` on stable Rust, and only an
 /// inlined body is compiled for the caller's instruction set.

@@ -2,7 +2,10 @@
 //!
 //! - [`Lane`]: the arithmetic the fast functions need, implemented for `f64` (one agent) and for
 //!   [`F64x4`] (four agents side by side in `wide`'s SIMD registers) and [`Lanes8`] (eight,
-//!   compiled for the caller's instruction set).
+//!   compiled for the caller's instruction set); inside a [`LaneKernel`] run on a processor
+//!   with AVX2, eight lanes in two AVX registers with one intrinsic per operation (the crate's
+//!   private `Avx2x8`), which the compiler cannot leave partly scalar as it does `Lanes8` in
+//!   long kernels.
 //! - [`fast`]: sin, cos, sin_cos, exp, tanh and asin written once over any [`Lane`]. Every lane
 //!   type gives the same bits for the same input (a test checks it), and the functions use only
 //!   IEEE-754 operations that are exactly rounded (+ − × ÷ √, no fused multiply–add), so their
@@ -19,10 +22,12 @@
 //!
 //! No I/O and no allocation.
 pub mod array;
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 pub mod fast;
 pub mod lane;
 pub mod real;
 
-pub use array::{Isa, Kernel, Lanes8};
+pub use array::{Isa, Kernel, LaneKernel, Lanes8};
 pub use lane::{F64x4, Lane};
 pub use real::Real;

@@ -353,4 +353,53 @@ mod tests {
         )
         .is_err());
     }
+
+    /// RK4 steps of eight states side by side, with the new heading's sin and cos, as bits.
+    struct EightSteps<'a>(&'a [[f64; 8]; 8]);
+
+    impl echelon_lanes::LaneKernel for EightSteps<'_> {
+        type Output = [[u64; 8]; 7];
+        fn compute<L: Real<Array = [f64; 8]>>(self) -> [[u64; 8]; 7] {
+            let v = |i: usize| L::from_lanes(self.0[i]);
+            let mut s = PointMassState {
+                x: v(0),
+                y: v(1),
+                psi: v(2),
+                u: v(3),
+                r: v(4),
+            };
+            let input = PlantInput {
+                thrust: v(5),
+                torque: v(6),
+            };
+            let d = |k: f64| ChannelDisturbance {
+                u: v(7) * L::splat(k),
+                r: L::splat(0.01 * k),
+                psi: L::splat(-0.02),
+            };
+            let disturbance = [d(1.0), d(0.5), d(-1.0)];
+            for _ in 0..50 {
+                s = rk4_step_with(&s, s.psi.sin_cos(), &input, &disturbance, 0.01);
+            }
+            let (sin, cos) = s.psi.sin_cos();
+            [s.x, s.y, s.psi, s.u, s.r, sin, cos].map(|l| l.to_lanes().map(f64::to_bits))
+        }
+    }
+
+    /// The point mass integrated eight agents at a time gives the same bits on every
+    /// instruction set this processor has (what the fast arithmetic's lane plants rely on).
+    #[test]
+    fn lane_steps_give_the_same_bits_on_every_instruction_set() {
+        let inputs: [[f64; 8]; 8] = core::array::from_fn(|i| {
+            core::array::from_fn(|l| ((i * 8 + l) as f64 * 0.731).sin() * (1.0 + i as f64))
+        });
+        let baseline = echelon_lanes::Isa::Baseline.run_lanes(EightSteps(&inputs));
+        assert!(baseline
+            .iter()
+            .flatten()
+            .all(|&b| f64::from_bits(b).is_finite()));
+        for isa in echelon_lanes::Isa::available() {
+            assert_eq!(isa.run_lanes(EightSteps(&inputs)), baseline, "{isa:?}");
+        }
+    }
 }

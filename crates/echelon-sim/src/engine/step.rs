@@ -6,10 +6,10 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, unpack_into, LaneController, LaneVector, LANES};
+use echelon_control::lanes::{pack, unpack_into, LaneController, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
-use echelon_lanes::{Isa, Kernel, Real};
+use echelon_lanes::{Isa, LaneKernel, Real};
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::DesiredMotion;
 use echelon_model::network::{Channel, CommandLine, Snapshot};
@@ -499,15 +499,15 @@ fn actuate_and_record(
 /// `f` of each of the group's agents side by side, the spare lanes of a short group (`count`
 /// agents) taking the first agent's value.
 #[inline(always)]
-fn gather(count: usize, f: impl Fn(usize) -> f64) -> LaneVector {
-    LaneVector::from_array(core::array::from_fn(|l| f(if l < count { l } else { 0 })))
+fn gather<L: Real<Array = [f64; LANES]>>(count: usize, f: impl Fn(usize) -> f64) -> L {
+    L::from_lanes(core::array::from_fn(|l| f(if l < count { l } else { 0 })))
 }
 
 /// Phase 6 for a group of point-mass agents (`ctx.lane_plants`), agents `first..` of the
 /// swarm: one RK4 step (§15.1, [`rk4_step_with`]) for all of them in SIMD lanes, with the fast
 /// sin and cos, and the new headings' sin and cos; their states at t_k+1 into `next` and
-/// `next_trig`. Each lane gets the operations of the one-agent step. A [`Kernel`], so that
-/// `Isa::run` compiles it for the processor's instruction set.
+/// `next_trig`. Each lane gets the operations of the one-agent step. A [`LaneKernel`], so that
+/// `Isa::run_lanes` compiles it for the processor's instruction set.
 struct LaneIntegration<'a, 'c> {
     ctx: &'a StepContext<'c>,
     first: usize,
@@ -517,10 +517,10 @@ struct LaneIntegration<'a, 'c> {
     next_trig: &'a mut [(f64, f64)],
 }
 
-impl Kernel for LaneIntegration<'_, '_> {
+impl LaneKernel for LaneIntegration<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn compute(self) {
+    fn compute<L: Real<Array = [f64; LANES]>>(self) {
         let LaneIntegration {
             ctx,
             first,
@@ -532,7 +532,7 @@ impl Kernel for LaneIntegration<'_, '_> {
         let count = agents.len();
         let states = &ctx.states[first..first + count];
         let trig = &ctx.trig[first..first + count];
-        let s = PointMassState {
+        let s: PointMassState<L> = PointMassState {
             x: gather(count, |l| states[l].x),
             y: gather(count, |l| states[l].y),
             psi: gather(count, |l| states[l].psi),
@@ -544,29 +544,23 @@ impl Kernel for LaneIntegration<'_, '_> {
             thrust: gather(count, |l| applied[l].thrust),
             torque: gather(count, |l| applied[l].torque),
         };
-        let followers = agents.iter().all(|a| a.is_follower);
-        let leaders = agents.iter().all(|a| !a.is_follower);
-        let disturbance: [ChannelDisturbance<LaneVector>; 3] = core::array::from_fn(|stage| {
-            if followers || leaders {
-                let d = ctx.disturbances.for_agent(followers)[stage];
-                ChannelDisturbance {
-                    u: LaneVector::splat(d.u),
-                    r: LaneVector::splat(d.r),
-                    psi: LaneVector::splat(d.psi),
-                }
-            } else {
-                let d = |l: usize| ctx.disturbances.for_agent(agents[l].is_follower)[stage];
-                ChannelDisturbance {
-                    u: gather(count, |l| d(l).u),
-                    r: gather(count, |l| d(l).r),
-                    psi: gather(count, |l| d(l).psi),
-                }
-            }
-        });
+        // Written out, without closures or array maps over lane values: what is not inlined
+        // would not be compiled for the kernel's instruction set.
+        let disturbance = [
+            stage_disturbance(ctx, agents, 0),
+            stage_disturbance(ctx, agents, 1),
+            stage_disturbance(ctx, agents, 2),
+        ];
         let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
         let (sin, cos) = Real::sin_cos(n.psi);
-        let [x, y, psi, u, r, sin, cos] =
-            [n.x, n.y, n.psi, n.u, n.r, sin, cos].map(|v| v.to_array());
+        let (x, y, psi, u, r) = (
+            n.x.to_lanes(),
+            n.y.to_lanes(),
+            n.psi.to_lanes(),
+            n.u.to_lanes(),
+            n.r.to_lanes(),
+        );
+        let (sin, cos) = (sin.to_lanes(), cos.to_lanes());
         for (l, (state, sc)) in next.iter_mut().zip(next_trig.iter_mut()).enumerate() {
             *state = PointMassState {
                 x: x[l],
@@ -576,6 +570,33 @@ impl Kernel for LaneIntegration<'_, '_> {
                 r: r[l],
             };
             *sc = (sin[l], cos[l]);
+        }
+    }
+}
+
+/// The disturbance samples of RK4 stage `stage` for a group of agents: one value for all when
+/// they are all followers or all leaders, else each agent's.
+#[inline(always)]
+fn stage_disturbance<L: Real<Array = [f64; LANES]>>(
+    ctx: &StepContext<'_>,
+    agents: &[Agent],
+    stage: usize,
+) -> ChannelDisturbance<L> {
+    let followers = agents.iter().all(|a| a.is_follower);
+    if followers || agents.iter().all(|a| !a.is_follower) {
+        let d = ctx.disturbances.for_agent(followers)[stage];
+        ChannelDisturbance {
+            u: L::splat(d.u),
+            r: L::splat(d.r),
+            psi: L::splat(d.psi),
+        }
+    } else {
+        let d = |l: usize| ctx.disturbances.for_agent(agents[l].is_follower)[stage];
+        let count = agents.len();
+        ChannelDisturbance {
+            u: gather(count, |l| d(l).u),
+            r: gather(count, |l| d(l).r),
+            psi: gather(count, |l| d(l).psi),
         }
     }
 }
@@ -726,7 +747,7 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
                 &mut next[start..end],
                 &mut next_trig[start..end],
             );
-            Isa::current().run(LaneIntegration {
+            Isa::current().run_lanes(LaneIntegration {
                 ctx,
                 first: base + start,
                 agents: group,
