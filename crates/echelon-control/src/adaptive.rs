@@ -31,13 +31,13 @@ pub struct SigmaModEstimator<T = f64> {
 
 impl<T: Real> SigmaModEstimator<T> {
     /// Time derivative k_gain·e − k_leak·d̂ at the current estimate.
-    #[inline]
+    #[inline(always)]
     pub fn rate(&self, gains: &EstimatorGains, error: T) -> T {
         T::splat(gains.gain) * error - T::splat(gains.leak) * self.value
     }
 
     /// Advances one explicit-Euler step of length `h`.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, gains: &EstimatorGains, error: T, h: f64) {
         self.value = self.value + T::splat(h) * self.rate(gains, error);
     }

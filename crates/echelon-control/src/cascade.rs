@@ -151,6 +151,20 @@ pub struct CommandChain<T: Real = f64> {
 pub const TURN_COMMIT_MARGIN: f64 = core::f64::consts::FRAC_PI_2;
 
 impl<T: Real> CommandChain<T> {
+    /// The same chain state in lane type `U` (see [`crate::relane`]).
+    #[inline(always)]
+    pub fn relane<U: Real<Array = T::Array>>(&self) -> CommandChain<U> {
+        CommandChain {
+            heading: self.heading.relane(),
+            yaw_rate: self.yaw_rate.relane(),
+            speed: self.speed.relane(),
+            last_psi_d: echelon_lanes::relane(self.last_psi_d),
+            last_heading_error: echelon_lanes::relane(self.last_heading_error),
+            turning_at_limit: echelon_lanes::relane_mask::<T, U>(self.turning_at_limit),
+            started: self.started,
+        }
+    }
+
     /// Evaluates the guidance at `input`, the heading error and, through `yaw_rate_law`, the
     /// law's desired yaw rate r_d; clamps u_d and r_d to `envelope` (r_d's limit at the
     /// measured speed) and returns every reference at t_k. Does not advance the filters.
@@ -196,9 +210,10 @@ impl<T: Real> CommandChain<T> {
         // (hysteresis). The branch is changed by an exact multiple of 2π, so an unchanged
         // branch leaves e_ψ bit for bit as wrapped.
         let wrapped = wrap_angle(input.pose.psi - psi_d);
-        let heading_error = T::choose(
+        let heading_error = echelon_lanes::choose!(
+            T,
             self.turning_at_limit,
-            || {
+            {
                 let turns = ((self.last_heading_error - wrapped) / T::splat(TAU)).round();
                 let committed = wrapped + T::splat(TAU) * turns;
                 let within = committed
@@ -206,7 +221,7 @@ impl<T: Real> CommandChain<T> {
                     .le(T::splat(core::f64::consts::PI + TURN_COMMIT_MARGIN));
                 T::select(within, committed, wrapped)
             },
-            || wrapped,
+            wrapped,
         );
         self.last_heading_error = heading_error;
         let heading = HeadingReference {

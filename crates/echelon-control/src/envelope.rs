@@ -70,13 +70,13 @@ pub struct Clamped<M = bool> {
 
 impl<M: Copy> Clamped<M> {
     /// Either side clamped.
-    #[inline]
+    #[inline(always)]
     pub fn any<T: Real<Mask = M>>(self) -> M {
         T::or(self.upper, self.lower)
     }
 
     /// [`Saturation::blocks`] per lane.
-    #[inline]
+    #[inline(always)]
     pub fn blocks<T: Real<Mask = M>>(self, rate: T) -> M {
         let zero = T::splat(0.0);
         T::or(
@@ -184,9 +184,11 @@ impl Envelope {
     /// [`Envelope::yaw_rate_limit`] of each lane's speed.
     #[inline(always)]
     pub fn yaw_rate_limit_of<T: Real>(&self, u: T) -> T {
-        let lateral = self.lateral_accel_max.map_or(T::splat(f64::INFINITY), |a| {
-            T::splat(a) / u.abs().max(T::splat(LATERAL_LIMIT_SPEED_FLOOR))
-        });
+        // A match rather than `map_or`'s closure: all of it inlined (`echelon_lanes::Isa`).
+        let lateral = match self.lateral_accel_max {
+            Some(a) => T::splat(a) / u.abs().max(T::splat(LATERAL_LIMIT_SPEED_FLOOR)),
+            None => T::splat(f64::INFINITY),
+        };
         lateral.min(T::splat(self.yaw_rate_max.unwrap_or(f64::INFINITY)))
     }
 
@@ -198,7 +200,7 @@ impl Envelope {
     }
 
     /// [`Envelope::clamp_yaw_rate`] per lane.
-    #[inline]
+    #[inline(always)]
     pub fn clamp_yaw_rate_of<T: Real>(&self, r_d: T, u: T) -> (T, Clamped<T::Mask>) {
         let limit = self.yaw_rate_limit_of(u);
         clamp_with(r_d, -limit, limit)
@@ -222,7 +224,9 @@ impl Envelope {
                 let (wx, wy) = (T::splat(wx), T::splat(wy));
                 let along = wx * c + wy * s;
                 let across = -wx * s + wy * c;
-                let ground = |air: f64| {
+                // A function rather than a closure: all of it inlined (`echelon_lanes::Isa`).
+                #[inline(always)]
+                fn ground<T: Real>(air: f64, along: T, across: T) -> T {
                     if air.is_finite() {
                         along
                             + (T::splat(air * air) - across * across)
@@ -231,8 +235,8 @@ impl Envelope {
                     } else {
                         T::splat(air)
                     }
-                };
-                (ground(lo), ground(hi))
+                }
+                (ground(lo, along, across), ground(hi, along, across))
             }
             _ => (T::splat(lo), T::splat(hi)),
         }
@@ -246,7 +250,7 @@ impl Envelope {
     }
 
     /// [`Envelope::clamp_speed`] per lane.
-    #[inline]
+    #[inline(always)]
     pub fn clamp_speed_of<T: Real>(&self, u_d: T, heading: T) -> (T, Clamped<T::Mask>) {
         let (lo, hi) = self.ground_speed_range_of(heading);
         clamp_with(u_d, lo, hi)
@@ -254,7 +258,7 @@ impl Envelope {
 }
 
 /// `value` limited to [lo, hi] and the side it was clamped on (NaN passes through unclamped).
-#[inline]
+#[inline(always)]
 fn clamp_with<T: Real>(value: T, lo: T, hi: T) -> (T, Clamped<T::Mask>) {
     let side = Clamped {
         upper: hi.lt(value),

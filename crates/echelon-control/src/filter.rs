@@ -78,7 +78,7 @@ impl<T: Real> CommandFilter<T> {
     }
 
     /// Advances one explicit-Euler step of length `h` with input `v` held (§15.1).
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, params: &FilterParams, v: T, h: f64) {
         let w = params.omega_n;
         let accel =

@@ -259,7 +259,7 @@ fn barrier_phi_full<L: Real>(
 }
 
 /// Path-frame errors \[e_x, e_y\] = R(ψ_ij,d)ᵀ (p − p_d) (§7.2), with the course's sin and cos.
-#[inline]
+#[inline(always)]
 pub fn path_frame_errors<L: Real>(
     pose: &PlanarPose<L>,
     target: &TargetPoint<L>,
@@ -310,7 +310,7 @@ pub fn compute(
 
 /// [`compute`] using the values of `hints` instead of evaluating them again (for one agent,
 /// or for several side by side in SIMD lanes).
-#[inline]
+#[inline(always)]
 pub fn compute_with<T: Real>(
     params: &GuidanceParams,
     t: f64,

@@ -15,7 +15,7 @@ use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
 /// window, measured at 0.90× the time of four lanes for `run --fast --agents 1000`
 /// (docs/performance.md, "Eight lanes"). Any lane count gives each agent the same bits.
 pub use echelon_lanes::Lanes8 as LaneVector;
-use echelon_lanes::{Isa, Kernel};
+use echelon_lanes::{Isa, LaneKernel, Real};
 
 /// Agents per call (the lanes of [`LaneVector`]).
 pub const LANES: usize = 8;
@@ -41,12 +41,14 @@ pub trait LaneController: Send {
 /// the law's hot path, so that the copy [`step_on`] compiles for AVX2 holds all of it.
 /// Every such law is a [`LaneController`] (stepped with [`Isa::current`]).
 pub trait LaneLaw: Clone + Send + 'static {
-    /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined.
-    fn step_inlined(
+    /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined,
+    /// computed in lane type `L` (its state kept as [`LaneVector`], moved in and out:
+    /// [`crate::relane`]).
+    fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
-        input: &ControlInput<LaneVector>,
+        input: &ControlInput<L>,
         h: f64,
-    ) -> ControlOutput<LaneVector>;
+    ) -> ControlOutput<L>;
 
     /// [`LaneController::prefetch`]; nothing by default.
     #[inline]
@@ -80,11 +82,12 @@ struct LaneStep<'a, C> {
     h: f64,
 }
 
-impl<C: LaneLaw> Kernel for LaneStep<'_, C> {
+impl<C: LaneLaw> LaneKernel for LaneStep<'_, C> {
     type Output = ControlOutput<LaneVector>;
     #[inline(always)]
-    fn compute(self) -> ControlOutput<LaneVector> {
-        self.law.step_inlined(self.input, self.h)
+    fn compute<L: Real<Array = [f64; LANES]>>(self) -> ControlOutput<LaneVector> {
+        let input = self.input.relane::<L>();
+        self.law.step_inlined(&input, self.h).relane()
     }
 }
 
@@ -97,7 +100,7 @@ pub fn step_on<C: LaneLaw>(
     input: &ControlInput<LaneVector>,
     h: f64,
 ) -> ControlOutput<LaneVector> {
-    isa.run(LaneStep { law, input, h })
+    isa.run_lanes(LaneStep { law, input, h })
 }
 
 /// The [`LANES`] inputs side by side. They must be of one step (one `t`). A course whose sin and

@@ -17,6 +17,7 @@ pub mod law;
 pub mod math;
 pub mod proposed;
 pub mod rbf;
+pub mod relane;
 pub mod trigger;
 
 #[cfg(test)]

@@ -10,32 +10,28 @@ use echelon_lanes::Real;
 pub fn wrap_angle<T: Real>(a: T) -> T {
     let (pi, two_pi) = (T::splat(PI), T::splat(2.0 * PI));
     let in_range = T::and((-pi).lt(a), a.le(pi));
-    T::choose(
-        in_range,
-        || a,
-        || {
-            let w = a - two_pi * (a / two_pi).round();
-            // `round` leaves w in [−π, π]; move the lower end to the upper one.
-            let raised = T::select(w.le(-pi), w + two_pi, w);
-            T::select(pi.lt(w), w - two_pi, raised)
-        },
-    )
+    echelon_lanes::choose!(T, in_range, a, {
+        let w = a - two_pi * (a / two_pi).round();
+        // `round` leaves w in [−π, π]; move the lower end to the upper one.
+        let raised = T::select(w.le(-pi), w + two_pi, w);
+        T::select(pi.lt(w), w - two_pi, raised)
+    })
 }
 
 /// Returns the angle equal to `a` modulo 2π that is closest to `reference` (for unwrapping).
-#[inline]
+#[inline(always)]
 pub fn unwrap_near<T: Real>(a: T, reference: T) -> T {
     reference + wrap_angle(a - reference)
 }
 
 /// Signed power sig^a(x) = |x|^a sign(x) (§17.2).
-#[inline]
+#[inline(always)]
 pub fn sig_pow<T: Real>(x: T, a: f64) -> T {
     x.abs().powf(a).copysign(x)
 }
 
 /// Unit saturation sat(x) = clamp(x, −1, 1) (§17.2).
-#[inline]
+#[inline(always)]
 pub fn sat<T: Real>(x: T) -> T {
     x.clamp(T::splat(-1.0), T::splat(1.0))
 }

@@ -6,7 +6,7 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::{LaneLaw, LaneVector};
+use crate::lanes::{LaneLaw, LaneVector, LANES};
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
 use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
 use crate::trigger::UpdatePolicy;
@@ -290,22 +290,23 @@ impl<T: Real> InnerLoop<T> {
 
     /// Law of §9.5 / §10 for measured value `x`, reference `x_d` and filter derivative
     /// `reference_rate` (Y₂ or Z₂); `extra` is added to the command (the optional cross-term).
-    /// Advances the estimate and the network.
+    /// Advances the estimate and the network. Computed in lane type `L` (the state's own, or
+    /// another of the same width: [`crate::relane`]).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn step(
+    fn step<L: Real<Array = T::Array>>(
         &mut self,
-        x: T,
-        x_d: T,
-        reference_rate: T,
-        extra: T,
+        x: L,
+        x_d: L,
+        reference_rate: L,
+        extra: L,
         input: NetworkInput,
         use_network: bool,
         use_estimate: bool,
         h: f64,
-    ) -> InnerLoopOutput<T> {
+    ) -> InnerLoopOutput<L> {
         let g = &self.gains;
-        let zero = T::splat(0.0);
+        let zero = L::splat(0.0);
         let error = x - x_d;
         let network_input = match input {
             NetworkInput::Error => error,
@@ -313,21 +314,19 @@ impl<T: Real> InnerLoop<T> {
             NetworkInput::Command => x_d,
         };
         let network_output = if use_network {
-            self.network.step(&g.network, network_input, error, h)
+            self.network.step_as(&g.network, network_input, error, h)
         } else {
             zero
         };
-        let estimate = if use_estimate {
-            self.estimate.value
-        } else {
-            zero
-        };
+        let mut estimator = self.estimate.relane::<L>();
+        let estimate = if use_estimate { estimator.value } else { zero };
         let robust = robust_term(g.robust_gain, g.robust_xi, error);
-        let command = T::splat(-g.feedback) * error - estimate - network_output + reference_rate
+        let command = L::splat(-g.feedback) * error - estimate - network_output + reference_rate
             - robust
             + extra;
         if use_estimate {
-            self.estimate.step(&g.estimator, error, h);
+            estimator.step(&g.estimator, error, h);
+            self.estimate = estimator.relane();
         }
         InnerLoopOutput {
             error,
@@ -403,23 +402,35 @@ impl<T: Real> ProposedController<T> {
     /// the fast arithmetic's call compiles it for the processor's instruction set.
     #[inline(always)]
     pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
+        self.step_as(input, h)
+    }
+
+    /// [`ProposedController::step_lanes`] computed in lane type `L`, the state's own or another
+    /// of the same width: the state moves into `L` and back ([`crate::relane`]), so every lane
+    /// gets the same bits whichever `L` computes it.
+    #[inline(always)]
+    pub fn step_as<L: Real<Array = T::Array>>(
+        &mut self,
+        input: &ControlInput<L>,
+        h: f64,
+    ) -> ControlOutput<L> {
         let p = &self.params;
         let c = &self.cascade;
-        let zero = T::splat(0.0);
+        let zero = L::splat(0.0);
         let use_network = p.use_network.unwrap_or(true);
         let use_estimates = p.use_estimates.unwrap_or(true);
+        let mut chain = self.chain.relane::<L>();
+        let mut heading_estimator = self.heading_estimate.relane::<L>();
         let heading_estimate = if use_estimates {
-            self.heading_estimate.value
+            heading_estimator.value
         } else {
             zero
         };
 
         // Heading loop (§8.4): r_d = −k₃e_ψ − d̂_ψ + X₂.
-        let refs = self
-            .chain
-            .references(&c.guidance, &c.envelope, input, |hr| {
-                T::splat(-p.heading.k3) * hr.heading_error - heading_estimate + hr.heading_rate
-            });
+        let refs = chain.references(&c.guidance, &c.envelope, input, |hr| {
+            L::splat(-p.heading.k3) * hr.heading_error - heading_estimate + hr.heading_rate
+        });
         let heading_error = refs.heading.heading_error;
 
         let cross = if p.backstep_cross_term {
@@ -457,12 +468,14 @@ impl<T: Real> ProposedController<T> {
                 gain: p.heading.k1,
                 leak: p.heading.k2,
             };
-            let d = &mut self.heading_estimate;
+            let d = &mut heading_estimator;
             let rate = d.rate(&gains, heading_error);
             let blocked = refs.yaw_rate_saturation.blocks(-rate);
-            d.value = T::select(blocked, d.value, d.value + T::splat(h) * rate);
+            d.value = L::select(blocked, d.value, d.value + L::splat(h) * rate);
+            self.heading_estimate = heading_estimator.relane();
         }
-        self.chain.advance(c.filters(), &refs, h);
+        chain.advance(c.filters(), &refs, h);
+        self.chain = chain.relane();
 
         refs.output(heading_estimate, yaw, speed)
     }
@@ -484,12 +497,12 @@ impl FormationController for ProposedController {
 
 impl LaneLaw for ProposedController<LaneVector> {
     #[inline(always)]
-    fn step_inlined(
+    fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
-        input: &ControlInput<LaneVector>,
+        input: &ControlInput<L>,
         h: f64,
-    ) -> ControlOutput<LaneVector> {
-        ProposedController::step_lanes(self, input, h)
+    ) -> ControlOutput<L> {
+        ProposedController::step_as(self, input, h)
     }
 
     #[inline]

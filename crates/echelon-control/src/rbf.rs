@@ -361,7 +361,7 @@ struct Centre<W = f64> {
 /// exp(−m²Δ²/(2σ²)) for m = 0..=half_window. Every lane gets the operations of the one-lane
 /// walk in the same order, so a lane's result depends neither on `W` nor on its neighbours.
 /// q must be positive and finite with a finite 1/q in every lane.
-#[inline]
+#[inline(always)]
 fn update_window<'w, W: Real>(
     centre: &mut [f64],
     mut up: impl Iterator<Item = &'w mut [f64]>,
@@ -594,18 +594,31 @@ impl<T: Real> RbfNetwork<T> {
     /// network sees its own x and e.
     #[inline(always)]
     pub fn step(&mut self, gains: &RbfGains, x: T, error: T, h: f64) -> T {
+        self.step_as(gains, x, error, h)
+    }
+
+    /// [`RbfNetwork::step`] computed in lane type `W` of the same width (the weights are
+    /// stored as f64, whatever the lane type: see [`crate::relane`]).
+    #[inline(always)]
+    pub fn step_as<W: Real<Array = T::Array>>(
+        &mut self,
+        gains: &RbfGains,
+        x: W,
+        error: W,
+        h: f64,
+    ) -> W {
         let old_scale = self.scale;
         let new_scale = old_scale * (1.0 - h * gains.leak);
-        let push = (T::splat(h * gains.learn) * error / T::splat(new_scale)).to_lanes();
+        let push = (W::splat(h * gains.learn) * error / W::splat(new_scale)).to_lanes();
         let basis = &*self.basis;
         let tail = &basis.offsets[basis.half_window..];
-        let mut acc = T::Array::default();
+        let mut acc = W::Array::default();
         let lanes = acc.as_ref().len();
         let sum = if let Some(centre) = basis.shared_window(x) {
             // Every lane on the same nearest centre: one walk over all of them.
             // Node counts are at most 10⁶ (RbfLayout::validate).
             self.last_lo[..lanes].fill((centre.nearest - centre.below) as u32);
-            update_shared(&mut self.stored, centre, tail, T::from_lanes(push))
+            update_shared(&mut self.stored, centre, tail, W::from_lanes(push))
         } else {
             let centres = basis.centres(x);
             let centres = &centres[..lanes];
@@ -614,8 +627,8 @@ impl<T: Real> RbfNetwork<T> {
                     self.last_lo[lane] = (c.nearest - c.below) as u32;
                 }
             }
-            match shared_centre::<T>(centres) {
-                Some(centre) => update_shared(&mut self.stored, centre, tail, T::from_lanes(push)),
+            match shared_centre::<W>(centres) {
+                Some(centre) => update_shared(&mut self.stored, centre, tail, W::from_lanes(push)),
                 None => {
                     for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
                         if let Some(c) = *c {
@@ -623,7 +636,7 @@ impl<T: Real> RbfNetwork<T> {
                             *sum = update_lane(&mut self.stored, (lanes, lane), c, tail, push);
                         }
                     }
-                    T::from_lanes(acc)
+                    W::from_lanes(acc)
                 }
             }
         };
@@ -634,13 +647,13 @@ impl<T: Real> RbfNetwork<T> {
             }
             self.scale = 1.0;
         }
-        T::splat(old_scale) * sum
+        W::splat(old_scale) * sum
     }
 }
 
 /// The lanes' centres as one, when every lane has a window around the same nearest centre
 /// with usable product chains ([`chains_finite`]); `None` when any lane differs.
-#[inline]
+#[inline(always)]
 fn shared_centre<T: Real>(centres: &[Option<Centre>]) -> Option<Centre<T>> {
     let first = centres.first().copied().flatten()?;
     let mut g0 = T::Array::default();

@@ -252,7 +252,7 @@ impl Lane for Avx2x8 {
 
 #[cfg(test)]
 mod tests {
-    use crate::{Isa, LaneKernel, Real};
+    use crate::{relane, relane_mask, Isa, Lane, LaneKernel, Lanes8, Real};
 
     /// Inputs with the awkward cases beside ordinary values: signed zeros, infinities, NaN,
     /// subnormals, ties for rounding, huge and tiny magnitudes.
@@ -336,6 +336,15 @@ mod tests {
                 let (ms, mc) = a.map2(f64::sin_cos);
                 keep(ms);
                 keep(mc);
+                // Values and masks moved in from `Lanes8` and back out to it.
+                let (a8, b8) = (Lanes8(pair[0]), Lanes8(pair[1]));
+                let moved = relane_mask::<Lanes8, L>(a8.lt(b8));
+                let own = L::select(a.lt(b), one, -one).to_lanes();
+                assert_eq!(L::select(moved, one, -one).to_lanes(), own, "{pair:?}");
+                let back = relane_mask::<L, Lanes8>(a.le(b));
+                let own = L::select(a.le(b), a, b).to_lanes().map(f64::to_bits);
+                let there = Lanes8::select(back, a8, relane(b)).0.map(f64::to_bits);
+                assert_eq!(there, own, "{pair:?}");
             }
             out
         }

@@ -158,18 +158,22 @@ const TQ2: f64 = 1.127_447_438_053_494_9e2;
 #[inline(always)]
 pub fn tanh<L: Lane>(x: L) -> L {
     let f = x.abs();
-    let small = || {
-        let g = f * f;
-        f + f * (g * (L::splat(TP0) + g * (L::splat(TP1) + g * L::splat(TP2))))
-            / (L::splat(TQ0) + g * (L::splat(TQ1) + g * (L::splat(TQ2) + g)))
-    };
-    let large = || {
-        // e^{2|x|} for |x| ≤ 22 (tanh is 1 to double precision beyond).
-        let fc = L::select(L::lt(L::splat(22.0), f), L::splat(22.0), f);
-        L::splat(2.0) * (L::splat(0.5) - L::splat(1.0) / (exp(fc + fc) + L::splat(1.0)))
-    };
-    // Only the side some lane needs (the law's small errors rarely need the exponential).
-    let magnitude = L::choose(L::le(f, L::splat(TANH_SPLIT)), small, large);
+    // Only the side some lane needs (the law's small errors rarely need the exponential),
+    // written in place so that all of it is inlined (`crate::Isa`).
+    let magnitude = crate::choose!(
+        L,
+        L::le(f, L::splat(TANH_SPLIT)),
+        {
+            let g = f * f;
+            f + f * (g * (L::splat(TP0) + g * (L::splat(TP1) + g * L::splat(TP2))))
+                / (L::splat(TQ0) + g * (L::splat(TQ1) + g * (L::splat(TQ2) + g)))
+        },
+        {
+            // e^{2|x|} for |x| ≤ 22 (tanh is 1 to double precision beyond).
+            let fc = L::select(L::lt(L::splat(22.0), f), L::splat(22.0), f);
+            L::splat(2.0) * (L::splat(0.5) - L::splat(1.0) / (exp(fc + fc) + L::splat(1.0)))
+        },
+    );
     let magnitude = L::select(L::lt(L::splat(22.0), f), L::splat(1.0), magnitude);
     // NaN: both comparisons are false and `large` is NaN, which copysign keeps.
     magnitude.copysign(x)
@@ -205,14 +209,13 @@ fn asin_ratio<L: Lane>(z: L) -> L {
 #[inline(always)]
 pub fn asin<L: Lane>(x: L) -> L {
     let a = x.abs();
-    let inner = || a + a * asin_ratio(a * a);
-    let outer = || {
+    // Only the side some lane needs (the guidance's arguments are mostly below ½), written in
+    // place so that all of it is inlined (`crate::Isa`).
+    let magnitude = crate::choose!(L, L::lt(a, L::splat(0.5)), a + a * asin_ratio(a * a), {
         let z = (L::splat(1.0) - a) * L::splat(0.5);
         let s = z.sqrt();
         L::splat(PIO2_HI) - (L::splat(2.0) * (s + s * asin_ratio(z)) - L::splat(PIO2_LO))
-    };
-    // Only the side some lane needs (the guidance's arguments are mostly below ½).
-    let magnitude = L::choose(L::lt(a, L::splat(0.5)), inner, outer);
+    });
     // |x| > 1 gives √(negative) = NaN in `outer`; NaN gives NaN in both.
     magnitude.copysign(x)
 }

@@ -99,6 +99,20 @@ macro_rules! choose {
     }};
 }
 
+/// The same lanes as another lane type of the same width: the value moves, no arithmetic (a
+/// law's state kept in one lane type and computed on in another, e.g. inside a
+/// [`crate::LaneKernel`]).
+#[inline(always)]
+pub fn relane<T: Lane, U: Lane<Array = T::Array>>(v: T) -> U {
+    U::from_lanes(v.to_lanes())
+}
+
+/// The same per-lane condition as a mask of another lane type of the same width.
+#[inline(always)]
+pub fn relane_mask<T: Lane, U: Lane<Array = T::Array>>(mask: T::Mask) -> U::Mask {
+    U::splat(0.0).lt(relane(T::select(mask, T::splat(1.0), T::splat(0.0))))
+}
+
 /// 1.5 · 2⁵²: adding and subtracting it rounds |x| < 2⁵¹ to the nearest integer (ties to
 /// even) with two exactly rounded additions; see [`round_half_even`].
 const ROUNDER: f64 = 6_755_399_441_055_744.0;

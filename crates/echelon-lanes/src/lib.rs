@@ -29,5 +29,5 @@ pub mod lane;
 pub mod real;
 
 pub use array::{Isa, Kernel, LaneKernel, Lanes8};
-pub use lane::{F64x4, Lane};
+pub use lane::{relane, relane_mask, F64x4, Lane};
 pub use real::Real;

@@ -20,7 +20,7 @@ use crate::cascade::{robust_term, CascadeParams, CommandChain};
 use crate::config::{require_non_negative, require_positive, ConfigError};
 use crate::controller::{ControlInput, ControlOutput, FormationController, InnerLoopOutput};
 use crate::lanes::LaneController;
-use crate::lanes::{LaneLaw, LaneVector};
+use crate::lanes::{LaneLaw, LaneVector, LANES};
 use crate::law::{Law, RobustTerm, RobustTerms};
 use crate::math::{sat, sig_pow};
 use echelon_lanes::Real;
@@ -51,7 +51,7 @@ impl Default for HeadingSmcGains {
 impl HeadingSmcGains {
     /// Desired yaw rate X₂ − c₁ sig^{a₁}(e_ψ) − c₂ sig^{a₂}(e_ψ) for heading error `e_psi`
     /// and filter derivative `heading_rate` (X₂).
-    #[inline]
+    #[inline(always)]
     pub fn yaw_rate_demand<T: Real>(&self, a1: f64, a2: f64, e_psi: T, heading_rate: T) -> T {
         heading_rate
             - T::splat(self.c1) * sig_pow(e_psi, a1)
@@ -117,7 +117,7 @@ impl SlidingLoopGains {
 
     /// Command v_d = ẋ̂_d − k₁ sig^{a₁}(e) − k₂ sig^{a₂}(e) − η sat(e/ε) − γ̄ tanh(γ̄e/ξ) for the
     /// tracking error `e` and the filter derivative `reference_rate` (Y₂ or Z₂).
-    #[inline]
+    #[inline(always)]
     pub fn command<T: Real>(&self, a1: f64, a2: f64, error: T, reference_rate: T) -> T {
         reference_rate
             - T::splat(self.k1) * sig_pow(error, a1)
@@ -128,7 +128,7 @@ impl SlidingLoopGains {
 
     /// The loop's law for measured value `x`, reference `x_d` and filter derivative
     /// `reference_rate`, with its diagnostics (no estimate, no network).
-    #[inline]
+    #[inline(always)]
     pub fn evaluate<T: Real>(
         &self,
         a1: f64,
@@ -286,15 +286,25 @@ impl<T: Real> FixedTimeSmcController<T> {
     /// arithmetic's call compiles it for the processor's instruction set.
     #[inline(always)]
     pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
+        self.step_as(input, h)
+    }
+
+    /// [`FixedTimeSmcController::step_lanes`] computed in lane type `L`, the state's own or
+    /// another of the same width ([`crate::relane`]).
+    #[inline(always)]
+    pub fn step_as<L: Real<Array = T::Array>>(
+        &mut self,
+        input: &ControlInput<L>,
+        h: f64,
+    ) -> ControlOutput<L> {
         let p = &self.params;
         let c = &self.cascade;
         let (a1, a2) = (p.a1, p.a2);
-        let refs = self
-            .chain
-            .references(&c.guidance, &c.envelope, input, |hr| {
-                p.heading
-                    .yaw_rate_demand(a1, a2, hr.heading_error, hr.heading_rate)
-            });
+        let mut chain = self.chain.relane::<L>();
+        let refs = chain.references(&c.guidance, &c.envelope, input, |hr| {
+            p.heading
+                .yaw_rate_demand(a1, a2, hr.heading_error, hr.heading_rate)
+        });
         let yaw = p.yaw_rate.evaluate(
             a1,
             a2,
@@ -309,8 +319,9 @@ impl<T: Real> FixedTimeSmcController<T> {
             refs.heading.guidance.u_d,
             refs.speed_rate,
         );
-        self.chain.advance(c.filters(), &refs, h);
-        refs.output(T::splat(0.0), yaw, speed)
+        chain.advance(c.filters(), &refs, h);
+        self.chain = chain.relane();
+        refs.output(L::splat(0.0), yaw, speed)
     }
 }
 
@@ -331,12 +342,12 @@ impl FormationController for FixedTimeSmcController {
 
 impl LaneLaw for FixedTimeSmcController<LaneVector> {
     #[inline(always)]
-    fn step_inlined(
+    fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
-        input: &ControlInput<LaneVector>,
+        input: &ControlInput<L>,
         h: f64,
-    ) -> ControlOutput<LaneVector> {
-        FixedTimeSmcController::step_lanes(self, input, h)
+    ) -> ControlOutput<L> {
+        FixedTimeSmcController::step_as(self, input, h)
     }
 }
 
