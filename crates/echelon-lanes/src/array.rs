@@ -315,6 +315,11 @@ impl Isa {
             Self::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
                 with_avx2_lanes(kernel)
             },
+            // SAFETY: as above, for AVX-512F and `Avx512x8` (crate::avx512).
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => unsafe {
+                with_avx512_lanes(kernel)
+            },
             other => other.run(OnLanes8(kernel)),
         }
     }
@@ -327,6 +332,15 @@ impl Isa {
 #[allow(unsafe_code)]
 unsafe fn with_avx2_lanes<K: LaneKernel>(kernel: K) -> K::Output {
     kernel.compute::<crate::avx2::Avx2x8>()
+}
+
+/// `kernel.compute()` over [`crate::avx512::Avx512x8`], compiled with AVX-512F. Safety: the
+/// processor must have AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(unsafe_code)]
+unsafe fn with_avx512_lanes<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.compute::<crate::avx512::Avx512x8>()
 }
 
 /// A computation [`Isa::run`] compiles once per instruction set. A trait rather than a closure

@@ -24,6 +24,8 @@
 pub mod array;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 pub mod fast;
 pub mod lane;
 pub mod real;

@@ -151,6 +151,8 @@ vector_real!(F64x4);
 vector_real!(Lanes8);
 #[cfg(target_arch = "x86_64")]
 vector_real!(crate::avx2::Avx2x8);
+#[cfg(target_arch = "x86_64")]
+vector_real!(crate::avx512::Avx512x8);
 
 #[cfg(test)]
 mod tests {
