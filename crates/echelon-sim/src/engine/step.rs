@@ -424,7 +424,15 @@ fn finish(
     control: &ControlOutput,
     out: Out<'_>,
 ) -> Option<Issue> {
-    let (issue, applied) = actuate_and_record(ctx, idx, agent, prepared, control, out.frame);
+    let mut applied = PlantInput::default();
+    let issue = actuate_and_record(
+        ctx,
+        idx,
+        agent,
+        prepared,
+        control,
+        (out.frame, &mut applied),
+    );
     if ctx.is_final {
         return issue;
     }
@@ -446,8 +454,8 @@ fn finish(
 }
 
 /// Phases 3–5 of agent `idx` given its commands: the triggers, the actuator channel and the
-/// fault at t_k, and what the observers see into `frame`. Returns the first issue so far and
-/// the inputs applied over [t_k, t_k+1).
+/// fault at t_k, and what the observers see into `frame`; the inputs applied over
+/// [t_k, t_k+1) into `applied_out`. Returns the first issue so far.
 #[inline]
 fn actuate_and_record(
     ctx: &StepContext<'_>,
@@ -455,8 +463,8 @@ fn actuate_and_record(
     agent: &mut Agent,
     (target, prepared): (TargetPoint, Prepared),
     control: &ControlOutput,
-    frame: &mut AgentFrame,
-) -> (Option<Issue>, PlantInput) {
+    (frame, applied_out): (&mut AgentFrame, &mut PlantInput),
+) -> Option<Issue> {
     let s = ctx.states[idx];
     let control = *control;
     let mut issue = command_issue(&target, &control);
@@ -493,7 +501,8 @@ fn actuate_and_record(
         network_age: prepared.network_age,
         formation_error: distance(ctx.fast, s.x - true_point.0, s.y - true_point.1),
     };
-    (issue, applied)
+    *applied_out = applied;
+    issue
 }
 
 /// `f` of each of the group's agents side by side, the spare lanes of a short group (`count`
@@ -739,8 +748,8 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             for (i, agent) in agents[start..end].iter_mut().enumerate() {
                 let k = start + i;
                 let prepared = (inputs[i].target, prepared[i]);
-                (issues[i], applied[i]) =
-                    actuate_and_record(ctx, base + k, agent, prepared, &outputs[i], &mut frames[k]);
+                let out = (&mut frames[k], &mut applied[i]);
+                issues[i] = actuate_and_record(ctx, base + k, agent, prepared, &outputs[i], out);
             }
             let (group, next, next_trig) = (
                 &agents[start..end],
