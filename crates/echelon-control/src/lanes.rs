@@ -38,7 +38,8 @@ pub trait LaneController: Send {
 
 /// A law written over [`echelon_lanes::Real`] whose lane step can be compiled for the
 /// processor's instruction set: [`LaneLaw::step_inlined`] must be `#[inline(always)]`, and so must
-/// the law's hot path, so that the copy [`step_on`] compiles for AVX2 holds all of it.
+/// the law's hot path, without closures, so that the copy [`step_on`] compiles for AVX2 holds
+/// all of it (what stays a call would run each of `Avx2x8`'s intrinsics out of line).
 /// Every such law is a [`LaneController`] (stepped with [`Isa::current`]).
 pub trait LaneLaw: Clone + Send + 'static {
     /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined,

@@ -211,7 +211,7 @@ pub enum Isa {
 
 impl Isa {
     /// The instruction set to use on this processor: AVX2 where it has it (on the 2-core
-    /// machine of docs/performance.md AVX-512 was 1.06× slower for the swarm), else the
+    /// machine of docs/performance.md AVX-512 was 1.05–1.06× slower for the swarm), else the
     /// baseline. `ECHELON_ISA=baseline|avx2|avx512` asks for one (for measuring and testing one
     /// against another); one the processor lacks falls back to the default.
     pub fn detect() -> Self {
