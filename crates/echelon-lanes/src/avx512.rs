@@ -8,8 +8,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::array::Lanes8;
-use crate::lane::Lane;
+use crate::lane::{impl_through_array, Lane};
 use core::arch::x86_64::{
     __m512d, __mmask8, _mm512_abs_pd, _mm512_add_pd, _mm512_and_si512, _mm512_andnot_si512,
     _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_loadu_pd,
@@ -74,21 +73,11 @@ impl Default for Avx512x8 {
     }
 }
 
-impl core::fmt::Debug for Avx512x8 {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        Lanes8(self.to_array()).fmt(f)
-    }
-}
+impl_through_array!(Avx512x8, "Avx512x8");
 
 impl core::fmt::Debug for Avx512Mask {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "Avx512Mask({:08b})", self.0)
-    }
-}
-
-impl PartialEq for Avx512x8 {
-    fn eq(&self, other: &Self) -> bool {
-        self.to_array() == other.to_array()
     }
 }
 

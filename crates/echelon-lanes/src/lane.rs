@@ -201,6 +201,26 @@ impl Lane for f64 {
     }
 }
 
+/// `Debug` and `PartialEq` of a lane type through its lanes as an array (its `to_array`), for
+/// the types made of intrinsics, whose registers have neither.
+macro_rules! impl_through_array {
+    ($t:ty, $name:literal) => {
+        impl core::fmt::Debug for $t {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.debug_tuple($name).field(&self.to_array()).finish()
+            }
+        }
+
+        impl PartialEq for $t {
+            fn eq(&self, other: &Self) -> bool {
+                self.to_array() == other.to_array()
+            }
+        }
+    };
+}
+#[cfg(target_arch = "x86_64")]
+pub(crate) use impl_through_array;
+
 /// 2⁵² + 1023: see [`Lane::pow2i`].
 const POW2_BIAS: f64 = 4_503_599_627_371_519.0;
 

@@ -27,9 +27,11 @@ mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 pub mod fast;
+pub mod isa;
 pub mod lane;
 pub mod real;
 
-pub use array::{Isa, Kernel, LaneKernel, Lanes8};
+pub use array::Lanes8;
+pub use isa::{Isa, Kernel, LaneKernel};
 pub use lane::{relane, relane_mask, F64x4, Lane};
 pub use real::Real;
