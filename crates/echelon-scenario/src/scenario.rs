@@ -809,7 +809,7 @@ impl Scenario {
             return Err(ConfigError::new(
                 "engine.arithmetic",
                 format!(
-                    "\"fast\" needs a four-agent version of the law (`Law::lanes`), which controller type \"{}\" does not have; use \"exact\"",
+                    "\"fast\" needs a lane version of the law (eight agents per call, `Law::lanes`), which controller type \"{}\" does not have; use \"exact\"",
                     self.controller.name()
                 ),
             ));

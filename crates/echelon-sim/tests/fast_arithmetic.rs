@@ -1,6 +1,6 @@
 //! The fast arithmetic (`[engine] arithmetic = "fast"`): the control law eight agents per call
 //! in SIMD lanes. Deterministic whatever the thread count, close to the exact arithmetic
-//! before the event-triggered loop amplifies differences (a law without a four-agent version is
+//! before the event-triggered loop amplifies differences (a law without a lane version is
 //! refused: tests/plugins.rs).
 
 // Tests unwrap freely: a failure is the test failing.

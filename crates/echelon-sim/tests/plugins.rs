@@ -164,7 +164,7 @@ fn a_plugin_plant_and_a_plugin_law_fly_through_the_ordinary_pipeline() {
         Some(&PursuitParams::default())
     );
 
-    // A law without a four-agent version is refused by the fast arithmetic, named; a law with
+    // A law without a lane version is refused by the fast arithmetic, named; a law with
     // one flies the plug-in plant in it.
     let e = request(SCENARIO, &["engine.arithmetic=fast"])
         .load()

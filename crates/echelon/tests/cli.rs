@@ -561,7 +561,7 @@ fn the_fast_arithmetic_is_kept_by_the_scenario_and_replays() {
     let toml = fs::read_to_string(third.join("scenario.toml")).unwrap();
     assert!(!toml.contains("[engine]"), "{toml}");
 
-    // `compare --fast` flies every law in the fast arithmetic (each has a four-agent version).
+    // `compare --fast` flies every law in the fast arithmetic (each has a lane version).
     let cmp = dir.join("compare");
     let o = echelon(&[
         "compare",

@@ -309,7 +309,7 @@ impl Simulation {
                 let lanes = flown.build_lanes().ok_or_else(|| {
                     ConfigError::new(
                         "engine.arithmetic",
-                        "the controller has no four-agent version; use \"exact\"",
+                        "the controller has no lane version (eight agents per call); use \"exact\"",
                     )
                 })?;
                 let groups = (0..agents.len().div_ceil(LANES))
