@@ -726,6 +726,12 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
     let mut outputs = [ControlOutput::default(); LANES];
     let ahead = PREFETCH_AHEAD / LANES;
     for g in 0..lanes.len() {
+        // Two stages: the controller one group further on is asked for as raw memory, so that
+        // its own prefetch (which reads it to find the weights it will use) finds it in cache
+        // next time round instead of waiting on it.
+        if let Some(further) = lanes.get(g + ahead + 1) {
+            echelon_control::hint::prefetch(&**further);
+        }
         if let Some(upcoming) = lanes.get(g + ahead) {
             upcoming.prefetch();
         }
