@@ -398,16 +398,10 @@ impl<T: Real> ProposedController<T> {
     }
 
     /// Computes the commands at t_k and advances the internal state to t_k + h, for every
-    /// lane's agent at once ([`FormationController::step`] for one). Always inlined, so that
-    /// the fast arithmetic's call compiles it for the processor's instruction set.
-    #[inline(always)]
-    pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
-        self.step_as(input, h)
-    }
-
-    /// [`ProposedController::step_lanes`] computed in lane type `L`, the state's own or another
-    /// of the same width: the state moves into `L` and back ([`crate::relane`]), so every lane
-    /// gets the same bits whichever `L` computes it.
+    /// lane's agent at once ([`FormationController::step`] for one). Computed in lane type
+    /// `L`, the state's own or another of the same width: the state moves into `L` and back
+    /// ([`crate::relane`]), so every lane gets the same bits whichever `L` computes it. Always
+    /// inlined, so that the fast arithmetic's call compiles it for the instruction set.
     #[inline(always)]
     pub fn step_as<L: Real<Array = T::Array>>(
         &mut self,
@@ -484,7 +478,7 @@ impl<T: Real> ProposedController<T> {
 impl FormationController for ProposedController {
     #[inline]
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
-        self.step_lanes(input, h)
+        self.step_as(input, h)
     }
 
     /// Asks the processor to bring the networks' working weights into cache (see

@@ -188,9 +188,4 @@ impl Lane for Lanes8 {
     fn pow2i(k: Self) -> Self {
         k.map(f64::pow2i)
     }
-    #[inline]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        let pairs = self.0.map(f);
-        (Self(pairs.map(|p| p.0)), Self(pairs.map(|p| p.1)))
-    }
 }

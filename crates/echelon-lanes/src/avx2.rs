@@ -229,12 +229,4 @@ impl Lane for Avx2x8 {
             _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_castpd_si256(a)))
         })
     }
-    #[inline]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        let pairs = self.to_array().map(f);
-        (
-            Self::from_array(pairs.map(|p| p.0)),
-            Self::from_array(pairs.map(|p| p.1)),
-        )
-    }
 }

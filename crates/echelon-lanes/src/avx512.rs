@@ -186,12 +186,4 @@ impl Lane for Avx512x8 {
             )))
         }
     }
-    #[inline]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        let pairs = self.to_array().map(f);
-        (
-            Self::from_array(pairs.map(|p| p.0)),
-            Self::from_array(pairs.map(|p| p.1)),
-        )
-    }
 }

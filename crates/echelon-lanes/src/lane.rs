@@ -77,7 +77,15 @@ pub trait Lane:
     fn pow2i(k: Self) -> Self;
     /// `f`, a function of two results, applied to every lane: the scalar fallback for inputs
     /// outside a fast path's range.
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
+    #[inline]
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        let (mut first, mut second) = (Self::Array::default(), Self::Array::default());
+        let lanes = self.to_lanes();
+        for (i, &x) in lanes.as_ref().iter().enumerate() {
+            (first.as_mut()[i], second.as_mut()[i]) = f(x);
+        }
+        (Self::from_lanes(first), Self::from_lanes(second))
+    }
 }
 
 /// [`Lane::choose`] with both sides written in place instead of passed as closures:
@@ -195,10 +203,6 @@ impl Lane for f64 {
         // exponent field leaves the bits of 2^k.
         f64::from_bits((k + POW2_BIAS).to_bits() << 52)
     }
-    #[inline(always)]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        f(self)
-    }
 }
 
 /// `Debug` and `PartialEq` of a lane type through its lanes as an array (its `to_array`), for
@@ -291,14 +295,6 @@ macro_rules! vector_lane {
             #[inline(always)]
             fn pow2i(k: Self) -> Self {
                 <$t>::from_bits((k + <$t>::splat(POW2_BIAS)).to_bits() << 52)
-            }
-            #[inline]
-            fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-                let pairs = self.to_array().map(f);
-                (
-                    <$t>::from_array(pairs.map(|p| p.0)),
-                    <$t>::from_array(pairs.map(|p| p.1)),
-                )
             }
         }
     };

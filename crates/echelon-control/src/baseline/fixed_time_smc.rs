@@ -281,16 +281,9 @@ impl<T: Real> FixedTimeSmcController<T> {
         &self.params
     }
 
-    /// Computes the commands at t_k and advances the filters to t_k + h, for every lane's
-    /// agent at once ([`FormationController::step`] for one). Always inlined, so that the fast
-    /// arithmetic's call compiles it for the processor's instruction set.
-    #[inline(always)]
-    pub fn step_lanes(&mut self, input: &ControlInput<T>, h: f64) -> ControlOutput<T> {
-        self.step_as(input, h)
-    }
-
-    /// [`FixedTimeSmcController::step_lanes`] computed in lane type `L`, the state's own or
-    /// another of the same width ([`crate::relane`]).
+    /// Computes the commands at t_k and advances the internal state to t_k + h, for every
+    /// lane's agent at once ([`FormationController::step`] for one). Computed in lane type
+    /// `L`, the state's own or another of the same width ([`crate::relane`]).
     #[inline(always)]
     pub fn step_as<L: Real<Array = T::Array>>(
         &mut self,
@@ -336,7 +329,7 @@ impl FixedTimeSmcController {
 impl FormationController for FixedTimeSmcController {
     #[inline]
     fn step(&mut self, input: &ControlInput, h: f64) -> ControlOutput {
-        self.step_lanes(input, h)
+        self.step_as(input, h)
     }
 }
 
