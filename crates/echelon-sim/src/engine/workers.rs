@@ -390,45 +390,75 @@ impl<'a> Spread<'a> {
 }
 
 /// Chooses, step by step, between stepping on every thread and on the caller alone, by
-/// timing both: a few steps of each now and then, and for the steps in between every thread
-/// only where it was clearly faster ([`Adaptive::PARALLEL_MARGIN`]), else the caller alone.
+/// timing both. A window of probe steps of each kind now and then gives an estimate of each
+/// kind's mean step time; every thread is chosen only where its estimate is clearly lower
+/// ([`Adaptive::PARALLEL_MARGIN`]). The chosen kind's own steps are then timed in blocks
+/// ([`Adaptive::BLOCK`]), and each block's mean replaces its estimate, so a choice that its
+/// own steps contradict is dropped for the rest of the period.
 /// Either choice gives the same results (the module note); this only keeps a second thread
 /// from costing time when another process holds its core, where waiting for a chunk that a
 /// descheduled thread holds is dearer than the chunks it would have stepped.
+///
+/// Why the blocks: beside a busy core a probe window flatters every thread. A worker woken
+/// from parking is run at once (the scheduler credits it the time it slept), so for the few
+/// milliseconds of a window both threads step at full speed; over a longer stretch the busy
+/// process takes its share of the core, and steps wait for the chunks of a descheduled worker
+/// (measured: probes at 80–100 µs a step, held steps at 200–220 µs, the caller alone at
+/// 165 µs; 1 000 agents, fast).
 #[derive(Debug, Clone)]
 pub(super) struct Adaptive {
     /// Steps into the current period.
     step: u32,
-    /// The period's length: four times longer (up to [`Adaptive::LONGEST`]) while the choice
-    /// holds, so that a run whose choice never changes probes in 3 windows of its first 5000
-    /// steps, not 5.
+    /// The period's length: four times longer each period (up to [`Adaptive::LONGEST`]),
+    /// since the blocks watch the choice in force; only a change for the better of the kind
+    /// not chosen waits for the next window.
     period: u32,
-    /// Summed step times of the period's probes (serial, parallel) \[s\].
+    /// Summed step times of the window's probes (serial, parallel) \[s\].
     probes: [f64; 2],
-    /// How many probe steps of each kind (serial, parallel) the period has taken.
+    /// How many probe steps of each kind (serial, parallel) the window has taken.
     probed: [u32; 2],
+    /// The latest mean step time of each kind (serial, parallel) \[s\]: from the last window,
+    /// or for the kind held since, from its last block.
+    estimate: [f64; 2],
+    /// Summed step times and count of the held kind's current block.
+    block: (f64, u32),
     /// The choice for the rest of the period.
     parallel: bool,
 }
 
 impl Adaptive {
-    /// Probe steps of each kind per period.
+    /// Probe steps of each kind per window.
     const PROBES: u32 = 24;
-    /// Every thread is chosen only when its probes took less than this fraction of the time
-    /// of the caller's alone. Beside a busy core the two are about equally fast on average, and a
-    /// window of probes that happened to favour every thread then held for a whole period of
-    /// slower steps (measured: 1 000 agents, a busy loop on one core, in 2 of 6 runs every
-    /// thread was chosen for a third of the steps at 0.36–0.39 ms against 0.33–0.35 ms
-    /// alone). On a quiet machine every thread takes about half the time.
+    /// The window's probes come in bursts of this many steps of one kind, in the order
+    /// serial, parallel, parallel, serial: a palindrome, so that a step time that drifts
+    /// steadily through the window (the run's start, where steps cost up to 1.5 times more)
+    /// weighs on both kinds alike. Long bursts, because each change to every thread wakes a
+    /// parked worker.
+    const BURST: u32 = Self::PROBES / 2;
+    /// The window's length in steps.
+    const WINDOW: u32 = 2 * Self::PROBES;
+    /// Every thread is chosen only when its estimate is less than this fraction of the caller's
+    /// alone. Beside a busy core the two are about equally fast on average, and a window of
+    /// probes that happened to favour every thread then held for a whole period of slower
+    /// steps (measured: 1 000 agents, a busy loop on one core, in 2 of 6 runs every thread was
+    /// chosen for a third of the steps at 0.36–0.39 ms against 0.33–0.35 ms alone). On a quiet
+    /// machine every thread takes about half the time.
     const PARALLEL_MARGIN: f64 = 0.9;
+    /// Held steps per block.
+    const BLOCK: u32 = 64;
     /// The shortest and longest periods \[steps\].
     const SHORTEST: u32 = 256;
     const LONGEST: u32 = 4096;
 
-    /// The mean probe step of one kind in this period \[s\].
+    /// The mean probe step of one kind in this window \[s\].
     fn mean(&self, parallel: bool) -> f64 {
         let k = usize::from(parallel);
         self.probes[k] / f64::from(self.probed[k].max(1))
+    }
+
+    /// Whether estimates `[serial, parallel]` choose every thread.
+    fn choose(estimate: [f64; 2]) -> bool {
+        estimate[1] < Self::PARALLEL_MARGIN * estimate[0]
     }
 
     /// Starts parallel, probing at once.
@@ -438,48 +468,59 @@ impl Adaptive {
             period: Self::SHORTEST,
             probes: [0.0; 2],
             probed: [0; 2],
+            estimate: [0.0; 2],
+            block: (0.0, 0),
             parallel: true,
         }
     }
 
     /// Whether the next step runs on every thread.
     pub(super) fn parallel(&self) -> bool {
-        match self.step {
-            s if s < Self::PROBES => false,
-            s if s < 2 * Self::PROBES => true,
-            _ => self.parallel,
+        if self.step < Self::WINDOW {
+            // Bursts serial, parallel, parallel, serial (see BURST).
+            matches!(self.step / Self::BURST, 1 | 2)
+        } else {
+            self.parallel
         }
     }
 
     /// Records how long the step just taken lasted (`parallel` as [`Adaptive::parallel`] said).
     pub(super) fn record(&mut self, parallel: bool, seconds: f64) {
-        if self.step < 2 * Self::PROBES {
-            self.probes[usize::from(parallel)] += seconds;
-            self.probed[usize::from(parallel)] += 1;
-            // The parallel probes (after the serial ones) already took longer than the margin
-            // allows for all of them, or are clearly slower on average after two (one unlucky
-            // step decides nothing): parallel cannot win, so the window ends here. Beside a
-            // busy core a parallel step can wait milliseconds for a descheduled thread's
-            // chunk, and a full window of them would cost more than the steps it decides.
-            let too_long = self.probes[1] > Self::PARALLEL_MARGIN * self.probes[0];
+        let k = usize::from(parallel);
+        if self.step < Self::WINDOW {
+            self.probes[k] += seconds;
+            self.probed[k] += 1;
+            // The parallel probes already took longer than the margin allows for all of them
+            // (the serial probes' mean standing for those not yet taken), or are clearly
+            // slower on average after two (one unlucky step decides nothing): parallel cannot
+            // win, so the window ends here. Beside a busy core a parallel step can wait
+            // milliseconds for a descheduled thread's chunk, and a full window of them would
+            // cost more than the steps it decides.
+            let allowed = Self::PARALLEL_MARGIN * self.mean(false) * f64::from(Self::PROBES);
+            let too_long = self.probes[1] > allowed;
             let clearly_slower = self.probed[1] >= 2 && self.mean(true) > 1.5 * self.mean(false);
             if parallel && (too_long || clearly_slower) {
-                self.step = 2 * Self::PROBES - 1;
+                self.step = Self::WINDOW - 1;
             }
-        }
-        self.step += 1;
-        if self.step == 2 * Self::PROBES {
-            let choice = self.mean(true) < Self::PARALLEL_MARGIN * self.mean(false);
-            // A choice that holds is probed less often; one that changes, soon again.
-            self.period = if choice == self.parallel {
-                (self.period * 4).min(Self::LONGEST)
-            } else {
-                Self::SHORTEST
-            };
-            self.parallel = choice;
+            self.step += 1;
+            if self.step == Self::WINDOW {
+                self.estimate = [self.mean(false), self.mean(true)];
+                self.parallel = Self::choose(self.estimate);
+                self.block = (0.0, 0);
+            }
+        } else {
+            self.step += 1;
+            self.block.0 += seconds;
+            self.block.1 += 1;
+            if self.block.1 == Self::BLOCK {
+                self.estimate[k] = self.block.0 / f64::from(Self::BLOCK);
+                self.parallel = Self::choose(self.estimate);
+                self.block = (0.0, 0);
+            }
         }
         if self.step >= self.period {
             self.step = 0;
+            self.period = (self.period * 4).min(Self::LONGEST);
             self.probes = [0.0; 2];
             self.probed = [0; 2];
         }
@@ -606,7 +647,7 @@ mod tests {
             let mut probes = 0;
             for _ in 0..10_000 {
                 let p = a.parallel();
-                let probing = a.step < 2 * Adaptive::PROBES;
+                let probing = a.step < Adaptive::WINDOW;
                 if probing {
                     probes += 1;
                 } else {
@@ -624,20 +665,19 @@ mod tests {
     }
 
     /// When parallel steps are clearly slower, a probe window stops after two of them; when
-    /// they are a little slower, once they have taken longer than the serial ones.
+    /// they are a little slower, once they have taken longer than the serial ones would.
     #[test]
     fn slow_parallel_probes_end_their_window_early() {
         let (serial, parallel) = (1.0, 10.0);
         let mut a = Adaptive::new();
         let mut parallel_probes_in_window = 0;
         for _ in 0..20_000 {
-            let probing = a.step < 2 * Adaptive::PROBES;
+            let probing = a.step < Adaptive::WINDOW;
             let p = a.parallel();
             if probing && p {
                 parallel_probes_in_window += 1;
-                // 24 serial probes take 24 s; the third parallel one passes that.
                 assert!(
-                    parallel_probes_in_window <= 3,
+                    parallel_probes_in_window <= 2,
                     "{parallel_probes_in_window}"
                 );
             }
@@ -651,12 +691,80 @@ mod tests {
         // passes what the margin allows (0.9 · 24 s: the 18th probe).
         let mut a = Adaptive::new();
         let mut taken = 0;
-        while a.step < 2 * Adaptive::PROBES && taken < 100 {
+        while a.step < Adaptive::WINDOW && taken < 100 {
             let p = a.parallel();
             taken += u32::from(p);
             a.record(p, if p { 1.25 } else { 1.0 });
         }
         assert_eq!(taken, 18);
+        assert!(!a.parallel());
+    }
+
+    /// Probes that flatter every thread (0.5 s a step) are overruled by the held steps
+    /// themselves (1.5 s against 1.0 s alone): after one block every period runs on the caller
+    /// alone, and the measured estimate keeps it there.
+    #[test]
+    fn a_choice_its_own_steps_contradict_is_dropped() {
+        let mut a = Adaptive::new();
+        let mut held_parallel_in_period = 0;
+        let mut periods = 0;
+        for _ in 0..20_000 {
+            let probing = a.step < Adaptive::WINDOW;
+            if a.step == 0 {
+                held_parallel_in_period = 0;
+                periods += 1;
+            }
+            let p = a.parallel();
+            if !probing && p {
+                held_parallel_in_period += 1;
+                assert!(
+                    held_parallel_in_period <= Adaptive::BLOCK,
+                    "{held_parallel_in_period} held parallel steps in period {periods}"
+                );
+            }
+            let t = match (p, probing) {
+                (false, _) => 1.0,
+                (true, true) => 0.5,
+                (true, false) => 1.5,
+            };
+            a.record(p, t);
+        }
+        assert!(periods >= 5, "{periods} periods");
+        // And the other way round: the caller alone chosen by its probes but slow when held
+        // (2.0 s against 1.0 s for every thread) gives way to every thread after one block.
+        let mut a = Adaptive::new();
+        let mut held_serial = 0;
+        for _ in 0..5_000 {
+            let probing = a.step < Adaptive::WINDOW;
+            let p = a.parallel();
+            held_serial += u32::from(!probing && !p);
+            let t = match (p, probing) {
+                (true, _) => 1.0,
+                (false, true) => 0.5,
+                (false, false) => 2.0,
+            };
+            a.record(p, t);
+        }
+        assert!(
+            held_serial <= 4 * Adaptive::BLOCK,
+            "{held_serial} held serial steps"
+        );
+    }
+
+    /// Step times falling steadily through the window (a run's start) favour neither kind:
+    /// every thread 0.95 times the caller's time is still not chosen (the margin), 0.85 times is.
+    /// Probing all of one kind before the other would have chosen every thread in both cases.
+    #[test]
+    fn a_drift_through_the_window_favours_neither_kind() {
+        for (ratio, want) in [(0.95, false), (0.85, true)] {
+            let mut a = Adaptive::new();
+            while a.step < Adaptive::WINDOW {
+                let p = a.parallel();
+                let drift = 2.0 - f64::from(a.step) / f64::from(Adaptive::WINDOW);
+                a.record(p, drift * if p { ratio } else { 1.0 });
+            }
+            assert_eq!(a.parallel(), want, "ratio {ratio}");
+        }
     }
 
     /// Rounds far apart in time (the workers park between them) still complete.
