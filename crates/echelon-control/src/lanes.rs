@@ -197,6 +197,17 @@ pub fn unpack(out: &ControlOutput<LaneVector>) -> [ControlOutput; LANES] {
 /// [`unpack`] into `agents` (each field's lanes taken out once; no array of outputs moved).
 #[inline]
 pub fn unpack_into(out: &ControlOutput<LaneVector>, agents: &mut [ControlOutput; LANES]) {
+    unpack_to(out, agents.iter_mut());
+}
+
+/// [`unpack`] into the outputs `slots` gives, lane 0 first; lanes past the last slot are
+/// dropped (the spare lanes of a short group). Lets the engine write each agent's outputs
+/// straight into its frame.
+#[inline]
+pub fn unpack_to<'a>(
+    out: &ControlOutput<LaneVector>,
+    slots: impl IntoIterator<Item = &'a mut ControlOutput>,
+) {
     let guidance = guidances(&out.guidance);
     let (yaw, speed) = (inner_loops(&out.yaw), inner_loops(&out.speed));
     let [psi_d, heading_error, yaw_rate_demand, heading_rate_estimate, heading_estimate] = [
@@ -207,7 +218,7 @@ pub fn unpack_into(out: &ControlOutput<LaneVector>, agents: &mut [ControlOutput;
         out.heading_estimate,
     ]
     .map(|v| v.to_array());
-    for (l, a) in agents.iter_mut().enumerate() {
+    for (l, a) in slots.into_iter().take(LANES).enumerate() {
         *a = ControlOutput {
             guidance: guidance[l],
             psi_d: psi_d[l],

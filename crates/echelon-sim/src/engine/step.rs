@@ -6,7 +6,7 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, unpack_into, LaneController, LANES};
+use echelon_control::lanes::{pack, unpack_to, LaneController, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
 use echelon_lanes::{Isa, LaneKernel, Real};
@@ -421,18 +421,10 @@ fn finish(
     idx: usize,
     agent: &mut Agent,
     prepared: (TargetPoint, Prepared),
-    control: &ControlOutput,
     out: Out<'_>,
 ) -> Option<Issue> {
     let mut applied = PlantInput::default();
-    let issue = actuate_and_record(
-        ctx,
-        idx,
-        agent,
-        prepared,
-        control,
-        (out.frame, &mut applied),
-    );
+    let issue = actuate_and_record(ctx, idx, agent, prepared, (out.frame, &mut applied));
     if ctx.is_final {
         return issue;
     }
@@ -448,7 +440,7 @@ fn finish(
             ctx.limits,
             agent.plant.first_non_finite(),
             out.next,
-            control,
+            &out.frame.control,
         )
     })
 }
@@ -462,13 +454,12 @@ fn actuate_and_record(
     idx: usize,
     agent: &mut Agent,
     (target, prepared): (TargetPoint, Prepared),
-    control: &ControlOutput,
     (frame, applied_out): (&mut AgentFrame, &mut PlantInput),
 ) -> Option<Issue> {
     let s = ctx.states[idx];
-    let control = *control;
-    let mut issue = command_issue(&target, &control);
-    let (yaw, thrust) = trigger(ctx, agent, &control);
+    let control = &frame.control;
+    let mut issue = command_issue(&target, control);
+    let (yaw, thrust) = trigger(ctx, agent, control);
     // The actuator channel between the held commands and the actuators (input delay).
     let [torque_in, thrust_in] = match agent.command_line.as_mut() {
         None => [yaw.held, thrust.held],
@@ -485,22 +476,20 @@ fn actuate_and_record(
     let samples = ctx.disturbances.for_agent(agent.is_follower);
     let disturbance = samples[0];
     let true_point = prepared.true_point;
-    *frame = AgentFrame {
-        id: agent.id,
-        state: s,
-        target,
-        control,
-        yaw,
-        thrust,
-        applied,
-        disturbance,
-        lumped: LumpedDisturbance {
-            thrust: applied.thrust - thrust.held + disturbance.u,
-            torque: applied.torque - yaw.held + disturbance.r,
-        },
-        network_age: prepared.network_age,
-        formation_error: distance(ctx.fast, s.x - true_point.0, s.y - true_point.1),
+    // Every field but `control`, which the law's outputs were written into.
+    frame.id = agent.id;
+    frame.state = s;
+    frame.target = target;
+    frame.yaw = yaw;
+    frame.thrust = thrust;
+    frame.applied = applied;
+    frame.disturbance = disturbance;
+    frame.lumped = LumpedDisturbance {
+        thrust: applied.thrust - thrust.held + disturbance.u,
+        torque: applied.torque - yaw.held + disturbance.r,
     };
+    frame.network_age = prepared.network_age;
+    frame.formation_error = distance(ctx.fast, s.x - true_point.0, s.y - true_point.1);
     *applied_out = applied;
     issue
 }
@@ -639,8 +628,8 @@ fn step_agent(
 ) -> Option<Issue> {
     let mut input = ControlInput::default();
     let prepared = prepare(ctx, idx, agent, &mut input);
-    let control = controller.step(&input, ctx.h);
-    finish(ctx, idx, agent, (input.target, prepared), &control, out)
+    out.frame.control = controller.step(&input, ctx.h);
+    finish(ctx, idx, agent, (input.target, prepared), out)
 }
 
 /// Keeps the first issue in (kind, index) order.
@@ -723,7 +712,6 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
     // Written in place (no per-group arrays built and moved).
     let mut inputs = [ControlInput::default(); LANES];
     let mut prepared = [Prepared::default(); LANES];
-    let mut outputs = [ControlOutput::default(); LANES];
     let ahead = PREFETCH_AHEAD / LANES;
     for g in 0..lanes.len() {
         // Two stages: the controller one group further on is asked for as raw memory, so that
@@ -747,7 +735,11 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
         for l in count..LANES {
             inputs[l] = inputs[0];
         }
-        unpack_into(&lanes[g].step_lanes(&pack(&inputs), ctx.h), &mut outputs);
+        let outputs = lanes[g].step_lanes(&pack(&inputs), ctx.h);
+        unpack_to(
+            &outputs,
+            frames[start..end].iter_mut().map(|f| &mut f.control),
+        );
         if ctx.lane_plants && !ctx.is_final {
             let mut issues = [None; LANES];
             let mut applied = [PlantInput::default(); LANES];
@@ -755,7 +747,7 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
                 let k = start + i;
                 let prepared = (inputs[i].target, prepared[i]);
                 let out = (&mut frames[k], &mut applied[i]);
-                issues[i] = actuate_and_record(ctx, base + k, agent, prepared, &outputs[i], out);
+                issues[i] = actuate_and_record(ctx, base + k, agent, prepared, out);
             }
             let (group, next, next_trig) = (
                 &agents[start..end],
@@ -773,7 +765,12 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             for (i, agent) in group.iter().enumerate() {
                 let issue = issues[i].or_else(|| {
                     let plant_state = agent.plant.first_non_finite();
-                    state_issue(ctx.limits, plant_state, &next[i], &outputs[i])
+                    state_issue(
+                        ctx.limits,
+                        plant_state,
+                        &next[i],
+                        &frames[start + i].control,
+                    )
                 });
                 keep_first(&mut first, base + start + i, issue);
             }
@@ -786,14 +783,7 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
                 next: &mut next[k],
                 next_trig: &mut next_trig[k],
             };
-            let issue = finish(
-                ctx,
-                base + k,
-                agent,
-                (inputs[i].target, prepared[i]),
-                &outputs[i],
-                out,
-            );
+            let issue = finish(ctx, base + k, agent, (inputs[i].target, prepared[i]), out);
             keep_first(&mut first, base + k, issue);
         }
     }
