@@ -32,6 +32,27 @@ impl ConfigError {
     }
 }
 
+/// The value called `name` in `known` (name, value pairs, as in scenario files); an unknown
+/// name is an error at `field` listing the known ones (`what`: the kind, e.g. `pattern`).
+pub fn named<T: Copy>(
+    known: &[(&str, T)],
+    name: &str,
+    field: &str,
+    what: &str,
+) -> Result<T, ConfigError> {
+    known
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<&str> = known.iter().map(|(n, _)| *n).collect();
+            ConfigError::new(
+                field,
+                format!("unknown {what} `{name}`; known: {}", names.join(", ")),
+            )
+        })
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub fn require_positive(field: &str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value > 0.0 {
@@ -94,5 +115,23 @@ mod tests {
         assert_eq!(show(0.0), "0");
         let e = require_positive("h", -1e300).unwrap_err();
         assert_eq!(e.reason, "must be a finite number > 0 (got -1e300)");
+    }
+
+    /// A known name gives its value, whichever its place; an unknown one (a near miss, a
+    /// different case, the empty name) names the field and lists every known name in order.
+    #[test]
+    fn names_are_looked_up_exactly_and_unknown_ones_list_the_known() {
+        let known = [("star", 1), ("chain", 2), ("tree", 3)];
+        for (name, value) in known {
+            assert_eq!(named(&known, name, "f", "graph"), Ok(value));
+        }
+        for name in ["Star", "stars", "", " tree"] {
+            let e = named(&known, name, "formation.graph", "graph").unwrap_err();
+            assert_eq!(e.field, "formation.graph");
+            assert_eq!(
+                e.reason,
+                format!("unknown graph `{name}`; known: star, chain, tree")
+            );
+        }
     }
 }

@@ -20,7 +20,7 @@ pub use crate::random::SplitMix64;
 use crate::random::{STREAM_SLOT, STREAM_START};
 use crate::reference::{ReferenceState, Trajectory};
 use echelon_control::config::require_non_negative;
-use echelon_control::config::ConfigError;
+use echelon_control::config::{named, ConfigError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -80,17 +80,7 @@ impl FormationPattern {
 
     /// The pattern called `name` (as in scenario files), or an error listing the names.
     pub fn from_name(name: &str) -> Result<Self, ConfigError> {
-        Self::ALL
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, p)| *p)
-            .ok_or_else(|| {
-                let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
-                ConfigError::new(
-                    "formation.pattern",
-                    format!("unknown pattern `{name}`; known: {}", known.join(", ")),
-                )
-            })
+        named(&Self::ALL, name, "formation.pattern", "pattern")
     }
 }
 
@@ -121,17 +111,7 @@ impl GraphPattern {
 
     /// The graph called `name` (as in scenario files), or an error listing the names.
     pub fn from_name(name: &str) -> Result<Self, ConfigError> {
-        Self::ALL
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, p)| *p)
-            .ok_or_else(|| {
-                let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
-                ConfigError::new(
-                    "formation.graph",
-                    format!("unknown graph `{name}`; known: {}", known.join(", ")),
-                )
-            })
+        named(&Self::ALL, name, "formation.graph", "graph")
     }
 
     /// The graph over followers whose slots (relative to the leader) are `slots`.
