@@ -394,7 +394,12 @@ impl<'a> Spread<'a> {
 /// kind's mean step time; every thread is chosen only where its estimate is clearly lower
 /// ([`Adaptive::PARALLEL_MARGIN`]). The chosen kind's own steps are then timed in blocks
 /// ([`Adaptive::BLOCK`]), and each block's mean replaces its estimate, so a choice that its
-/// own steps contradict is dropped for the rest of the period.
+/// own steps contradict is dropped for the rest of the period. Both kinds of estimate leave out
+/// what a few steps cost once, not every step: the first step of each probe burst (the switch
+/// from the other kind, when the worker wakes and the agents' state moves between the cores'
+/// caches) and a block's few slowest steps ([`Block`]; a pause of the whole machine, 4 ms on
+/// the virtual machine of docs/performance.md, made one block of 64 every-thread steps look
+/// slower than the caller alone, which then held for the rest of the run).
 /// Either choice gives the same results (the module note); this only keeps a second thread
 /// from costing time when another process holds its core, where waiting for a chunk that a
 /// descheduled thread holds is dearer than the chunks it would have stepped.
@@ -411,8 +416,22 @@ pub(super) struct Adaptive {
     step: u32,
     /// The period's length: four times longer each period (up to [`Adaptive::LONGEST`]),
     /// since the blocks watch the choice in force; only a change for the better of the kind
-    /// not chosen waits for the next window.
+    /// not chosen waits for the next window, and a period whose choice a block overturned
+    /// ends [`Adaptive::reprobe`] steps after it.
     period: u32,
+    /// How soon after a block overturns the choice the next window comes \[steps\]: from
+    /// [`Adaptive::SHORTEST`], four times longer each time in a row that it happens (beside a
+    /// busy core, where every window flatters every thread), back to the shortest after a
+    /// period without. The other kind's estimate is as old as the last window, and a slow
+    /// stretch of the whole machine can overturn a choice that is right once it passes
+    /// (measured, quiet machine: a 4 ms pause and 100 steps at 2–4 times the cost held the
+    /// caller alone for 800 steps, at 0.1 ms a step more).
+    reprobe: u32,
+    /// Whether a block overturned the choice in this period.
+    overturned: bool,
+    /// Steps of the run's start still to take on every thread before the first window
+    /// ([`Adaptive::WARM_UP`]).
+    warm_up: u32,
     /// Summed step times of the window's probes (serial, parallel) \[s\].
     probes: [f64; 2],
     /// How many probe steps of each kind (serial, parallel) the window has taken.
@@ -420,8 +439,8 @@ pub(super) struct Adaptive {
     /// The latest mean step time of each kind (serial, parallel) \[s\]: from the last window,
     /// or for the kind held since, from its last block.
     estimate: [f64; 2],
-    /// Summed step times and count of the held kind's current block.
-    block: (f64, u32),
+    /// The held kind's current block of steps.
+    block: Block,
     /// The choice for the rest of the period.
     parallel: bool,
 }
@@ -437,6 +456,8 @@ impl Adaptive {
     const BURST: u32 = Self::PROBES / 2;
     /// The window's length in steps.
     const WINDOW: u32 = 2 * Self::PROBES;
+    /// Probe steps of each kind a window records: all but the first of each burst.
+    const RECORDED: u32 = Self::PROBES - Self::PROBES / Self::BURST;
     /// Every thread is chosen only when its estimate is less than this fraction of the caller's
     /// alone. Beside a busy core the two are about equally fast on average, and a window of
     /// probes that happened to favour every thread then held for a whole period of slower
@@ -446,6 +467,12 @@ impl Adaptive {
     const PARALLEL_MARGIN: f64 = 0.9;
     /// Held steps per block.
     const BLOCK: u32 = 64;
+    /// Steps the run starts with on every thread, untimed, before the first window: the
+    /// worker's first steps bring its share of the swarm into its core's cache (measured: the
+    /// first ten parallel steps of a 1 000-agent run at 330–400 µs, then 210 µs, against 260 µs
+    /// for the caller alone), which made 2 of 18 quiet runs choose the caller alone for their
+    /// first period.
+    const WARM_UP: u32 = 12;
     /// The shortest and longest periods \[steps\].
     const SHORTEST: u32 = 256;
     const LONGEST: u32 = 4096;
@@ -461,22 +488,27 @@ impl Adaptive {
         estimate[1] < Self::PARALLEL_MARGIN * estimate[0]
     }
 
-    /// Starts parallel, probing at once.
+    /// Starts parallel: [`Adaptive::WARM_UP`] steps, then the first window.
     pub(super) fn new() -> Self {
         Self {
             step: 0,
             period: Self::SHORTEST,
+            reprobe: Self::SHORTEST,
+            overturned: false,
+            warm_up: Self::WARM_UP,
             probes: [0.0; 2],
             probed: [0; 2],
             estimate: [0.0; 2],
-            block: (0.0, 0),
+            block: Block::default(),
             parallel: true,
         }
     }
 
     /// Whether the next step runs on every thread.
     pub(super) fn parallel(&self) -> bool {
-        if self.step < Self::WINDOW {
+        if self.warm_up > 0 {
+            true
+        } else if self.step < Self::WINDOW {
             // Bursts serial, parallel, parallel, serial (see BURST).
             matches!(self.step / Self::BURST, 1 | 2)
         } else {
@@ -486,17 +518,24 @@ impl Adaptive {
 
     /// Records how long the step just taken lasted (`parallel` as [`Adaptive::parallel`] said).
     pub(super) fn record(&mut self, parallel: bool, seconds: f64) {
+        if self.warm_up > 0 {
+            self.warm_up -= 1;
+            return;
+        }
         let k = usize::from(parallel);
         if self.step < Self::WINDOW {
-            self.probes[k] += seconds;
-            self.probed[k] += 1;
+            // A burst's first step pays for the switch (see the type's docs): not recorded.
+            if !self.step.is_multiple_of(Self::BURST) {
+                self.probes[k] += seconds;
+                self.probed[k] += 1;
+            }
             // The parallel probes already took longer than the margin allows for all of them
             // (the serial probes' mean standing for those not yet taken), or are clearly
             // slower on average after two (one unlucky step decides nothing): parallel cannot
             // win, so the window ends here. Beside a busy core a parallel step can wait
             // milliseconds for a descheduled thread's chunk, and a full window of them would
             // cost more than the steps it decides.
-            let allowed = Self::PARALLEL_MARGIN * self.mean(false) * f64::from(Self::PROBES);
+            let allowed = Self::PARALLEL_MARGIN * self.mean(false) * f64::from(Self::RECORDED);
             let too_long = self.probes[1] > allowed;
             let clearly_slower = self.probed[1] >= 2 && self.mean(true) > 1.5 * self.mean(false);
             if parallel && (too_long || clearly_slower) {
@@ -506,24 +545,70 @@ impl Adaptive {
             if self.step == Self::WINDOW {
                 self.estimate = [self.mean(false), self.mean(true)];
                 self.parallel = Self::choose(self.estimate);
-                self.block = (0.0, 0);
+                self.block = Block::default();
             }
         } else {
             self.step += 1;
-            self.block.0 += seconds;
-            self.block.1 += 1;
-            if self.block.1 == Self::BLOCK {
-                self.estimate[k] = self.block.0 / f64::from(Self::BLOCK);
-                self.parallel = Self::choose(self.estimate);
-                self.block = (0.0, 0);
+            self.block.push(seconds);
+            if self.block.count == Self::BLOCK {
+                self.estimate[k] = self.block.trimmed_mean();
+                let choice = Self::choose(self.estimate);
+                if choice != self.parallel && !self.overturned {
+                    self.overturned = true;
+                    self.period = self.period.min(self.step + self.reprobe);
+                    self.reprobe = (self.reprobe * 4).min(Self::LONGEST);
+                }
+                self.parallel = choice;
+                self.block = Block::default();
             }
         }
         if self.step >= self.period {
             self.step = 0;
             self.period = (self.period * 4).min(Self::LONGEST);
+            if !self.overturned {
+                self.reprobe = Self::SHORTEST;
+            }
+            self.overturned = false;
             self.probes = [0.0; 2];
             self.probed = [0; 2];
         }
+    }
+}
+
+/// A block of held steps: their summed times and the [`Block::TRIM`] slowest of them, which
+/// its mean leaves out.
+#[derive(Debug, Clone, Copy, Default)]
+struct Block {
+    /// Summed step times \[s\].
+    sum: f64,
+    /// Steps in the block.
+    count: u32,
+    /// The slowest step times so far, slowest first (0 where fewer were taken).
+    slowest: [f64; Block::TRIM],
+}
+
+impl Block {
+    /// Slowest steps a block's mean leaves out: a few pauses of the machine in 64 steps are
+    /// left out, while a held kind that is slow at every few steps (every thread beside a busy
+    /// core) still shows.
+    const TRIM: usize = 4;
+
+    /// Adds a step of `seconds`.
+    fn push(&mut self, seconds: f64) {
+        self.sum += seconds;
+        self.count += 1;
+        let mut v = seconds;
+        for s in &mut self.slowest {
+            if v > *s {
+                core::mem::swap(&mut v, s);
+            }
+        }
+    }
+
+    /// The mean step time without the slowest [`Block::TRIM`] (which must have been taken).
+    fn trimmed_mean(&self) -> f64 {
+        let kept = self.count.saturating_sub(Self::TRIM as u32).max(1);
+        (self.sum - self.slowest.iter().sum::<f64>()) / f64::from(kept)
     }
 }
 
@@ -531,6 +616,17 @@ impl Adaptive {
 mod tests {
     use super::*;
     use std::sync::atomic::AtomicU32;
+
+    /// A fresh rule past its warm-up, whose steps are on every thread and untimed (they are
+    /// given absurd times here, which would upset every choice below if they counted).
+    fn warmed() -> Adaptive {
+        let mut a = Adaptive::new();
+        for _ in 0..Adaptive::WARM_UP {
+            assert!(a.parallel(), "a warm-up step on the caller alone");
+            a.record(true, 1e9);
+        }
+        a
+    }
 
     /// Every chunk of every round runs exactly once, whatever the number of threads (more
     /// threads than cores included, where workers are descheduled mid-round), and a round's
@@ -642,7 +738,7 @@ mod tests {
             (1.0, 0.95, false),
             (1.0, 0.85, true),
         ] {
-            let mut a = Adaptive::new();
+            let mut a = warmed();
             let mut chosen = Vec::new();
             let mut probes = 0;
             for _ in 0..10_000 {
@@ -664,12 +760,13 @@ mod tests {
         }
     }
 
-    /// When parallel steps are clearly slower, a probe window stops after two of them; when
-    /// they are a little slower, once they have taken longer than the serial ones would.
+    /// When parallel steps are clearly slower, a probe window stops after two recorded ones
+    /// (three steps: a burst's first is not recorded); when they are a little slower, once the
+    /// recorded ones have taken longer than the serial ones would.
     #[test]
     fn slow_parallel_probes_end_their_window_early() {
         let (serial, parallel) = (1.0, 10.0);
-        let mut a = Adaptive::new();
+        let mut a = warmed();
         let mut parallel_probes_in_window = 0;
         for _ in 0..20_000 {
             let probing = a.step < Adaptive::WINDOW;
@@ -677,7 +774,7 @@ mod tests {
             if probing && p {
                 parallel_probes_in_window += 1;
                 assert!(
-                    parallel_probes_in_window <= 2,
+                    parallel_probes_in_window <= 3,
                     "{parallel_probes_in_window}"
                 );
             }
@@ -687,9 +784,10 @@ mod tests {
             }
             a.record(p, if p { parallel } else { serial });
         }
-        // 1.25 times slower: not clearly, so the window runs until the parallel probes' total
-        // passes what the margin allows (0.9 · 24 s: the 18th probe).
-        let mut a = Adaptive::new();
+        // 1.25 times slower: not clearly, so the window runs until the recorded parallel
+        // probes' total passes what the margin allows (0.9 · 22 s: the 16th recorded probe,
+        // the 18th parallel step).
+        let mut a = warmed();
         let mut taken = 0;
         while a.step < Adaptive::WINDOW && taken < 100 {
             let p = a.parallel();
@@ -705,7 +803,7 @@ mod tests {
     /// alone, and the measured estimate keeps it there.
     #[test]
     fn a_choice_its_own_steps_contradict_is_dropped() {
-        let mut a = Adaptive::new();
+        let mut a = warmed();
         let mut held_parallel_in_period = 0;
         let mut periods = 0;
         for _ in 0..20_000 {
@@ -732,7 +830,7 @@ mod tests {
         assert!(periods >= 5, "{periods} periods");
         // And the other way round: the caller alone chosen by its probes but slow when held
         // (2.0 s against 1.0 s for every thread) gives way to every thread after one block.
-        let mut a = Adaptive::new();
+        let mut a = warmed();
         let mut held_serial = 0;
         for _ in 0..5_000 {
             let probing = a.step < Adaptive::WINDOW;
@@ -751,13 +849,108 @@ mod tests {
         );
     }
 
+    /// A few pauses in a block (4 steps of 100 s among 0.5 s ones, against 1.0 s alone) leave
+    /// every thread chosen; a pause every 8 steps does not.
+    #[test]
+    fn a_few_pauses_in_a_block_change_nothing() {
+        for (pause_every, want) in [(16, true), (8, false)] {
+            let mut a = warmed();
+            let mut held = 0u32;
+            let mut wrong = 0u32;
+            for _ in 0..10_000 {
+                let probing = a.step < Adaptive::WINDOW;
+                let p = a.parallel();
+                let t = if !p {
+                    1.0
+                } else if !probing && held.is_multiple_of(pause_every) {
+                    100.0
+                } else {
+                    0.5
+                };
+                if !probing {
+                    held += 1;
+                    // The first block of each period decides; count the choices after it.
+                    if a.step >= Adaptive::WINDOW + Adaptive::BLOCK {
+                        wrong += u32::from(p != want);
+                    }
+                }
+                a.record(p, t);
+            }
+            assert_eq!(wrong, 0, "a pause every {pause_every} steps");
+        }
+    }
+
+    /// What a switch costs once (the first step of each parallel burst, 10 s against 0.5 s
+    /// after it and 1.0 s alone) does not count against every thread; counted, it would have
+    /// made every thread look slower (1.29 s a step).
+    #[test]
+    fn a_bursts_first_step_is_not_counted() {
+        let mut a = warmed();
+        while a.step < Adaptive::WINDOW {
+            let p = a.parallel();
+            let first = a.step.is_multiple_of(Adaptive::BURST);
+            a.record(
+                p,
+                if !p {
+                    1.0
+                } else if first {
+                    10.0
+                } else {
+                    0.5
+                },
+            );
+        }
+        assert!(a.parallel());
+    }
+
+    /// A slow stretch of the whole machine (both kinds 3 s a step for 150 steps) that overturns
+    /// a right choice (every thread, 0.5 s against 1.0 s) is followed by a window soon after:
+    /// every thread is chosen again within the re-probe delay, a window and a block, not at
+    /// the end of a 4 096-step period.
+    #[test]
+    fn a_choice_overturned_by_a_slow_stretch_is_probed_again_soon() {
+        let mut a = warmed();
+        // Into a long period first.
+        for _ in 0..2_000 {
+            let p = a.parallel();
+            a.record(p, if p { 0.5 } else { 1.0 });
+        }
+        let slow = 1_500..1_650;
+        let mut serial_after = None;
+        let mut parallel_again = None;
+        for i in 0..3_000u32 {
+            let p = a.parallel();
+            if i > slow.end && !p && serial_after.is_none() {
+                serial_after = Some(i);
+            }
+            if serial_after.is_some() && p && parallel_again.is_none() {
+                parallel_again = Some(i);
+            }
+            let t = if slow.contains(&i) {
+                3.0
+            } else if p {
+                0.5
+            } else {
+                1.0
+            };
+            a.record(p, t);
+        }
+        let (Some(serial), Some(again)) = (serial_after, parallel_again) else {
+            panic!("the slow stretch never overturned the choice, or it never came back");
+        };
+        assert!(
+            again - serial <= Adaptive::SHORTEST + Adaptive::WINDOW + Adaptive::BLOCK,
+            "the caller alone held from step {serial} to {again}"
+        );
+    }
+
     /// Step times falling steadily through the window (a run's start) favour neither kind:
     /// every thread 0.95 times the caller's time is still not chosen (the margin), 0.85 times is.
     /// Probing all of one kind before the other would have chosen every thread in both cases.
     #[test]
     fn a_drift_through_the_window_favours_neither_kind() {
         for (ratio, want) in [(0.95, false), (0.85, true)] {
-            let mut a = Adaptive::new();
+            let mut a = warmed();
             while a.step < Adaptive::WINDOW {
                 let p = a.parallel();
                 let drift = 2.0 - f64::from(a.step) / f64::from(Adaptive::WINDOW);
