@@ -44,7 +44,7 @@ use echelon_sim::session::run_in_memory;
 
 /// Swarm size of the thread-count tests. `step_all` in engine/mod.rs cuts the agents into
 /// chunks of `max(agents / (16·threads), ⌈agents / MAX_PARTS⌉, 16)` agents rounded up to a
-/// multiple of four: 16 here for pools of 1 to 4 threads, sixteen chunks claimed by whichever
+/// multiple of `LANES` (eight): 16 here for pools of 1 to 4 threads, sixteen chunks claimed by whichever
 /// thread is free (from both ends of the swarm, workers.rs), so which thread
 /// steps which agents differs from pool to pool and from step to step, and from the serial
 /// loop (one chunk of 256).
@@ -57,6 +57,42 @@ const SPLIT_CHUNKS: [(usize, usize); 4] = [(1, 16), (2, 16), (3, 16), (4, 16)];
 /// summary and every byte of the time series are the serial loop's for pools of 1, 2, 3 and
 /// 4 threads, although the chunks go to whichever thread is free and many followers track a
 /// follower that another chunk (possibly another thread) steps.
+/// How many threads step: `Parallel` the pool's size whatever the processors (the thread-count
+/// tests rely on it), `Auto` the pool's size up to the processors the process may run on, and
+/// one below `PARALLEL_MIN_AGENTS` agents or under `Serial`.
+#[test]
+fn auto_steps_on_no_more_threads_than_processors() {
+    let processors = std::thread::available_parallelism().unwrap().get();
+    let build = |agents| {
+        let s = swarm(agents, FormationPattern::Grid, GraphPattern::Star, 0.1);
+        Simulation::new(&s.validated().unwrap()).unwrap()
+    };
+    let (mut large, mut small) = (build(256), build(8));
+    for threads in [1, 2, processors, processors + 1, 2 * processors + 3] {
+        let counts = in_pool(threads, || {
+            [
+                Parallelism::Auto,
+                Parallelism::Parallel,
+                Parallelism::Serial,
+            ]
+            .map(|mode| {
+                large.set_parallelism(mode);
+                large.step_threads()
+            })
+        });
+        assert_eq!(
+            counts,
+            [threads.min(processors), threads, 1],
+            "pool of {threads}"
+        );
+        let auto_small = in_pool(threads, || {
+            small.set_parallelism(Parallelism::Auto);
+            small.step_threads()
+        });
+        assert_eq!(auto_small, 1, "8 agents, pool of {threads}");
+    }
+}
+
 #[test]
 fn the_thread_count_changes_no_byte() {
     let s = swarm(

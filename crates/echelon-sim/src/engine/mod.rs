@@ -141,17 +141,27 @@ pub enum RunStatus {
 /// results; only the speed differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Parallelism {
-    /// Parallel, on as many threads as rayon's current pool has, when it has more than one
-    /// and the swarm has at least [`PARALLEL_MIN_AGENTS`] agents; serial otherwise (default).
+    /// Parallel, on as many threads as rayon's current pool has (at most one per processor
+    /// the process may run on), when that is more than one and the swarm has at least
+    /// [`PARALLEL_MIN_AGENTS`] agents; serial otherwise (default).
     /// Even then a step runs on the calling thread alone when timing shows that to be faster
     /// (another process holding a core).
     #[default]
     Auto,
     /// One thread, the agents in order.
     Serial,
-    /// On as many threads as rayon's current pool has, whatever the swarm's size (serial
-    /// without the `parallel` feature).
+    /// On as many threads as rayon's current pool has, whatever the swarm's size and the
+    /// processors (serial without the `parallel` feature): what the thread-count tests use.
     Parallel,
+}
+
+/// The processors this process may run on (`available_parallelism`, read once). More step
+/// threads than that step no faster: one descheduled in the middle of its chunk holds the step
+/// up (measured on 2 cores, `--threads 4`: about the speed of one thread, where two give 1.7×).
+#[cfg(feature = "parallel")]
+fn processors() -> usize {
+    static PROCESSORS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *PROCESSORS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// Below this many agents [`Parallelism::Auto`] steps serially: the per-step cost of handing
@@ -439,9 +449,10 @@ impl Simulation {
         }
     }
 
-    /// The threads that step the agents: rayon's current pool's size when stepping in
-    /// parallel ([`Parallelism`]), else 1.
-    fn step_threads(&self) -> usize {
+    /// The threads a run steps the agents on: rayon's current pool's size when stepping in
+    /// parallel ([`Parallelism`]), at most the processors the process may run on under
+    /// [`Parallelism::Auto`]; else 1.
+    pub fn step_threads(&self) -> usize {
         #[cfg(feature = "parallel")]
         {
             // rayon's pool is asked (and made, the first time) only when it may be used.
@@ -449,7 +460,7 @@ impl Simulation {
                 Parallelism::Serial => 1,
                 Parallelism::Parallel => rayon::current_num_threads(),
                 Parallelism::Auto if self.agents.len() >= PARALLEL_MIN_AGENTS => {
-                    rayon::current_num_threads()
+                    rayon::current_num_threads().min(processors())
                 }
                 Parallelism::Auto => 1,
             }

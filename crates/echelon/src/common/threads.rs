@@ -6,7 +6,8 @@ use clap::Args;
 /// `--threads`: how many threads step the agents (results are bit-identical for any number).
 #[derive(Args, Debug, Clone, Default)]
 pub struct ThreadsArg {
-    /// Worker threads (default: one per core). Results are bit-identical for any number.
+    /// Worker threads (default: one per core; a run steps its agents on at most one per
+    /// core). Results are bit-identical for any number.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
 }
