@@ -190,14 +190,8 @@ fn guidances(g: &GuidanceOutput<LaneVector>) -> [GuidanceOutput; LANES] {
 /// The [`LANES`] agents' outputs of one call.
 pub fn unpack(out: &ControlOutput<LaneVector>) -> [ControlOutput; LANES] {
     let mut agents = [ControlOutput::default(); LANES];
-    unpack_into(out, &mut agents);
-    agents
-}
-
-/// [`unpack`] into `agents` (each field's lanes taken out once; no array of outputs moved).
-#[inline]
-pub fn unpack_into(out: &ControlOutput<LaneVector>, agents: &mut [ControlOutput; LANES]) {
     unpack_to(out, agents.iter_mut());
+    agents
 }
 
 /// [`unpack`] into the outputs `slots` gives, lane 0 first; lanes past the last slot are

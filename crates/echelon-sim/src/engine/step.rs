@@ -445,8 +445,9 @@ fn finish(
     })
 }
 
-/// Phases 3–5 of agent `idx` given its commands: the triggers, the actuator channel and the
-/// fault at t_k, and what the observers see into `frame`; the inputs applied over
+/// Phases 3–5 of agent `idx` given its commands (already in `frame.control`): the triggers,
+/// the actuator channel and the fault at t_k, and the rest of what the observers see into
+/// `frame`; the inputs applied over
 /// [t_k, t_k+1) into `applied_out`. Returns the first issue so far.
 #[inline]
 fn actuate_and_record(
