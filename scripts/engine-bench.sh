@@ -24,12 +24,17 @@
 # against the exact one of the same binary or of a baseline:
 #
 #   NEW_ARGS=--fast bash scripts/engine-bench.sh /tmp/echelon-old target/release/echelon
+#
+# BASE_ARGS are added to the baseline's runs only, e.g. two builds' fast arithmetic:
+#
+#   BASE_ARGS=--fast NEW_ARGS=--fast bash scripts/engine-bench.sh /tmp/echelon-old target/release/echelon
 # Needs /usr/bin/time and taskset (util-linux) for the busy-core row.
 set -euo pipefail
 base=${1:?usage: engine-bench.sh BASELINE_BINARY [NEW_BINARY]}
 new=${2:-$base}
 repeats=${REPEATS:-5}
 read -r -a new_args <<<"${NEW_ARGS:-}"
+read -r -a base_args <<<"${BASE_ARGS:-}"
 for tool in /usr/bin/time taskset; do
   command -v "$tool" >/dev/null || { echo "engine-bench: needs $tool" >&2; exit 2; }
 done
@@ -62,7 +67,7 @@ row() {
   : >"$work/a"
   : >"$work/b"
   for _ in $(seq "$repeats"); do
-    wall "$base" "$@" >>"$work/a"
+    wall "$base" "$@" "${base_args[@]}" >>"$work/a"
     wall "$new" "$@" "${new_args[@]}" >>"$work/b"
   done
   local a b

@@ -172,6 +172,10 @@ impl<W: Write + Send> Observer for ParquetRecorder<W> {
             }
         }
     }
+
+    fn watch(&self) -> echelon_sim::engine::Watched {
+        self.selector.watch()
+    }
 }
 
 /// Writer properties of every file: Snappy, and echelon as the creator.

@@ -114,6 +114,7 @@ impl TriggerStats {
         (self.events >= 2).then(|| self.gap_sum as f64 / (self.events - 1) as f64)
     }
 
+    #[inline]
     fn record(&mut self, step: u64, fired: bool) {
         self.steps += 1;
         if !fired {
@@ -158,6 +159,7 @@ pub struct EventTrigger {
 
 impl EventTrigger {
     /// Tests the command `command` at step index `step` (steps must be consecutive from 0).
+    #[inline]
     pub fn sample(&mut self, params: &TriggerParams, step: u64, command: f64) -> TriggerDecision {
         let (fired, threshold) = if !self.started {
             (true, f64::INFINITY)

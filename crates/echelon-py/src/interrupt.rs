@@ -93,6 +93,11 @@ impl Observer for StopWhenAsked<'_> {
     fn observe(&mut self, _frame: &Frame<'_>) {
         self.check();
     }
+
+    /// It reads no agent's frame.
+    fn watch(&self) -> echelon_sim::engine::Watched {
+        echelon_sim::engine::Watched::Ids(Vec::new())
+    }
 }
 
 /// `f()`, or `None` when a [`StopWhenAsked`] inside it ended it; any other unwind goes on.

@@ -67,4 +67,8 @@ impl Observer for ColumnRecorder {
             }
         }
     }
+
+    fn watch(&self) -> echelon_sim::engine::Watched {
+        self.selector.watch()
+    }
 }

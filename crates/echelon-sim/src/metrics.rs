@@ -10,31 +10,68 @@
 //! - IAE = Σ|e(t_k)|·h and ISE = Σe(t_k)²·h, rectangle rule over the N steps that drive the
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
-use crate::engine::{AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus, MAX_PARTS};
+use crate::engine::{
+    AgentFold, AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus, StepClock,
+    MAX_PARTS,
+};
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
 use echelon_scenario::scenario::{MetricsParams, Scenario};
 use serde::{Deserialize, Serialize};
 
-/// Settling tracker: the last step at which the signal was outside its tolerance.
-#[derive(Debug, Clone, Copy, Default)]
+/// Settling tracker: the last step at which the signal was outside its tolerance
+/// (`u64::MAX`: none yet; half the bytes of an `Option`, and the accumulators are read and
+/// written every agent-step).
+#[derive(Debug, Clone, Copy)]
 struct Settle {
-    last_outside: Option<u64>,
+    last_outside: u64,
+}
+
+impl Default for Settle {
+    fn default() -> Self {
+        Self {
+            last_outside: Self::NEVER,
+        }
+    }
 }
 
 impl Settle {
+    const NEVER: u64 = u64::MAX;
+
     fn update(&mut self, step: u64, outside: bool) {
         if outside {
-            self.last_outside = Some(step);
+            self.last_outside = step;
         }
     }
 
     fn time(&self, last_step: u64, h: f64) -> Option<f64> {
         match self.last_outside {
-            None => Some(0.0),
-            Some(s) if s >= last_step => None,
-            Some(s) => Some((s + 1) as f64 * h),
+            Self::NEVER => Some(0.0),
+            s if s >= last_step => None,
+            s => Some((s + 1) as f64 * h),
         }
+    }
+}
+
+/// The time of a first occurrence, NaN until there is one (half the bytes of an `Option`).
+#[derive(Debug, Clone, Copy)]
+struct FirstTime(f64);
+
+impl Default for FirstTime {
+    fn default() -> Self {
+        Self(f64::NAN)
+    }
+}
+
+impl FirstTime {
+    fn note(&mut self, t: f64) {
+        if self.0.is_nan() {
+            self.0 = t;
+        }
+    }
+
+    fn get(self) -> Option<f64> {
+        (!self.0.is_nan()).then_some(self.0)
     }
 }
 
@@ -43,29 +80,42 @@ impl Settle {
 struct BoundAxis {
     max_ratio: f64,
     violation_steps: u64,
-    first_violation: Option<f64>,
 }
 
 impl BoundAxis {
-    fn update(&mut self, t: f64, e: f64, b: f64) -> bool {
+    fn update(&mut self, e: f64, b: f64) -> bool {
         let ratio = e.abs() / b;
         self.max_ratio = self.max_ratio.max(ratio);
         let outside = ratio >= 1.0;
         if outside {
             self.violation_steps += 1;
-            self.first_violation.get_or_insert(t);
         }
         outside
     }
 }
 
+/// What a step that drives the plant adds to the effort and the error integrals, kept until
+/// the next step shows the step was not final (a bad command makes a step final unannounced:
+/// its frame is recorded but drives nothing).
 #[derive(Debug, Clone, Copy, Default)]
-struct FollowerAccumulator {
+struct Driving {
+    thrust: f64,
+    torque: f64,
+    e_x: f64,
+    e_y: f64,
+    /// Whether t_k ≥ `metrics.iae_from`.
+    after: bool,
+}
+
+/// Every metric of one agent, as the run goes ([`MetricsObserver`]'s [`AgentFold`] slot). The
+/// leader's (id 0) stays empty.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FollowerAccumulator {
     id: usize,
     bound_x: BoundAxis,
     bound_y: BoundAxis,
     violation_steps: u64,
-    first_violation: Option<f64>,
+    first_violation: FirstTime,
     settle: [Settle; 4],
     thrust_effort: f64,
     torque_effort: f64,
@@ -77,7 +127,8 @@ struct FollowerAccumulator {
     formation_tail_max: f64,
     integrals: TrackingIntegrals,
     last: FinalErrors,
-    last_step: u64,
+    /// The latest step's driving part, until the next step (or the summary) adds it.
+    pending: Option<Driving>,
 }
 
 /// Errors at the last recorded step.
@@ -108,11 +159,12 @@ pub struct MetricsObserver {
     /// The tail window clipped to the horizon \[s\].
     tail_window: f64,
     iae_from: f64,
-    followers: Vec<FollowerAccumulator>,
-    /// Frame position of each follower's agent.
-    frame_index: Vec<usize>,
+    /// One per agent in frame order (the leader's unused).
+    agents: Vec<FollowerAccumulator>,
     h: f64,
     last_step: u64,
+    /// Whether the latest step observed was final (its driving parts then drive nothing).
+    last_final: bool,
 }
 
 impl MetricsObserver {
@@ -123,17 +175,39 @@ impl MetricsObserver {
             tail_start: scenario.time.horizon - scenario.metrics.tail_window,
             tail_window: scenario.metrics.tail_window.min(scenario.time.horizon),
             iae_from: scenario.metrics.iae_from,
-            followers: Vec::new(),
-            frame_index: Vec::new(),
+            agents: Vec::new(),
             h: scenario.time.h,
             last_step: 0,
+            last_final: false,
         }
+    }
+
+    /// What every update of step `clock` reads; one accumulator per agent from now on.
+    fn step_info(&mut self, clock: &StepClock, agents: usize) -> StepInfo {
+        if self.agents.len() != agents {
+            self.agents.resize(agents, FollowerAccumulator::default());
+        }
+        StepInfo {
+            params: self.params,
+            k: clock.step,
+            t: clock.t,
+            h: clock.h,
+            is_final: clock.is_final,
+            iae_from: self.iae_from,
+            tail_start: self.tail_start,
+        }
+    }
+
+    /// Notes the step just observed: its index, and whether it was final.
+    fn close_step(&mut self, frame: &Frame<'_>) {
+        self.last_step = frame.step;
+        self.last_final = frame.is_final;
     }
 }
 
 /// What every follower's update needs from the frame.
 #[derive(Clone, Copy)]
-struct StepInfo {
+pub struct StepInfo {
     params: MetricsParams,
     k: u64,
     t: f64,
@@ -144,16 +218,56 @@ struct StepInfo {
 }
 
 impl FollowerAccumulator {
+    /// Adds a driving step's effort and error integrals.
+    #[inline]
+    fn drive(&mut self, d: Driving, h: f64) {
+        let (th, tq) = (d.thrust, d.torque);
+        self.thrust_effort += th * th * h;
+        self.torque_effort += tq * tq * h;
+        self.peak_thrust = self.peak_thrust.max(th.abs());
+        self.peak_torque = self.peak_torque.max(tq.abs());
+        let i = &mut self.integrals;
+        i.iae_x += d.e_x.abs() * h;
+        i.iae_y += d.e_y.abs() * h;
+        i.ise_x += d.e_x * d.e_x * h;
+        i.ise_y += d.e_y * d.e_y * h;
+        if d.after {
+            i.iae_x_after += d.e_x.abs() * h;
+            i.iae_y_after += d.e_y.abs() * h;
+        }
+    }
+
+    /// The accumulator as the summary reads it: the latest step's driving part added unless
+    /// that step was final.
+    fn settled(&self, last_final: bool, h: f64) -> Self {
+        let mut m = *self;
+        if let Some(d) = m.pending.take() {
+            if !last_final {
+                m.drive(d, h);
+            }
+        }
+        m
+    }
+
+    /// One step of agent `a`: nothing for the leader (id 0). The previous step's driving part
+    /// is added first (this step shows it was not final), this step's is held back.
     #[inline]
     fn update(&mut self, s: &StepInfo, a: &AgentFrame) {
+        if a.id == 0 {
+            return;
+        }
         let (p, k, t) = (&s.params, s.k, s.t);
         let m = self;
+        m.id = a.id;
+        if let Some(d) = m.pending.take() {
+            m.drive(d, s.h);
+        }
         let g = &a.control.guidance;
-        let out_x = m.bound_x.update(t, g.e_x, g.b_x);
-        let out_y = m.bound_y.update(t, g.e_y, g.b_y);
+        let out_x = m.bound_x.update(g.e_x, g.b_x);
+        let out_y = m.bound_y.update(g.e_y, g.b_y);
         if out_x || out_y {
             m.violation_steps += 1;
-            m.first_violation.get_or_insert(t);
+            m.first_violation.note(t);
         }
         let speed_error = a.state.u - a.target.speed;
         let heading_error = wrap_angle(a.state.psi - a.target.course);
@@ -162,20 +276,13 @@ impl FollowerAccumulator {
         m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
         m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
         if !s.is_final {
-            let (th, tq) = (a.applied.thrust, a.applied.torque);
-            m.thrust_effort += th * th * s.h;
-            m.torque_effort += tq * tq * s.h;
-            m.peak_thrust = m.peak_thrust.max(th.abs());
-            m.peak_torque = m.peak_torque.max(tq.abs());
-            let i = &mut m.integrals;
-            i.iae_x += g.e_x.abs() * s.h;
-            i.iae_y += g.e_y.abs() * s.h;
-            i.ise_x += g.e_x * g.e_x * s.h;
-            i.ise_y += g.e_y * g.e_y * s.h;
-            if t >= s.iae_from - 1e-9 * s.h {
-                i.iae_x_after += g.e_x.abs() * s.h;
-                i.iae_y_after += g.e_y.abs() * s.h;
-            }
+            m.pending = Some(Driving {
+                thrust: a.applied.thrust,
+                torque: a.applied.torque,
+                e_x: g.e_x,
+                e_y: g.e_y,
+                after: t >= s.iae_from - 1e-9 * s.h,
+            });
         }
         m.formation_max = m.formation_max.max(a.formation_error);
         if t >= s.tail_start - 1e-9 * s.h {
@@ -190,7 +297,6 @@ impl FollowerAccumulator {
             speed_error,
             heading_error,
         };
-        m.last_step = k;
     }
 }
 
@@ -198,49 +304,54 @@ impl FollowerAccumulator {
 /// follower, handing fewer to other threads costs more than it saves.
 const SPREAD_MIN_FOLLOWERS: usize = 256;
 
+/// The metrics inside the step ([`crate::engine::Simulation::run_folded`]): each agent's
+/// accumulator updated from its frame as soon as it is written. The same summary as observing
+/// the frames ([`Observer`]), bit for bit.
+impl AgentFold for MetricsObserver {
+    type Slot = FollowerAccumulator;
+    type Step = StepInfo;
+    fn begin(
+        &mut self,
+        clock: &StepClock,
+        agents: usize,
+    ) -> (StepInfo, &mut [FollowerAccumulator]) {
+        (self.step_info(clock, agents), &mut self.agents)
+    }
+    fn fold(step: &StepInfo, slot: &mut FollowerAccumulator, frame: &AgentFrame) {
+        slot.update(step, frame);
+    }
+    fn end(&mut self, frame: &Frame<'_>) {
+        self.close_step(frame);
+    }
+}
+
 impl Observer for MetricsObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
-        if self.followers.is_empty() {
-            for (i, a) in frame.agents.iter().enumerate() {
-                if a.id != 0 {
-                    self.frame_index.push(i);
-                    self.followers.push(FollowerAccumulator {
-                        id: a.id,
-                        ..Default::default()
-                    });
-                }
-            }
-        }
-        self.last_step = frame.step;
-        let info = StepInfo {
-            params: self.params,
-            k: frame.step,
+        let clock = StepClock {
+            step: frame.step,
             t: frame.t,
             h: frame.h,
             is_final: frame.is_final,
-            iae_from: self.iae_from,
-            tail_start: self.tail_start,
         };
+        let info = self.step_info(&clock, frame.agents.len());
         let agents = frame.agents;
         let spread = frame.spread;
-        if self.followers.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {
-            // Each follower's accumulator is its own: the parts may be updated anywhere.
-            let chunk = (self.followers.len() / (4 * spread.threads()))
-                .max(self.followers.len().div_ceil(MAX_PARTS));
-            let parts = self
-                .followers
-                .chunks_mut(chunk)
-                .zip(self.frame_index.chunks(chunk));
-            spread.parts(parts, |_, (followers, index)| {
-                for (m, &i) in followers.iter_mut().zip(index.iter()) {
-                    m.update(&info, &agents[i]);
+        if agents.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {
+            // Each agent's accumulator is its own: the parts may be updated anywhere.
+            let chunk =
+                (agents.len() / (4 * spread.threads())).max(agents.len().div_ceil(MAX_PARTS));
+            let parts = self.agents.chunks_mut(chunk).zip(agents.chunks(chunk));
+            spread.parts(parts, |_, (accumulators, frames)| {
+                for (m, a) in accumulators.iter_mut().zip(frames.iter()) {
+                    m.update(&info, a);
                 }
             });
-            return;
+        } else {
+            for (m, a) in self.agents.iter_mut().zip(agents) {
+                m.update(&info, a);
+            }
         }
-        for (m, &i) in self.followers.iter_mut().zip(&self.frame_index) {
-            m.update(&info, &agents[i]);
-        }
+        self.close_step(frame);
     }
 }
 
@@ -537,9 +648,11 @@ impl MetricsObserver {
         let network_of: std::collections::HashMap<usize, &NetworkStats> =
             network.iter().map(|(id, n)| (*id, n)).collect();
         let agents: Vec<AgentSummary> = self
-            .followers
+            .agents
             .iter()
+            .filter(|m| m.id != 0)
             .map(|m| {
+                let m = &m.settled(self.last_final, h);
                 let (yaw, thrust) = by_id.get(&m.id).copied().unwrap_or_default();
                 let heading = ChannelEvents::from_stats(&yaw, h);
                 let velocity = ChannelEvents::from_stats(&thrust, h);
@@ -554,13 +667,13 @@ impl MetricsObserver {
                         violation_steps_x: m.bound_x.violation_steps,
                         violation_steps_y: m.bound_y.violation_steps,
                         violation_time: m.violation_steps as f64 * h,
-                        first_violation_t: m.first_violation,
+                        first_violation_t: m.first_violation.get(),
                     },
                     settle: SettleSummary {
-                        x: m.settle[0].time(m.last_step, h),
-                        y: m.settle[1].time(m.last_step, h),
-                        speed: m.settle[2].time(m.last_step, h),
-                        heading: m.settle[3].time(m.last_step, h),
+                        x: m.settle[0].time(self.last_step, h),
+                        y: m.settle[1].time(self.last_step, h),
+                        speed: m.settle[2].time(self.last_step, h),
+                        heading: m.settle[3].time(self.last_step, h),
                     },
                     events: EventsSummary { heading, velocity },
                     trigger_ratio_mean,
@@ -679,6 +792,86 @@ mod tests {
         assert_eq!(f.id, 300);
         assert_eq!(f.bound.violation_steps_y, 26);
         assert_eq!(f.bound.first_violation_t, Some(0.0));
+    }
+
+    /// The metrics inside the step ([`AgentFold`], told of a final step only after it) and
+    /// over the frames ([`Observer`], told with the frame) give the same summary, bit for bit:
+    /// for a run that completes, and for one that a bad command ends at step 40, unannounced,
+    /// whose driving part (effort, integrals, peaks) must not count. A fold that counted it
+    /// would show the step's large thrust in the peak.
+    #[test]
+    fn the_fold_sums_as_the_observer_does_even_when_a_step_turns_out_final() {
+        let h = 0.01;
+        let scenario = Scenario {
+            time: TimeParams { h, horizon: 1.0 },
+            ..Scenario::default()
+        };
+        let n = scenario.time.steps();
+        let frame_of = |k: u64, i: usize| {
+            let mut a = AgentFrame {
+                id: i,
+                ..AgentFrame::default()
+            };
+            let g = &mut a.control.guidance;
+            g.e_x = ((i * 5 + k as usize) as f64 * 0.07).cos() * 2.0;
+            g.e_y = 1.0 - k as f64 * 0.01;
+            g.b_x = 2.2;
+            g.b_y = 2.2;
+            a.state.u = 1.0 + i as f64 * 0.1;
+            a.target.speed = 1.0;
+            a.formation_error = k as f64 * 0.001 + i as f64;
+            // The thrust of step 40 is the run's largest.
+            a.applied.thrust = if k == 40 {
+                100.0
+            } else {
+                (k as f64 * 0.1).sin()
+            };
+            a.applied.torque = i as f64 * 0.01;
+            a
+        };
+        for last in [n, 40] {
+            let frames: Vec<Vec<AgentFrame>> = (0..=last)
+                .map(|k| (0..4).map(|i| frame_of(k, i)).collect())
+                .collect();
+            let frame = |k: usize| Frame {
+                step: k as u64,
+                t: k as f64 * h,
+                h,
+                is_final: k as u64 == last,
+                reference: ReferenceState::default(),
+                agents: &frames[k],
+                spread: crate::engine::Spread::SERIAL,
+            };
+            let mut observed = MetricsObserver::new(&scenario);
+            let mut folded = MetricsObserver::new(&scenario);
+            for (k, agents) in frames.iter().enumerate() {
+                observed.observe(&frame(k));
+                let clock = StepClock {
+                    step: k as u64,
+                    t: k as f64 * h,
+                    h,
+                    is_final: k as u64 == n,
+                };
+                let (info, slots) = folded.begin(&clock, 4);
+                for (slot, a) in slots.iter_mut().zip(agents) {
+                    <MetricsObserver as AgentFold>::fold(&info, slot, a);
+                }
+                folded.end(&frame(k));
+            }
+            let status = RunStatus::Completed;
+            let one = observed.summary(&scenario, &status, &[]);
+            assert_eq!(
+                one,
+                folded.summary(&scenario, &status, &[]),
+                "to step {last}"
+            );
+            let peak = one.agents[0].effort.peak_thrust;
+            assert_eq!(
+                peak == 100.0,
+                last == n,
+                "step 40 drives only when not final"
+            );
+        }
     }
 
     /// Feeds N + 1 synthetic frames (e_x = 2, e_y = t − 0.5) and checks the integrals against

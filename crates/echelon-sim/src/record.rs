@@ -6,7 +6,7 @@
 //! for any thread count.
 
 use crate::decimal;
-use crate::engine::{AgentFrame, Frame, Observer, MAX_PARTS};
+use crate::engine::{AgentFrame, Frame, Observer, Watched, MAX_PARTS};
 use echelon_scenario::scenario::RecordParams;
 use std::io::{self, Write};
 
@@ -118,6 +118,16 @@ impl RowSelector {
             filter,
             selected: Vec::new(),
             selected_for: None,
+        }
+    }
+
+    /// The agents whose rows it keeps ([`Observer::watch`]): every step of them, since a
+    /// bad command can make any step the final one.
+    pub fn watch(&self) -> Watched {
+        if self.filter.agents.is_empty() {
+            Watched::All
+        } else {
+            Watched::Ids(self.filter.agents.clone())
         }
     }
 
@@ -243,6 +253,10 @@ impl<W: Write> Observer for CsvRecorder<W> {
                 self.error = Some(e);
             }
         }
+    }
+
+    fn watch(&self) -> Watched {
+        self.selector.watch()
     }
 }
 

@@ -65,13 +65,9 @@ pub fn run_observed(
     setup: &mut dyn FnMut(usize, usize),
 ) -> Result<(RunStatus, Summary), ConfigError> {
     let mut sim = Simulation::new_with_progress(scenario, setup)?.with_parallelism(parallelism);
+    // The metrics are updated inside the step, each agent's as soon as its frame is written.
     let mut metrics = MetricsObserver::new(scenario);
-    let status = {
-        let mut all: Vec<&mut dyn Observer> = Vec::with_capacity(observers.len() + 1);
-        all.extend(observers.iter_mut().map(|o| &mut **o as &mut dyn Observer));
-        all.push(&mut metrics);
-        sim.run(&mut all)
-    };
+    let status = sim.run_folded(observers, &mut metrics);
     // The agents are no longer needed: free them before the summary is built (at 10⁶
     // followers they hold about 5 GB, the summary about half a gigabyte more).
     let trigger_stats = sim.trigger_stats();

@@ -111,7 +111,7 @@ pub fn summarise(scenario: &Scenario) -> Result<Summary, String> {
     let scenario = scenario.clone().validated().map_err(|e| e.to_string())?;
     let mut sim = Simulation::new(&scenario).map_err(|e| e.to_string())?;
     let mut metrics = MetricsObserver::new(&scenario);
-    let status = sim.run(&mut [&mut metrics]);
+    let status = sim.run_folded(&mut [], &mut metrics);
     Ok(metrics.summary(&scenario, &status, &sim.trigger_stats()))
 }
 

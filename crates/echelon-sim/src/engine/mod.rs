@@ -97,7 +97,9 @@ pub struct Frame<'a> {
     pub is_final: bool,
     /// The reference at t_k.
     pub reference: ReferenceState,
-    /// Every simulated agent, leader first when it is simulated, then followers by id.
+    /// Every simulated agent, leader first when it is simulated, then followers by id. Only
+    /// the entries of agents some observer watches ([`Observer::watch`]) are this step's;
+    /// the others keep their vertex id and otherwise what they last held.
     pub agents: &'a [AgentFrame],
     /// Spreads an observer's per-agent work over the run's threads.
     pub spread: Spread<'a>,
@@ -108,6 +110,91 @@ pub trait Observer {
     /// Called once per step, after all agents have computed their inputs and before the
     /// plants are integrated.
     fn observe(&mut self, frame: &Frame<'_>);
+
+    /// The agents whose frames it reads, asked once before the run: all of them unless it
+    /// says otherwise. Frames no observer watches are not stored (each one is written to
+    /// scratch memory, handed to the run's [`AgentFold`] and dropped): at 1 000 agents a frame
+    /// written and read back per agent-step was a fifth of the fast arithmetic's memory
+    /// traffic (docs/performance.md, "Observers inside the step").
+    fn watch(&self) -> Watched {
+        Watched::All
+    }
+}
+
+/// Whose frames an observer reads ([`Observer::watch`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Watched {
+    /// Every agent's.
+    All,
+    /// Those of these vertex ids (none: it reads only the step's time and reference).
+    Ids(Vec<usize>),
+}
+
+impl Watched {
+    /// Which of the agents (vertex `ids`, in frame order) some of `observers` watch: `None`
+    /// when all are.
+    fn kept(observers: &[&mut dyn Observer], ids: &[usize]) -> Option<Vec<bool>> {
+        let mut wanted = Vec::new();
+        for o in observers {
+            match o.watch() {
+                Watched::All => return None,
+                Watched::Ids(v) => wanted.extend(v),
+            }
+        }
+        wanted.sort_unstable();
+        let kept: Vec<bool> = ids
+            .iter()
+            .map(|id| wanted.binary_search(id).is_ok())
+            .collect();
+        (!kept.iter().all(|&k| k)).then_some(kept)
+    }
+}
+
+/// The time of one step, as an [`AgentFold`] sees it before the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepClock {
+    /// Step index k.
+    pub step: u64,
+    /// Time t_k = k·h \[s\].
+    pub t: f64,
+    /// Step length h \[s\].
+    pub h: f64,
+    /// Whether this is the horizon's final step k = N. A bad command makes an earlier step
+    /// final too, unannounced: the fold learns it from [`AgentFold::end`]'s frame.
+    pub is_final: bool,
+}
+
+/// Per-agent work an observer does inside the step (§15.5 step 4): each agent's frame is
+/// handed to its slot as soon as it is written, while it is still in cache, on the thread that
+/// stepped the agent. No second pass over the frames, and in a parallel run no second hand-off
+/// to the workers (measured in docs/performance.md, "Observers inside the step"). Each slot
+/// reads only its own agent's frame, so the result does not depend on the threads.
+pub trait AgentFold {
+    /// What the fold keeps for one agent.
+    type Slot: Send;
+    /// What every slot's update of one step reads.
+    type Step: Sync;
+    /// Before step `clock`: what its updates share, and the slots, one per agent in frame
+    /// order (`agents` of them).
+    fn begin(&mut self, clock: &StepClock, agents: usize) -> (Self::Step, &mut [Self::Slot]);
+    /// One agent's update from its frame of the step.
+    fn fold(step: &Self::Step, slot: &mut Self::Slot, frame: &AgentFrame);
+    /// After the step's observers: the whole frame (whether the step was final).
+    fn end(&mut self, frame: &Frame<'_>);
+}
+
+/// No per-agent work in the step ([`Simulation::run`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoFold;
+
+impl AgentFold for NoFold {
+    type Slot = ();
+    type Step = ();
+    fn begin(&mut self, _: &StepClock, _: usize) -> ((), &mut [()]) {
+        ((), &mut [])
+    }
+    fn fold(_: &(), _: &mut (), _: &AgentFrame) {}
+    fn end(&mut self, _: &Frame<'_>) {}
 }
 
 /// Where and why a run stopped early.
@@ -202,6 +289,8 @@ pub struct Simulation {
     guidance: GuidanceParams,
     desired_motion: DesiredMotion,
     frames: Vec<AgentFrame>,
+    /// Whether each agent's frame is stored in `frames` this run (`None`: all are).
+    kept: Option<Vec<bool>>,
 }
 
 impl Simulation {
@@ -329,7 +418,15 @@ impl Simulation {
             }
         };
         progress(total, total);
-        let frames = vec![AgentFrame::default(); agents.len()];
+        // A frame's id never changes: set once, so that the frames of agents nobody watches
+        // still say whose they are.
+        let frames = agents
+            .iter()
+            .map(|a| AgentFrame {
+                id: a.id,
+                ..AgentFrame::default()
+            })
+            .collect();
         let next = states.clone();
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
         let next_trig = trig.clone();
@@ -357,6 +454,7 @@ impl Simulation {
             guidance: *scenario.controller.guidance(),
             desired_motion: scenario.tracking.desired_motion,
             frames,
+            kept: None,
         })
     }
 
@@ -474,12 +572,13 @@ impl Simulation {
     /// Steps every agent at t_k (commands, triggers, faults into `frames`; states at t_k+1
     /// into `next`). Returns the first issue in (kind, frame index) order, so the outcome is
     /// the serial loop's whatever the thread count.
-    fn step_all(
+    fn step_all<F: AgentFold>(
         &mut self,
         k: u64,
         t: f64,
         reference: ReferenceState,
         workers: Option<&mut StepWorkers<'_>>,
+        (fold, slots): (&F::Step, &mut [F::Slot]),
     ) -> Option<(usize, Issue)> {
         let disturbances = self.step_disturbances(t);
         let fault = SharedFault {
@@ -508,6 +607,7 @@ impl Simulation {
             limits: &self.limits,
             fast: !self.lanes.is_empty(),
             lane_plants: !self.lanes.is_empty() && self.point_masses,
+            kept: self.kept.as_deref(),
         };
         let agents = &mut self.agents;
         let controllers = &mut self.controllers;
@@ -524,8 +624,9 @@ impl Simulation {
                 frames,
                 next,
                 next_trig,
+                slots,
             };
-            return step::step_chunk(&ctx, all);
+            return step::step_chunk::<F>(&ctx, fold, all);
         };
         // Chunks claimed by whichever thread is free: several per thread, so that a thread
         // slowed by another process leaves its share to the others. A multiple of `LANES` agents,
@@ -542,9 +643,10 @@ impl Simulation {
             .zip(next_trig.chunks_mut(chunk))
             .zip(chunks_or_empty(controllers, chunk))
             .zip(chunks_or_empty(lanes, chunk / LANES))
-            .map(|(((((a, f), n), nt), e), l)| (a, e, l, f, n, nt, None));
+            .zip(chunks_or_empty(slots, chunk))
+            .map(|((((((a, f), n), nt), e), l), s)| (a, e, l, f, n, nt, s, None));
         Spread::on(workers)
-            .parts(parts, |c, (a, e, l, f, n, nt, issue)| {
+            .parts(parts, |c, (a, e, l, f, n, nt, s, issue)| {
                 let part = Chunk {
                     base: c * chunk,
                     agents: a,
@@ -553,11 +655,12 @@ impl Simulation {
                     frames: f,
                     next: n,
                     next_trig: nt,
+                    slots: s,
                 };
-                *issue = step::step_chunk(&ctx, part);
+                *issue = step::step_chunk::<F>(&ctx, fold, part);
             })
             .into_iter()
-            .filter_map(|p| p.6)
+            .filter_map(|p| p.7)
             .min_by_key(|(i, x)| (x.kind, *i))
     }
 
@@ -570,17 +673,31 @@ impl Simulation {
     /// In parallel ([`Parallelism`]) the agents are stepped by persistent workers that live for
     /// the run (`workers.rs`).
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> RunStatus {
+        self.run_folded(observers, &mut NoFold)
+    }
+
+    /// [`Simulation::run`], with `fold`'s per-agent work done inside each step, on each
+    /// agent's frame as soon as it is written; its [`AgentFold::end`] is called after the
+    /// observers.
+    pub fn run_folded<F: AgentFold>(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        fold: &mut F,
+    ) -> RunStatus {
+        let ids: Vec<usize> = self.agents.iter().map(|a| a.id).collect();
+        self.kept = Watched::kept(observers, &ids);
         let threads = self.step_threads();
         if threads > 1 {
-            StepWorkers::with(threads, |w| self.run_steps(observers, Some(w)))
+            StepWorkers::with(threads, |w| self.run_steps(observers, fold, Some(w)))
         } else {
-            self.run_steps(observers, None)
+            self.run_steps(observers, fold, None)
         }
     }
 
-    fn run_steps(
+    fn run_steps<F: AgentFold>(
         &mut self,
         observers: &mut [&mut dyn Observer],
+        fold: &mut F,
         mut workers: Option<&mut StepWorkers<'_>>,
     ) -> RunStatus {
         for k in 0..=self.n_steps {
@@ -589,7 +706,15 @@ impl Simulation {
             // Timed with its observers: the choice of one thread or all holds for both.
             let started = workers.is_some().then(std::time::Instant::now);
             let parallel = workers.as_ref().is_some_and(|w| w.adaptive.parallel());
-            let issue = self.step_all(k, t, reference, workers.as_deref_mut());
+            let clock = StepClock {
+                step: k,
+                t,
+                h: self.h,
+                is_final: k == self.n_steps,
+            };
+            let (shared, slots) = fold.begin(&clock, self.agents.len());
+            let issue =
+                self.step_all::<F>(k, t, reference, workers.as_deref_mut(), (&shared, slots));
             let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
             let frame = Frame {
                 step: k,
@@ -606,6 +731,7 @@ impl Simulation {
             for o in observers.iter_mut() {
                 o.observe(&frame);
             }
+            fold.end(&frame);
             if let (Some(w), Some(started)) = (workers.as_deref_mut(), started) {
                 w.adaptive.record(parallel, started.elapsed().as_secs_f64());
             }

@@ -3,7 +3,7 @@
 //! Each phase reads the step's shared [`StepContext`] and writes only the agent's own data.
 
 use super::issue::{Issue, IssueKind, Signal};
-use super::{AgentFrame, LumpedDisturbance};
+use super::{AgentFold, AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
 use echelon_control::lanes::{pack, unpack_to, LaneController, LANES};
@@ -107,6 +107,16 @@ pub(super) struct StepContext<'a> {
     /// Whether the fast arithmetic also integrates the plants `LANES` agents at a time (every
     /// agent flies the bare point mass).
     pub(super) lane_plants: bool,
+    /// Whether each agent's frame is stored (`None`: every agent's), by index.
+    pub(super) kept: Option<&'a [bool]>,
+}
+
+impl StepContext<'_> {
+    /// Whether agent `idx`'s frame is stored for the observers.
+    #[inline(always)]
+    fn keeps(&self, idx: usize) -> bool {
+        self.kept.is_none_or(|k| k[idx])
+    }
 }
 
 /// Desired point from the tracked vertex's motion and the offset (§7.1).
@@ -276,7 +286,10 @@ fn command_issue(target: &TargetPoint, control: &ControlOutput) -> Option<Issue>
 }
 
 /// Phase 3: the event triggers (yaw, thrust) sample the commands. The final step is recorded
-/// but drives nothing: no trigger sample (§11.5, N samples).
+/// but drives nothing: no trigger sample (§11.5, N samples). Always inlined: returned through
+/// memory, its two decisions were written field by field and read back whole, a store the
+/// load could not be forwarded from (a stall on every agent-step; docs/performance.md).
+#[inline(always)]
 fn trigger(
     ctx: &StepContext<'_>,
     agent: &mut Agent,
@@ -649,8 +662,8 @@ const PREFETCH_AHEAD: usize = 8;
 /// The agents of one chunk and where their steps write (agent `base + i` is `agents[i]`). In
 /// the exact arithmetic `controllers[i]` controls agent i of the chunk; in the fast one
 /// `lanes[g]` controls agents `8g..8g + 8` (`LANES` = 8; `base` is then a multiple of it). The other is
-/// empty.
-pub(super) struct Chunk<'a> {
+/// empty. `slots[i]`, when there are slots, is agent i's in the run's [`AgentFold`].
+pub(super) struct Chunk<'a, F: AgentFold> {
     pub(super) base: usize,
     pub(super) agents: &'a mut [Agent],
     pub(super) controllers: &'a mut [Box<dyn AgentController>],
@@ -658,18 +671,36 @@ pub(super) struct Chunk<'a> {
     pub(super) frames: &'a mut [AgentFrame],
     pub(super) next: &'a mut [PointMassState],
     pub(super) next_trig: &'a mut [(f64, f64)],
+    pub(super) slots: &'a mut [F::Slot],
 }
 
-/// Steps the agents of one chunk in order. Returns the first issue in (kind, index) order.
-pub(super) fn step_chunk(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
-    if chunk.lanes.is_empty() {
-        step_chunk_exact(ctx, chunk)
-    } else {
-        step_chunk_lanes(ctx, chunk)
+/// Hands agent `i`'s frame, just written, to its slot of the fold (if the fold has slots).
+#[inline(always)]
+fn fold_into<F: AgentFold>(step: &F::Step, slots: &mut [F::Slot], i: usize, frame: &AgentFrame) {
+    if let Some(slot) = slots.get_mut(i) {
+        F::fold(step, slot, frame);
     }
 }
 
-fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
+/// Steps the agents of one chunk in order, folding each one's frame into `fold`'s slots.
+/// Returns the first issue in (kind, index) order.
+pub(super) fn step_chunk<F: AgentFold>(
+    ctx: &StepContext<'_>,
+    fold: &F::Step,
+    chunk: Chunk<'_, F>,
+) -> Option<(usize, Issue)> {
+    if chunk.lanes.is_empty() {
+        step_chunk_exact(ctx, fold, chunk)
+    } else {
+        step_chunk_lanes(ctx, fold, chunk)
+    }
+}
+
+fn step_chunk_exact<F: AgentFold>(
+    ctx: &StepContext<'_>,
+    fold: &F::Step,
+    chunk: Chunk<'_, F>,
+) -> Option<(usize, Issue)> {
     let Chunk {
         base,
         agents,
@@ -677,20 +708,29 @@ fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
         frames,
         next,
         next_trig,
+        slots,
         ..
     } = chunk;
     let mut first: Option<(usize, Issue)> = None;
+    // Where the frame of an agent nobody watches is written, to be folded and dropped.
+    let mut scratch = AgentFrame::default();
     // One controller per agent (engine invariant; an index out of range is a bug, not input).
     for i in 0..agents.len() {
         if let Some(ahead) = controllers.get(i + PREFETCH_AHEAD) {
             ahead.prefetch();
         }
+        let frame = if ctx.keeps(base + i) {
+            &mut frames[i]
+        } else {
+            &mut scratch
+        };
         let out = Out {
-            frame: &mut frames[i],
+            frame: &mut *frame,
             next: &mut next[i],
             next_trig: &mut next_trig[i],
         };
         let issue = step_agent(ctx, base + i, (&mut agents[i], &mut *controllers[i]), out);
+        fold_into::<F>(fold, slots, i, frame);
         keep_first(&mut first, base + i, issue);
     }
     first
@@ -699,7 +739,11 @@ fn step_chunk_exact(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
 /// The fast arithmetic: phase 1 for `LANES` agents, their controllers in one call, then phases 3–6
 /// for each. A last group of fewer than `LANES` fills its spare lanes with its first agent's input
 /// and drops what they compute.
-fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, Issue)> {
+fn step_chunk_lanes<F: AgentFold>(
+    ctx: &StepContext<'_>,
+    fold: &F::Step,
+    chunk: Chunk<'_, F>,
+) -> Option<(usize, Issue)> {
     let Chunk {
         base,
         agents,
@@ -707,12 +751,16 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
         frames,
         next,
         next_trig,
+        slots,
         ..
     } = chunk;
     let mut first: Option<(usize, Issue)> = None;
     // Written in place (no per-group arrays built and moved).
     let mut inputs = [ControlInput::default(); LANES];
     let mut prepared = [Prepared::default(); LANES];
+    // A group's frames when not all of them are stored: written here, folded, and those
+    // watched copied out.
+    let mut scratch = [AgentFrame::default(); LANES];
     let ahead = PREFETCH_AHEAD / LANES;
     for g in 0..lanes.len() {
         // Two stages: the controller one group further on is asked for as raw memory, so that
@@ -730,6 +778,12 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             break;
         }
         let count = end - start;
+        let stored = (base + start..base + end).all(|idx| ctx.keeps(idx));
+        let group_frames = if stored {
+            &mut frames[start..end]
+        } else {
+            &mut scratch[..count]
+        };
         for (i, agent) in agents[start..end].iter_mut().enumerate() {
             prepared[i] = prepare(ctx, base + start + i, agent, &mut inputs[i]);
         }
@@ -737,18 +791,14 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             inputs[l] = inputs[0];
         }
         let outputs = lanes[g].step_lanes(&pack(&inputs), ctx.h);
-        unpack_to(
-            &outputs,
-            frames[start..end].iter_mut().map(|f| &mut f.control),
-        );
+        unpack_to(&outputs, group_frames.iter_mut().map(|f| &mut f.control));
         if ctx.lane_plants && !ctx.is_final {
             let mut issues = [None; LANES];
             let mut applied = [PlantInput::default(); LANES];
             for (i, agent) in agents[start..end].iter_mut().enumerate() {
-                let k = start + i;
                 let prepared = (inputs[i].target, prepared[i]);
-                let out = (&mut frames[k], &mut applied[i]);
-                issues[i] = actuate_and_record(ctx, base + k, agent, prepared, out);
+                let out = (&mut group_frames[i], &mut applied[i]);
+                issues[i] = actuate_and_record(ctx, base + start + i, agent, prepared, out);
             }
             let (group, next, next_trig) = (
                 &agents[start..end],
@@ -766,26 +816,34 @@ fn step_chunk_lanes(ctx: &StepContext<'_>, chunk: Chunk<'_>) -> Option<(usize, I
             for (i, agent) in group.iter().enumerate() {
                 let issue = issues[i].or_else(|| {
                     let plant_state = agent.plant.first_non_finite();
-                    state_issue(
-                        ctx.limits,
-                        plant_state,
-                        &next[i],
-                        &frames[start + i].control,
-                    )
+                    state_issue(ctx.limits, plant_state, &next[i], &group_frames[i].control)
                 });
                 keep_first(&mut first, base + start + i, issue);
             }
-            continue;
+            // Folded only now, after the integration: read back at once, a frame's fields
+            // (written one by one) waited on stores the loads could not be forwarded from.
+            for (i, frame) in group_frames.iter().enumerate() {
+                fold_into::<F>(fold, slots, start + i, frame);
+            }
+        } else {
+            for (i, agent) in agents[start..end].iter_mut().enumerate() {
+                let k = start + i;
+                let out = Out {
+                    frame: &mut group_frames[i],
+                    next: &mut next[k],
+                    next_trig: &mut next_trig[k],
+                };
+                let issue = finish(ctx, base + k, agent, (inputs[i].target, prepared[i]), out);
+                fold_into::<F>(fold, slots, k, &group_frames[i]);
+                keep_first(&mut first, base + k, issue);
+            }
         }
-        for (i, agent) in agents[start..end].iter_mut().enumerate() {
-            let k = start + i;
-            let out = Out {
-                frame: &mut frames[k],
-                next: &mut next[k],
-                next_trig: &mut next_trig[k],
-            };
-            let issue = finish(ctx, base + k, agent, (inputs[i].target, prepared[i]), out);
-            keep_first(&mut first, base + k, issue);
+        if !stored {
+            for (i, frame) in scratch[..count].iter().enumerate() {
+                if ctx.keeps(base + start + i) {
+                    frames[start + i] = *frame;
+                }
+            }
         }
     }
     first

@@ -299,6 +299,11 @@ impl Observer for ProgressObserver {
             )
         });
     }
+
+    /// It reads only the step's time.
+    fn watch(&self) -> echelon_sim::engine::Watched {
+        echelon_sim::engine::Watched::Ids(Vec::new())
+    }
 }
 
 #[cfg(test)]
