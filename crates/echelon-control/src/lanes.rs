@@ -7,8 +7,9 @@
 //! ([`echelon_lanes::fast`]), so it departs from the exact (`f64`, libm) arithmetic by a few
 //! units in the last place per call, which the closed loop then carries.
 
-use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
-use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
+use crate::controller::{ControlInput, ControlOutput};
+use crate::guidance::StepHints;
+use crate::relane::LaneSplit;
 /// The number type of the fast arithmetic: eight f64 lanes. Eight rather than four because the
 /// law is a long chain of dependent operations per agent (guidance, then filters, then the
 /// networks): eight agents give the processor twice the independent work per instruction
@@ -18,7 +19,7 @@ pub use echelon_lanes::Lanes8 as LaneVector;
 use echelon_lanes::{Isa, LaneKernel, Real};
 
 /// Agents per call (the lanes of [`LaneVector`]).
-pub const LANES: usize = 8;
+pub const LANES: usize = LaneVector::LANES;
 
 /// A controller of [`LANES`] agents at once, one per lane (the engine's fast arithmetic).
 pub trait LaneController: Send {
@@ -122,20 +123,9 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<LaneVector> {
     let same_bounds = inputs.iter().all(|i| i.hints.bounds == bounds);
     ControlInput {
         t: inputs[0].t,
-        pose: PlanarPose {
-            x: lanes(|i| i.pose.x),
-            y: lanes(|i| i.pose.y),
-            psi: lanes(|i| i.pose.psi),
-            u: lanes(|i| i.pose.u),
-        },
+        pose: LaneSplit::gather(&inputs.each_ref().map(|i| i.pose)),
         yaw_rate: lanes(|i| i.yaw_rate),
-        target: TargetPoint {
-            x: lanes(|i| i.target.x),
-            y: lanes(|i| i.target.y),
-            course: lanes(|i| i.target.course),
-            course_rate: lanes(|i| i.target.course_rate),
-            speed: lanes(|i| i.target.speed),
-        },
+        target: LaneSplit::gather(&inputs.each_ref().map(|i| i.target)),
         hints: StepHints {
             course_sin_cos: Some((
                 LaneVector::from_array(course_sin_cos.map(|sc| sc.0)),
@@ -146,93 +136,13 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<LaneVector> {
     }
 }
 
-/// An inner loop's output, lane by lane.
-fn inner_loops(o: &InnerLoopOutput<LaneVector>) -> [InnerLoopOutput; LANES] {
-    let [error, command, reference_rate, disturbance_estimate, network_output] = [
-        o.error,
-        o.command,
-        o.reference_rate,
-        o.disturbance_estimate,
-        o.network_output,
-    ]
-    .map(|v| v.to_array());
-    core::array::from_fn(|l| InnerLoopOutput {
-        error: error[l],
-        command: command[l],
-        reference_rate: reference_rate[l],
-        disturbance_estimate: disturbance_estimate[l],
-        network_output: network_output[l],
-    })
-}
-
-/// A guidance output, lane by lane.
-fn guidances(g: &GuidanceOutput<LaneVector>) -> [GuidanceOutput; LANES] {
-    let fields = [
-        g.e_x, g.e_y, g.b_x, g.b_y, g.phi_x, g.phi_y, g.beta, g.psi_d, g.u_d,
-    ]
-    .map(|v| v.to_array());
-    core::array::from_fn(|l| {
-        let [e_x, e_y, b_x, b_y, phi_x, phi_y, beta, psi_d, u_d] = fields.map(|f| f[l]);
-        GuidanceOutput {
-            e_x,
-            e_y,
-            b_x,
-            b_y,
-            phi_x,
-            phi_y,
-            beta,
-            psi_d,
-            u_d,
-        }
-    })
-}
-
-/// The [`LANES`] agents' outputs of one call.
-pub fn unpack(out: &ControlOutput<LaneVector>) -> [ControlOutput; LANES] {
-    let mut agents = [ControlOutput::default(); LANES];
-    unpack_to(out, agents.iter_mut());
-    agents
-}
-
-/// [`unpack`] into the outputs `slots` gives, lane 0 first; lanes past the last slot are
-/// dropped (the spare lanes of a short group). Lets the engine write each agent's outputs
-/// straight into its frame.
-#[inline]
-pub fn unpack_to<'a>(
-    out: &ControlOutput<LaneVector>,
-    slots: impl IntoIterator<Item = &'a mut ControlOutput>,
-) {
-    let guidance = guidances(&out.guidance);
-    let (yaw, speed) = (inner_loops(&out.yaw), inner_loops(&out.speed));
-    let [psi_d, heading_error, yaw_rate_demand, heading_rate_estimate, heading_estimate] = [
-        out.psi_d,
-        out.heading_error,
-        out.yaw_rate_demand,
-        out.heading_rate_estimate,
-        out.heading_estimate,
-    ]
-    .map(|v| v.to_array());
-    for (l, a) in slots.into_iter().take(LANES).enumerate() {
-        *a = ControlOutput {
-            guidance: guidance[l],
-            psi_d: psi_d[l],
-            heading_error: heading_error[l],
-            yaw_rate_demand: yaw_rate_demand[l],
-            heading_rate_estimate: heading_rate_estimate[l],
-            heading_estimate: heading_estimate[l],
-            yaw: yaw[l],
-            speed: speed[l],
-        };
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::cascade::CascadeParams;
     use crate::controller::FormationController;
     use crate::envelope::Envelope;
-    use crate::guidance::GuidanceMode;
+    use crate::guidance::{GuidanceMode, PlanarPose, TargetPoint};
     use crate::proposed::{ProposedController, ProposedParams};
     use crate::test_support::splitmix;
 
@@ -271,7 +181,7 @@ mod tests {
         use crate::baseline::fixed_time_smc::{FixedTimeSmcController, FixedTimeSmcParams};
         use echelon_lanes::Isa;
         let bits = |o: &ControlOutput<LaneVector>| {
-            unpack(o)
+            o.split()
                 .iter()
                 .flat_map(|a| {
                     [
@@ -333,8 +243,8 @@ mod tests {
             let inp = inputs(&mut state, 0.01 * f64::from(k));
             let mut reversed = inp;
             reversed.reverse();
-            let a = unpack(&forward.step_lanes(&pack(&inp), 0.01));
-            let b = unpack(&backward.step_lanes(&pack(&reversed), 0.01));
+            let a = forward.step_lanes(&pack(&inp), 0.01).split();
+            let b = backward.step_lanes(&pack(&reversed), 0.01).split();
             for l in 0..LANES {
                 let (x, y) = (a[l], b[LANES - 1 - l]);
                 assert_eq!(
@@ -386,7 +296,7 @@ mod tests {
                 let mut worst = 0.0f64;
                 for k in 0..100 {
                     let inp = inputs(&mut state, 0.01 * f64::from(k));
-                    let together = unpack(&lanes.step_lanes(&pack(&inp), 0.01));
+                    let together = lanes.step_lanes(&pack(&inp), 0.01).split();
                     for l in 0..LANES {
                         let one = alone[l].step(&inp[l], 0.01);
                         for (a, b) in [

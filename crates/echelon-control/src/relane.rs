@@ -9,30 +9,88 @@ use crate::adaptive::SigmaModEstimator;
 use crate::controller::{ControlInput, ControlOutput, InnerLoopOutput};
 use crate::filter::CommandFilter;
 use crate::guidance::{GuidanceOutput, PlanarPose, StepHints, TargetPoint};
-use echelon_lanes::{relane, Real};
+use echelon_lanes::{relane, Lanes8, Real};
 
-/// `relane` for a struct whose named fields are all of the lane type.
-macro_rules! relane_fields {
-    ($name:ident { $($field:ident),* $(,)? }) => {
+/// The lanes a [`LaneSplit`] splits (the lane controllers' `LaneVector`).
+const LANES: usize = Lanes8::LANES;
+
+/// A struct of [`Lanes8`] values (the lane controllers' `LaneVector`) taken apart into one struct per lane and put back
+/// together: how a lane controller's inputs are packed and its outputs handed to each agent.
+/// Only moves: every lane keeps its bits.
+pub trait LaneSplit: Sized {
+    /// The struct of one lane.
+    type One: Copy;
+    /// Lane `l` into the `l`-th of `slots`, lane 0 first; lanes past the last slot are dropped
+    /// (the spare lanes of a short group).
+    fn split_into<'a>(&self, slots: impl IntoIterator<Item = &'a mut Self::One>)
+    where
+        Self::One: 'a;
+    /// Each lane's struct, lane 0 first.
+    fn split(&self) -> [Self::One; LANES];
+    /// `items[l]` into lane `l`.
+    fn gather(items: &[Self::One; LANES]) -> Self;
+}
+
+/// For a struct whose fields are lane values (the first list) or such structs (`nested`): its
+/// `relane` and its [`LaneSplit`], from one list of its fields.
+macro_rules! lane_fields {
+    ($name:ident { $($field:ident),* $(,)? } $(nested { $($inner:ident),* $(,)? })?) => {
         impl<T: Real> $name<T> {
             /// The same values in lane type `U`.
             #[inline(always)]
             pub fn relane<U: Real<Array = T::Array>>(&self) -> $name<U> {
-                $name { $($field: relane(self.$field)),* }
+                $name {
+                    $($field: relane(self.$field),)*
+                    $($($inner: self.$inner.relane(),)*)?
+                }
+            }
+        }
+
+        impl LaneSplit for $name<Lanes8> {
+            type One = $name;
+            #[inline]
+            fn split_into<'a>(&self, slots: impl IntoIterator<Item = &'a mut $name>) {
+                $(let $field = self.$field.to_array();)*
+                $($(let $inner = self.$inner.split();)*)?
+                for (l, slot) in slots.into_iter().take(LANES).enumerate() {
+                    *slot = $name {
+                        $($field: $field[l],)*
+                        $($($inner: $inner[l],)*)?
+                    };
+                }
+            }
+            // Not inlined, as the hand-written splits before it were not: inlined into the
+            // engine's lane loop they measured 1.02-1.03x its time (31 pairs each), at the edge
+            // of this machine's noise (one build against itself: 1.02x, 51 pairs).
+            #[inline(never)]
+            fn split(&self) -> [$name; LANES] {
+                $(let $field = self.$field.to_array();)*
+                $($(let $inner = self.$inner.split();)*)?
+                core::array::from_fn(|l| $name {
+                    $($field: $field[l],)*
+                    $($($inner: $inner[l],)*)?
+                })
+            }
+            #[inline(always)]
+            fn gather(items: &[$name; LANES]) -> Self {
+                $name {
+                    $($field: Lanes8::from_array(items.each_ref().map(|i| i.$field)),)*
+                    $($($inner: LaneSplit::gather(&items.each_ref().map(|i| i.$inner)),)*)?
+                }
             }
         }
     };
 }
 
-relane_fields!(PlanarPose { x, y, psi, u });
-relane_fields!(TargetPoint {
+lane_fields!(PlanarPose { x, y, psi, u });
+lane_fields!(TargetPoint {
     x,
     y,
     course,
     course_rate,
     speed
 });
-relane_fields!(GuidanceOutput {
+lane_fields!(GuidanceOutput {
     e_x,
     e_y,
     b_x,
@@ -43,15 +101,26 @@ relane_fields!(GuidanceOutput {
     psi_d,
     u_d
 });
-relane_fields!(InnerLoopOutput {
+lane_fields!(InnerLoopOutput {
     error,
     command,
     reference_rate,
     disturbance_estimate,
     network_output
 });
-relane_fields!(CommandFilter { value, rate });
-relane_fields!(SigmaModEstimator { value });
+lane_fields!(CommandFilter { value, rate });
+lane_fields!(SigmaModEstimator { value });
+lane_fields!(ControlOutput {
+    psi_d,
+    heading_error,
+    yaw_rate_demand,
+    heading_rate_estimate,
+    heading_estimate
+} nested {
+    guidance,
+    yaw,
+    speed
+});
 
 impl<T: Real> StepHints<T> {
     /// The same hints in lane type `U`.
@@ -78,29 +147,65 @@ impl<T: Real> ControlInput<T> {
     }
 }
 
-impl<T: Real> ControlOutput<T> {
-    /// The same output in lane type `U`.
-    #[inline(always)]
-    pub fn relane<U: Real<Array = T::Array>>(&self) -> ControlOutput<U> {
-        ControlOutput {
-            guidance: self.guidance.relane(),
-            psi_d: relane(self.psi_d),
-            heading_error: relane(self.heading_error),
-            yaw_rate_demand: relane(self.yaw_rate_demand),
-            heading_rate_estimate: relane(self.heading_rate_estimate),
-            heading_estimate: relane(self.heading_estimate),
-            yaw: self.yaw.relane(),
-            speed: self.speed.relane(),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use crate::cascade::{CascadeParams, CommandChain};
     use crate::controller::ControlInput;
     use crate::guidance::{PlanarPose, StepHints, TargetPoint};
     use crate::lanes::LaneVector;
+
+    /// Splitting into lanes and gathering back keeps every bit, nested structs included; lane
+    /// `l` of every field lands in the `l`-th struct; a short list of slots gets the first
+    /// lanes only and the rest are left alone.
+    #[test]
+    fn a_split_and_a_gather_move_each_lane_whole() {
+        use super::LaneSplit;
+        use crate::controller::{ControlOutput, InnerLoopOutput};
+        let mut next = 0.0;
+        let mut v = || {
+            next += 1.0;
+            LaneVector::from_array(core::array::from_fn(|l| next * 100.0 + l as f64 + 0.25))
+        };
+        let inner = |v: &mut dyn FnMut() -> LaneVector| InnerLoopOutput {
+            error: v(),
+            command: v(),
+            reference_rate: v(),
+            disturbance_estimate: v(),
+            network_output: v(),
+        };
+        let mut out = ControlOutput::<LaneVector> {
+            psi_d: v(),
+            heading_error: v(),
+            yaw_rate_demand: v(),
+            heading_rate_estimate: v(),
+            heading_estimate: v(),
+            ..ControlOutput::default()
+        };
+        out.guidance.e_x = v();
+        out.guidance.u_d = v();
+        out.yaw = inner(&mut v);
+        out.speed = inner(&mut v);
+        let lanes = out.split();
+        assert_eq!(ControlOutput::gather(&lanes), out);
+        for (l, one) in lanes.iter().enumerate() {
+            assert_eq!(one.heading_estimate, out.heading_estimate.to_array()[l]);
+            assert_eq!(one.guidance.u_d, out.guidance.u_d.to_array()[l]);
+            assert_eq!(
+                one.speed.network_output,
+                out.speed.network_output.to_array()[l]
+            );
+        }
+        let mut short = [ControlOutput::default(); 3];
+        out.split_into(short.iter_mut());
+        assert_eq!(short, lanes[..3]);
+        let pose = PlanarPose {
+            x: v(),
+            y: v(),
+            psi: v(),
+            u: v(),
+        };
+        assert_eq!(PlanarPose::gather(&pose.split()), pose);
+    }
 
     /// Moving an input to another lane type and back keeps every lane's bits, and a chain
     /// stepped after a round trip steps as one never moved.

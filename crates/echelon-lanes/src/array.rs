@@ -30,6 +30,9 @@ pub struct Lanes8(pub [f64; N]);
 pub struct Mask8([u64; N]);
 
 impl Lanes8 {
+    /// Its number of lanes.
+    pub const LANES: usize = N;
+
     /// Every lane `v`.
     #[inline(always)]
     pub fn splat(v: f64) -> Self {

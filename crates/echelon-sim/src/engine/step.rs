@@ -6,8 +6,9 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFold, AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, unpack_to, LaneController, LANES};
+use echelon_control::lanes::{pack, LaneController, LANES};
 use echelon_control::law::AgentController;
+use echelon_control::relane::LaneSplit;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
 use echelon_lanes::{Isa, LaneKernel, Real};
 use echelon_model::fault::{ChannelFault, FaultParams};
@@ -791,7 +792,7 @@ fn step_chunk_lanes<F: AgentFold>(
             inputs[l] = inputs[0];
         }
         let outputs = lanes[g].step_lanes(&pack(&inputs), ctx.h);
-        unpack_to(&outputs, group_frames.iter_mut().map(|f| &mut f.control));
+        outputs.split_into(group_frames.iter_mut().map(|f| &mut f.control));
         if ctx.lane_plants && !ctx.is_final {
             let mut issues = [None; LANES];
             let mut applied = [PlantInput::default(); LANES];
