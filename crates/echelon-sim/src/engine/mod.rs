@@ -175,7 +175,7 @@ pub trait AgentFold {
     /// What every slot's update of one step reads.
     type Step: Sync;
     /// Before step `clock`: what its updates share, and the slots, one per agent in frame
-    /// order (`agents` of them).
+    /// order (`agents` of them), or none for a fold with no per-agent work.
     fn begin(&mut self, clock: &StepClock, agents: usize) -> (Self::Step, &mut [Self::Slot]);
     /// One agent's update from its frame of the step.
     fn fold(step: &Self::Step, slot: &mut Self::Slot, frame: &AgentFrame);
@@ -713,6 +713,10 @@ impl Simulation {
                 is_final: k == self.n_steps,
             };
             let (shared, slots) = fold.begin(&clock, self.agents.len());
+            debug_assert!(
+                slots.is_empty() || slots.len() == self.agents.len(),
+                "a fold has one slot per agent or none"
+            );
             let issue =
                 self.step_all::<F>(k, t, reference, workers.as_deref_mut(), (&shared, slots));
             let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
