@@ -189,10 +189,7 @@ impl MetricsObserver {
         }
         StepInfo {
             params: self.params,
-            k: clock.step,
-            t: clock.t,
-            h: clock.h,
-            is_final: clock.is_final,
+            clock: *clock,
             iae_from: self.iae_from,
             tail_start: self.tail_start,
         }
@@ -209,10 +206,9 @@ impl MetricsObserver {
 #[derive(Clone, Copy)]
 pub struct StepInfo {
     params: MetricsParams,
-    k: u64,
-    t: f64,
-    h: f64,
-    is_final: bool,
+    /// The step; in the fold, final only when announced (a bad command's step is settled by
+    /// the summary).
+    clock: StepClock,
     iae_from: f64,
     tail_start: f64,
 }
@@ -256,11 +252,11 @@ impl FollowerAccumulator {
         if a.id == 0 {
             return;
         }
-        let (p, k, t) = (&s.params, s.k, s.t);
+        let (p, k, t, h) = (&s.params, s.clock.step, s.clock.t, s.clock.h);
         let m = self;
         m.id = a.id;
         if let Some(d) = m.pending.take() {
-            m.drive(d, s.h);
+            m.drive(d, h);
         }
         let g = &a.control.guidance;
         let out_x = m.bound_x.update(g.e_x, g.b_x);
@@ -275,17 +271,17 @@ impl FollowerAccumulator {
         m.settle[1].update(k, g.e_y.abs() > p.position_tolerance);
         m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
         m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
-        if !s.is_final {
+        if !s.clock.is_final {
             m.pending = Some(Driving {
                 thrust: a.applied.thrust,
                 torque: a.applied.torque,
                 e_x: g.e_x,
                 e_y: g.e_y,
-                after: t >= s.iae_from - 1e-9 * s.h,
+                after: t >= s.iae_from - 1e-9 * h,
             });
         }
         m.formation_max = m.formation_max.max(a.formation_error);
-        if t >= s.tail_start - 1e-9 * s.h {
+        if t >= s.tail_start - 1e-9 * h {
             m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
             m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
             m.formation_tail_max = m.formation_tail_max.max(a.formation_error);
@@ -327,13 +323,7 @@ impl AgentFold for MetricsObserver {
 
 impl Observer for MetricsObserver {
     fn observe(&mut self, frame: &Frame<'_>) {
-        let clock = StepClock {
-            step: frame.step,
-            t: frame.t,
-            h: frame.h,
-            is_final: frame.is_final,
-        };
-        let info = self.step_info(&clock, frame.agents.len());
+        let info = self.step_info(&frame.clock(), frame.agents.len());
         let agents = frame.agents;
         let spread = frame.spread;
         if agents.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {

@@ -105,6 +105,18 @@ pub struct Frame<'a> {
     pub spread: Spread<'a>,
 }
 
+impl Frame<'_> {
+    /// The step's time, final as observed (a bad command's step included).
+    pub fn clock(&self) -> StepClock {
+        StepClock {
+            step: self.step,
+            t: self.t,
+            h: self.h,
+            is_final: self.is_final,
+        }
+    }
+}
+
 /// Something that watches the run: a recorder, metrics, a progress bar. It changes nothing.
 pub trait Observer {
     /// Called once per step, after all agents have computed their inputs and before the
@@ -574,12 +586,12 @@ impl Simulation {
     /// the serial loop's whatever the thread count.
     fn step_all<F: AgentFold>(
         &mut self,
-        k: u64,
-        t: f64,
+        clock: &StepClock,
         reference: ReferenceState,
         workers: Option<&mut StepWorkers<'_>>,
         (fold, slots): (&F::Step, &mut [F::Slot]),
     ) -> Option<(usize, Issue)> {
+        let t = clock.t;
         let disturbances = self.step_disturbances(t);
         let fault = SharedFault {
             params: &self.fault,
@@ -587,10 +599,10 @@ impl Simulation {
             torque: self.fault.torque.onset_profile(t),
         };
         let ctx = StepContext {
-            k,
+            k: clock.step,
             t,
-            h: self.h,
-            is_final: k == self.n_steps,
+            h: clock.h,
+            is_final: clock.is_final,
             reference,
             disturbances,
             fault,
@@ -684,8 +696,7 @@ impl Simulation {
         observers: &mut [&mut dyn Observer],
         fold: &mut F,
     ) -> RunStatus {
-        let ids: Vec<usize> = self.agents.iter().map(|a| a.id).collect();
-        self.kept = Watched::kept(observers, &ids);
+        self.kept = Watched::kept(observers, &self.agent_ids());
         let threads = self.step_threads();
         if threads > 1 {
             StepWorkers::with(threads, |w| self.run_steps(observers, fold, Some(w)))
@@ -718,13 +729,13 @@ impl Simulation {
                 "a fold has one slot per agent or none"
             );
             let issue =
-                self.step_all::<F>(k, t, reference, workers.as_deref_mut(), (&shared, slots));
+                self.step_all::<F>(&clock, reference, workers.as_deref_mut(), (&shared, slots));
             let bad_command = issue.filter(|(_, x)| x.kind == issue::IssueKind::Command);
             let frame = Frame {
                 step: k,
                 t,
                 h: self.h,
-                is_final: k == self.n_steps || bad_command.is_some(),
+                is_final: clock.is_final || bad_command.is_some(),
                 reference,
                 agents: &self.frames,
                 spread: match workers.as_deref() {
