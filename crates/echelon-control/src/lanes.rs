@@ -123,9 +123,9 @@ pub fn pack(inputs: &[ControlInput; LANES]) -> ControlInput<LaneVector> {
     let same_bounds = inputs.iter().all(|i| i.hints.bounds == bounds);
     ControlInput {
         t: inputs[0].t,
-        pose: LaneSplit::gather(&inputs.each_ref().map(|i| i.pose)),
+        pose: LaneSplit::gather_by(inputs, |i| &i.pose),
         yaw_rate: lanes(|i| i.yaw_rate),
-        target: LaneSplit::gather(&inputs.each_ref().map(|i| i.target)),
+        target: LaneSplit::gather_by(inputs, |i| &i.target),
         hints: StepHints {
             course_sin_cos: Some((
                 LaneVector::from_array(course_sin_cos.map(|sc| sc.0)),

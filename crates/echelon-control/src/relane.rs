@@ -17,18 +17,36 @@ const LANES: usize = Lanes8::LANES;
 /// A struct of [`Lanes8`] values (the lane controllers' `LaneVector`) taken apart into one struct per lane and put back
 /// together: how a lane controller's inputs are packed and its outputs handed to each agent.
 /// Only moves: every lane keeps its bits.
+///
+/// The `_by` forms reach the per-lane struct through a projection (`part`), e.g. the control
+/// output inside an agent's frame: each field then moves straight between the lane value and
+/// its place, with no array of per-lane structs built on the way (which cost a second copy of
+/// every value, nested structs twice over; docs/performance.md).
 pub trait LaneSplit: Sized {
     /// The struct of one lane.
-    type One: Copy;
-    /// Lane `l` into the `l`-th of `slots`, lane 0 first; lanes past the last slot are dropped
+    type One: Copy + Default;
+    /// Lane `l` into `part(&mut slots[l])`, lane 0 first; lanes past the last slot are dropped
     /// (the spare lanes of a short group).
-    fn split_into<'a>(&self, slots: impl IntoIterator<Item = &'a mut Self::One>)
-    where
-        Self::One: 'a;
+    fn split_into_by<S>(&self, slots: &mut [S], part: impl Fn(&mut S) -> &mut Self::One + Copy);
+    /// `part(&items[l])` into lane `l`.
+    fn gather_by<S>(items: &[S; LANES], part: impl Fn(&S) -> &Self::One + Copy) -> Self;
+    /// Lane `l` into `slots[l]` ([`LaneSplit::split_into_by`] with no projection).
+    #[inline(always)]
+    fn split_into(&self, slots: &mut [Self::One]) {
+        self.split_into_by(slots, |s| s);
+    }
     /// Each lane's struct, lane 0 first.
-    fn split(&self) -> [Self::One; LANES];
+    #[inline]
+    fn split(&self) -> [Self::One; LANES] {
+        let mut out = [Self::One::default(); LANES];
+        self.split_into(&mut out);
+        out
+    }
     /// `items[l]` into lane `l`.
-    fn gather(items: &[Self::One; LANES]) -> Self;
+    #[inline(always)]
+    fn gather(items: &[Self::One; LANES]) -> Self {
+        Self::gather_by(items, |i| i)
+    }
 }
 
 /// For a struct whose fields are lane values (the first list) or such structs (`nested`): its
@@ -48,34 +66,24 @@ macro_rules! lane_fields {
 
         impl LaneSplit for $name<Lanes8> {
             type One = $name;
-            #[inline]
-            fn split_into<'a>(&self, slots: impl IntoIterator<Item = &'a mut $name>) {
+            #[inline(always)]
+            fn split_into_by<S>(
+                &self,
+                slots: &mut [S],
+                part: impl Fn(&mut S) -> &mut $name + Copy,
+            ) {
                 $(let $field = self.$field.to_array();)*
-                $($(let $inner = self.$inner.split();)*)?
-                for (l, slot) in slots.into_iter().take(LANES).enumerate() {
-                    *slot = $name {
-                        $($field: $field[l],)*
-                        $($($inner: $inner[l],)*)?
-                    };
+                for (l, slot) in slots.iter_mut().take(LANES).enumerate() {
+                    let one = part(slot);
+                    $(one.$field = $field[l];)*
                 }
-            }
-            // Not inlined, as the hand-written splits before it were not: inlined into the
-            // engine's lane loop they measured 1.02-1.03x its time (31 pairs each), at the edge
-            // of this machine's noise (one build against itself: 1.02x, 51 pairs).
-            #[inline(never)]
-            fn split(&self) -> [$name; LANES] {
-                $(let $field = self.$field.to_array();)*
-                $($(let $inner = self.$inner.split();)*)?
-                core::array::from_fn(|l| $name {
-                    $($field: $field[l],)*
-                    $($($inner: $inner[l],)*)?
-                })
+                $($(self.$inner.split_into_by(slots, move |s| &mut part(s).$inner);)*)?
             }
             #[inline(always)]
-            fn gather(items: &[$name; LANES]) -> Self {
+            fn gather_by<S>(items: &[S; LANES], part: impl Fn(&S) -> &$name + Copy) -> Self {
                 $name {
-                    $($field: Lanes8::from_array(items.each_ref().map(|i| i.$field)),)*
-                    $($($inner: LaneSplit::gather(&items.each_ref().map(|i| i.$inner)),)*)?
+                    $($field: Lanes8::from_array(core::array::from_fn(|l| part(&items[l]).$field)),)*
+                    $($($inner: LaneSplit::gather_by(items, move |i| &part(i).$inner),)*)?
                 }
             }
         }
@@ -156,7 +164,8 @@ mod tests {
 
     /// Splitting into lanes and gathering back keeps every bit, nested structs included; lane
     /// `l` of every field lands in the `l`-th struct; a short list of slots gets the first
-    /// lanes only and the rest are left alone.
+    /// lanes only and the rest are left alone; through a projection, only the projected part
+    /// of each slot is written.
     #[test]
     fn a_split_and_a_gather_move_each_lane_whole() {
         use super::LaneSplit;
@@ -196,8 +205,15 @@ mod tests {
             );
         }
         let mut short = [ControlOutput::default(); 3];
-        out.split_into(short.iter_mut());
+        out.split_into(&mut short);
         assert_eq!(short, lanes[..3]);
+        // Through a projection: each lane into the field of a larger struct, the rest of
+        // which stays as it was; and gathered back from there.
+        let mut framed = [(7_u8, ControlOutput::default(), 9_u8); super::LANES];
+        out.split_into_by(&mut framed, |f| &mut f.1);
+        assert!(framed.iter().all(|f| f.0 == 7 && f.2 == 9));
+        assert!(framed.iter().zip(&lanes).all(|(f, one)| f.1 == *one));
+        assert_eq!(ControlOutput::gather_by(&framed, |f| &f.1), out);
         let pose = PlanarPose {
             x: v(),
             y: v(),

@@ -792,7 +792,7 @@ fn step_chunk_lanes<F: AgentFold>(
             inputs[l] = inputs[0];
         }
         let outputs = lanes[g].step_lanes(&pack(&inputs), ctx.h);
-        outputs.split_into(group_frames.iter_mut().map(|f| &mut f.control));
+        outputs.split_into_by(group_frames, |f| &mut f.control);
         if ctx.lane_plants && !ctx.is_final {
             let mut issues = [None; LANES];
             let mut applied = [PlantInput::default(); LANES];
