@@ -22,10 +22,13 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The instruction set to use on this processor: AVX2 where it has it (on the 2-core
-    /// machine of docs/performance.md AVX-512 was 1.05–1.06× slower for the swarm), else the
-    /// baseline. `ECHELON_ISA=baseline|avx2|avx512` asks for one (for measuring and testing one
-    /// against another); one the processor lacks falls back to the default.
+    /// The instruction set to use on this processor: the widest it has (AVX-512, else AVX2,
+    /// else the baseline). Measured on the 2-core machine of docs/performance.md, "Which
+    /// instruction set by default": AVX-512 took 0.94–0.96× the time of AVX2 for point-mass
+    /// and 6-DOF swarms of the current engine (an earlier engine there: 1.05–1.06×).
+    /// `ECHELON_ISA=baseline|avx2|avx512` asks for one (for measuring and testing one against
+    /// another, or where another is faster); one the processor lacks falls back to the
+    /// default.
     pub fn detect() -> Self {
         let asked = match std::env::var("ECHELON_ISA").as_deref() {
             Ok("baseline") => Some(Self::Baseline),
@@ -35,8 +38,8 @@ impl Isa {
         };
         match asked {
             Some(isa) if isa.is_available() => isa,
-            _ if Self::Avx2.is_available() => Self::Avx2,
-            _ => Self::Baseline,
+            // The widest: `available` lists them narrowest first.
+            _ => Self::available().last().copied().unwrap_or(Self::Baseline),
         }
     }
 
@@ -179,4 +182,30 @@ unsafe fn with_avx2<K: Kernel>(kernel: K) -> K::Output {
 #[allow(unsafe_code)]
 unsafe fn with_avx512<K: Kernel>(kernel: K) -> K::Output {
     kernel.compute()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Isa;
+
+    /// Without `ECHELON_ISA` the choice is the widest instruction set the processor has; with
+    /// it, the one asked for where the processor has it, else that same widest one.
+    #[test]
+    fn the_default_is_the_widest_and_an_ask_is_honoured_where_possible() {
+        let widest = *Isa::available()
+            .last()
+            .expect("the baseline is always there");
+        let asked = match std::env::var("ECHELON_ISA").as_deref() {
+            Ok("baseline") => Some(Isa::Baseline),
+            Ok("avx2") => Some(Isa::Avx2),
+            Ok("avx512") => Some(Isa::Avx512),
+            _ => None,
+        };
+        let expected = asked.filter(|isa| isa.is_available()).unwrap_or(widest);
+        assert_eq!(Isa::detect(), expected);
+        assert_eq!(Isa::current(), expected);
+        if Isa::Avx512.is_available() && asked.is_none() {
+            assert_eq!(expected, Isa::Avx512);
+        }
+    }
 }
