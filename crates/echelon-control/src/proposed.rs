@@ -271,18 +271,16 @@ impl ProposedParams {
 }
 
 /// Runtime state of one inner loop: estimate and network (its command filter lives in the
-/// shared [`CommandChain`]).
+/// shared [`CommandChain`], its gains in the controller's [`Shared`]).
 #[derive(Debug, Clone)]
 struct InnerLoop<T: Real> {
-    gains: ResolvedLoopGains,
     estimate: SigmaModEstimator<T>,
     network: RbfNetwork<T>,
 }
 
 impl<T: Real> InnerLoop<T> {
-    fn new(gains: ResolvedLoopGains, basis: Arc<RbfBasis>) -> Self {
+    fn new(basis: Arc<RbfBasis>) -> Self {
         Self {
-            gains,
             estimate: SigmaModEstimator::default(),
             network: RbfNetwork::with_basis(basis),
         }
@@ -296,6 +294,7 @@ impl<T: Real> InnerLoop<T> {
     #[inline(always)]
     fn step<L: Real<Array = T::Array>>(
         &mut self,
+        g: &ResolvedLoopGains,
         x: L,
         x_d: L,
         reference_rate: L,
@@ -305,7 +304,6 @@ impl<T: Real> InnerLoop<T> {
         use_estimate: bool,
         h: f64,
     ) -> InnerLoopOutput<L> {
-        let g = &self.gains;
         let zero = L::splat(0.0);
         let error = x - x_d;
         let network_input = match input {
@@ -345,12 +343,23 @@ impl<T: Real> InnerLoop<T> {
 /// RBF basis with the original, so cloning one controller per agent keeps one copy of them.
 #[derive(Debug, Clone)]
 pub struct ProposedController<T: Real = f64> {
-    params: Arc<ProposedParams>,
-    cascade: CascadeParams,
+    shared: Arc<Shared>,
     chain: CommandChain<T>,
     heading_estimate: SigmaModEstimator<T>,
     yaw: InnerLoop<T>,
     speed: InnerLoop<T>,
+}
+
+/// What every clone of a controller reads and none writes: the parameters, and the cascade's
+/// and each inner loop's gains as resolved from them. Kept out of the per-agent state (392
+/// bytes of the 1 344 of a controller of eight lanes when they were copied into each), which
+/// the swarm's step brings into cache for every group of agents every step.
+#[derive(Debug)]
+struct Shared {
+    params: ProposedParams,
+    cascade: CascadeParams,
+    yaw_gains: ResolvedLoopGains,
+    speed_gains: ResolvedLoopGains,
 }
 
 impl ProposedController {
@@ -367,18 +376,22 @@ impl<T: Real> ProposedController<T> {
         // Both networks have the same layout: one basis serves them.
         let basis = Arc::new(RbfBasis::new(params.network));
         Self {
-            params: Arc::new(*params),
-            cascade: *cascade,
+            shared: Arc::new(Shared {
+                params: *params,
+                cascade: *cascade,
+                yaw_gains: params.yaw_gains(),
+                speed_gains: params.speed_gains(),
+            }),
             chain: CommandChain::default(),
             heading_estimate: SigmaModEstimator::default(),
-            yaw: InnerLoop::new(params.yaw_gains(), Arc::clone(&basis)),
-            speed: InnerLoop::new(params.speed_gains(), basis),
+            yaw: InnerLoop::new(Arc::clone(&basis)),
+            speed: InnerLoop::new(basis),
         }
     }
 
     /// The parameters this controller runs with.
     pub fn params(&self) -> &ProposedParams {
-        &self.params
+        &self.shared.params
     }
 
     /// Asks the processor to bring the networks' working weights into cache (see
@@ -408,8 +421,8 @@ impl<T: Real> ProposedController<T> {
         input: &ControlInput<L>,
         h: f64,
     ) -> ControlOutput<L> {
-        let p = &self.params;
-        let c = &self.cascade;
+        let shared = &*self.shared;
+        let (p, c) = (&shared.params, &shared.cascade);
         let zero = L::splat(0.0);
         let use_network = p.use_network.unwrap_or(true);
         let use_estimates = p.use_estimates.unwrap_or(true);
@@ -433,6 +446,7 @@ impl<T: Real> ProposedController<T> {
             zero
         };
         let yaw = self.yaw.step(
+            &shared.yaw_gains,
             input.yaw_rate,
             refs.yaw_rate_demand,
             refs.yaw_rate_rate,
@@ -443,6 +457,7 @@ impl<T: Real> ProposedController<T> {
             h,
         );
         let speed = self.speed.step(
+            &shared.speed_gains,
             input.pose.u,
             refs.heading.guidance.u_d,
             refs.speed_rate,
