@@ -121,3 +121,63 @@ fn the_fast_arithmetic_follows_the_exact_one_over_the_first_second() {
         assert!(events > 20, "{law}: the triggers fired ({events})");
     }
 }
+
+/// The divergence limits, checked eight agents at a time, stop a run where the frames say: in
+/// a swarm flown in the fast arithmetic with the limits left wide, find the first step at
+/// which some agent's yaw rate (or speed) passes a limit set between its starting and its
+/// largest value, and the first such agent in the engine's order; a run with that limit stops
+/// at that step and names that agent, serially and on two threads.
+#[test]
+fn the_lanes_stop_a_run_where_the_frames_pass_a_limit() {
+    let mut s = Scenario::paper();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        pattern: FormationPattern::Random,
+        graph: GraphPattern::Nearest,
+        count: 61,
+        seed: 7,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = 1.0;
+    let s = with_arithmetic(s, Arithmetic::Fast);
+    let free = tape(&s);
+    type Pick = fn(&AgentFrame) -> f64;
+    let yaw_rate: Pick = |f| f.state.r.abs();
+    let speed: Pick = |f| f.state.u.abs();
+    for (signal, value) in [("r", yaw_rate), ("u", speed)] {
+        let largest = |frames: &[AgentFrame]| frames.iter().map(value).fold(0.0, f64::max);
+        let start = largest(&free.0[0]);
+        let peak = free.0.iter().map(|f| largest(f)).fold(0.0, f64::max);
+        assert!(peak > start, "{signal}: {start} then {peak}");
+        let limit = 0.5 * (start + peak);
+        let (step, agent) = free
+            .0
+            .iter()
+            .enumerate()
+            .find_map(|(k, frames)| frames.iter().find(|f| value(f) > limit).map(|f| (k, f.id)))
+            .unwrap();
+        assert!(step >= 1);
+        let mut limited = s.clone();
+        match signal {
+            "r" => limited.divergence.max_yaw_rate = limit,
+            _ => limited.divergence.max_speed = limit,
+        }
+        let limited = limited.validated().unwrap();
+        for threads in [1, 2] {
+            let status = in_pool(threads, || {
+                let mut sim = Simulation::new(&limited)
+                    .unwrap()
+                    .with_parallelism(Parallelism::Parallel);
+                sim.run(&mut [])
+            });
+            let RunStatus::Diverged(d) = status else {
+                panic!("{signal}: the run with the limit completed");
+            };
+            assert_eq!(
+                (d.step, d.agent, d.signal.as_str()),
+                (step as u64, agent, signal),
+                "{signal}, {threads} threads: {}",
+                d.reason
+            );
+        }
+    }
+}

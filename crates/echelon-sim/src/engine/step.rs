@@ -10,7 +10,7 @@ use echelon_control::lanes::{pack, LaneController, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::relane::LaneSplit;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
-use echelon_lanes::{Isa, LaneKernel, Real};
+use echelon_lanes::{relane, Isa, Lane, LaneKernel, Lanes8, Real};
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::DesiredMotion;
 use echelon_model::network::{Channel, CommandLine, Snapshot};
@@ -273,8 +273,13 @@ fn control_input(
 }
 
 /// The first non-finite signal along the chain, so the report names the root cause (a
-/// desired point, a guidance output, a demand, a command) rather than what it spoiled.
-fn command_issue(target: &TargetPoint, control: &ControlOutput) -> Option<Issue> {
+/// desired point, a guidance output, a demand, a command, the input applied) rather than what
+/// it spoiled.
+fn command_issue(
+    target: &TargetPoint,
+    control: &ControlOutput,
+    applied: &PlantInput,
+) -> Option<Issue> {
     Issue::first_non_finite(&[
         (Signal::DesiredX, target.x),
         (Signal::DesiredY, target.y),
@@ -283,7 +288,21 @@ fn command_issue(target: &TargetPoint, control: &ControlOutput) -> Option<Issue>
         (Signal::DesiredYawRate, control.yaw_rate_demand),
         (Signal::TorqueCommand, control.yaw.command),
         (Signal::ThrustCommand, control.speed.command),
+        (Signal::AppliedTorque, applied.torque),
+        (Signal::AppliedThrust, applied.thrust),
     ])
+}
+
+/// Whether every lane of every value is finite (then [`command_issue`] and the non-finite part of
+/// [`state_issue`] find nothing in them): x − x is 0 for a finite x and NaN for any other, and
+/// a sum with a NaN in it is NaN. One vector pass for a group's checks, which one by one, agent by
+/// agent, were a share of the step (docs/performance.md).
+#[inline(always)]
+#[allow(clippy::eq_op, reason = "v − v is the test: 0 when v is finite, NaN otherwise")]
+fn all_finite<L: Lane>(values: &[L]) -> bool {
+    let zero = L::splat(0.0);
+    let sum = values.iter().fold(zero, |sum, &v| sum + (v - v));
+    L::all(sum.eq(zero))
 }
 
 /// Phase 3: the event triggers (yaw, thrust) sample the commands. The final step is recorded
@@ -438,7 +457,8 @@ fn finish(
     out: Out<'_>,
 ) -> Option<Issue> {
     let mut applied = PlantInput::default();
-    let issue = actuate_and_record(ctx, idx, agent, prepared, (out.frame, &mut applied));
+    actuate_and_record(ctx, idx, agent, prepared, (out.frame, &mut applied));
+    let issue = command_issue(&out.frame.target, &out.frame.control, &applied);
     if ctx.is_final {
         return issue;
     }
@@ -462,7 +482,8 @@ fn finish(
 /// Phases 3–5 of agent `idx` given its commands (already in `frame.control`): the triggers,
 /// the actuator channel and the fault at t_k, and the rest of what the observers see into
 /// `frame`; the inputs applied over
-/// [t_k, t_k+1) into `applied_out`. Returns the first issue so far.
+/// [t_k, t_k+1) into `applied_out`. What may have gone wrong is checked after
+/// ([`command_issue`]).
 #[inline]
 fn actuate_and_record(
     ctx: &StepContext<'_>,
@@ -470,10 +491,9 @@ fn actuate_and_record(
     agent: &mut Agent,
     (target, prepared): (TargetPoint, Prepared),
     (frame, applied_out): (&mut AgentFrame, &mut PlantInput),
-) -> Option<Issue> {
+) {
     let s = ctx.states[idx];
     let control = &frame.control;
-    let mut issue = command_issue(&target, control);
     let (yaw, thrust) = trigger(ctx, agent, control);
     // The actuator channel between the held commands and the actuators (input delay).
     let [torque_in, thrust_in] = match agent.command_line.as_mut() {
@@ -481,12 +501,6 @@ fn actuate_and_record(
         Some(line) => line.step(ctx.k, [yaw.held, thrust.held]),
     };
     let applied = actuate(ctx, agent, torque_in, thrust_in);
-    if issue.is_none() {
-        issue = Issue::first_non_finite(&[
-            (Signal::AppliedTorque, applied.torque),
-            (Signal::AppliedThrust, applied.thrust),
-        ]);
-    }
     // Phase 5: what the observers see at t_k.
     let samples = ctx.disturbances.for_agent(agent.is_follower);
     let disturbance = samples[0];
@@ -506,7 +520,6 @@ fn actuate_and_record(
     frame.network_age = prepared.network_age;
     frame.formation_error = distance(ctx.fast, s.x - true_point.0, s.y - true_point.1);
     *applied_out = applied;
-    issue
 }
 
 /// `f` of each of the group's agents side by side, the spare lanes of a short group (`count`
@@ -520,25 +533,31 @@ fn gather<L: Real<Array = [f64; LANES]>>(count: usize, f: impl Fn(usize) -> f64)
 /// swarm: one RK4 step (§15.1, [`rk4_step_with`]) for all of them in SIMD lanes, with the fast
 /// sin and cos, and the new headings' sin and cos; their states at t_k+1 into `next` and
 /// `next_trig`. Each lane gets the operations of the one-agent step. A [`LaneKernel`], so that
-/// `Isa::run_lanes` compiles it for the processor's instruction set.
+/// `Isa::run_lanes` compiles it for the processor's instruction set. Returns whether every lane
+/// passes the checks of [`state_issue`] and the applied inputs' of [`command_issue`] (true: none
+/// of them finds anything; false: they are to be run agent by agent, to find what).
 struct LaneIntegration<'a, 'c> {
     ctx: &'a StepContext<'c>,
     first: usize,
     agents: &'a [Agent],
     applied: &'a [PlantInput; LANES],
+    /// The group's position errors e_x, e_y at t_k (the law's output), for the divergence
+    /// check.
+    errors: (&'a Lanes8, &'a Lanes8),
     next: &'a mut [PointMassState],
     next_trig: &'a mut [(f64, f64)],
 }
 
 impl LaneKernel for LaneIntegration<'_, '_> {
-    type Output = ();
+    type Output = bool;
     #[inline(always)]
-    fn compute<L: Real<Array = [f64; LANES]>>(self) {
+    fn compute<L: Real<Array = [f64; LANES]>>(self) -> bool {
         let LaneIntegration {
             ctx,
             first,
             agents,
             applied,
+            errors,
             next,
             next_trig,
         } = self;
@@ -565,6 +584,22 @@ impl LaneKernel for LaneIntegration<'_, '_> {
             stage_disturbance(ctx, agents, 2),
         ];
         let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
+        // `state_issue`'s limits as `!(limit < |v|)`, the same test for every finite v (a
+        // non-finite one fails `all_finite` first).
+        let limits = ctx.limits;
+        let (e_x, e_y): (L, L) = (relane(*errors.0), relane(*errors.1));
+        let within = |v: L, limit: f64| v.abs().le(L::splat(limit));
+        let fine = all_finite(&[input.thrust, input.torque, n.x, n.y, n.psi, n.u, n.r])
+            && L::all(L::and(
+                L::and(
+                    within(n.u, limits.max_speed),
+                    within(n.r, limits.max_yaw_rate),
+                ),
+                L::and(
+                    within(e_x, limits.max_position_error),
+                    within(e_y, limits.max_position_error),
+                ),
+            ));
         let (sin, cos) = Real::sin_cos(n.psi);
         let (x, y, psi, u, r) = (
             n.x.to_lanes(),
@@ -584,6 +619,7 @@ impl LaneKernel for LaneIntegration<'_, '_> {
             };
             *sc = (sin[l], cos[l]);
         }
+        fine
     }
 }
 
@@ -791,35 +827,52 @@ fn step_chunk_lanes<F: AgentFold>(
         for l in count..LANES {
             inputs[l] = inputs[0];
         }
-        let outputs = lanes[g].step_lanes(&pack(&inputs), ctx.h);
+        let packed = pack(&inputs);
+        let outputs = lanes[g].step_lanes(&packed, ctx.h);
         outputs.split_into_by(group_frames, |f| &mut f.control);
         if ctx.lane_plants && !ctx.is_final {
-            let mut issues = [None; LANES];
+            // What `command_issue` checks before the applied inputs, for the whole group.
+            let commands_finite = all_finite(&[
+                packed.target.x,
+                packed.target.y,
+                outputs.psi_d,
+                outputs.guidance.u_d,
+                outputs.yaw_rate_demand,
+                outputs.yaw.command,
+                outputs.speed.command,
+            ]);
             let mut applied = [PlantInput::default(); LANES];
             for (i, agent) in agents[start..end].iter_mut().enumerate() {
                 let prepared = (inputs[i].target, prepared[i]);
                 let out = (&mut group_frames[i], &mut applied[i]);
-                issues[i] = actuate_and_record(ctx, base + start + i, agent, prepared, out);
+                actuate_and_record(ctx, base + start + i, agent, prepared, out);
             }
             let (group, next, next_trig) = (
                 &agents[start..end],
                 &mut next[start..end],
                 &mut next_trig[start..end],
             );
-            Isa::current().run_lanes(LaneIntegration {
+            let states_fine = Isa::current().run_lanes(LaneIntegration {
                 ctx,
                 first: base + start,
                 agents: group,
                 applied: &applied,
+                errors: (&outputs.guidance.e_x, &outputs.guidance.e_y),
                 next,
                 next_trig,
             });
-            for (i, agent) in group.iter().enumerate() {
-                let issue = issues[i].or_else(|| {
-                    let plant_state = agent.plant.first_non_finite();
-                    state_issue(ctx.limits, plant_state, &next[i], &group_frames[i].control)
-                });
-                keep_first(&mut first, base + start + i, issue);
+            // The point mass has no state of its own to check (`Plant::first_non_finite`).
+            debug_assert!(group.iter().all(|a| a.plant.first_non_finite().is_none()));
+            if !(commands_finite && states_fine) {
+                for (i, agent) in group.iter().enumerate() {
+                    let frame = &group_frames[i];
+                    let issue =
+                        command_issue(&frame.target, &frame.control, &applied[i]).or_else(|| {
+                            let plant_state = agent.plant.first_non_finite();
+                            state_issue(ctx.limits, plant_state, &next[i], &frame.control)
+                        });
+                    keep_first(&mut first, base + start + i, issue);
+                }
             }
             // Folded only now, after the integration: read back at once, a frame's fields
             // (written one by one) waited on stores the loads could not be forwarded from.
