@@ -642,8 +642,12 @@ impl Simulation {
         };
         // Chunks claimed by whichever thread is free: several per thread, so that a thread
         // slowed by another process leaves its share to the others. A multiple of `LANES` agents,
-        // so that the fast arithmetic's groups do not straddle two chunks.
-        let chunk = (agents.len() / (16 * workers.threads()))
+        // so that the fast arithmetic's groups do not straddle two chunks. Eight per thread:
+        // against sixteen, 0.97x the time on two threads at 1 000 agents and 0.98x at 10 000
+        // in the fast arithmetic, 0.99x beside a busy core, 1.00x in the exact one (21-31
+        // pairs; docs/performance.md), each claim being an atomic operation on a line the
+        // threads share.
+        let chunk = (agents.len() / (8 * workers.threads()))
             .max(agents.len().div_ceil(MAX_PARTS))
             .max(16)
             .next_multiple_of(LANES);
