@@ -11,521 +11,124 @@
 //!   plant (k = 0 … N−1); the `_after` IAEs sum only the steps with t_k ≥ `metrics.iae_from`.
 
 use crate::engine::{
-    AgentFold, AgentFrame, Divergence, Frame, GroupValues, NetworkStats, Observer, RunStatus,
-    StepClock, GROUP, MAX_PARTS,
+    AgentFold, AgentFrame, Divergence, Frame, NetworkStats, Observer, RunStatus, StepClock,
+    MAX_PARTS,
 };
 use echelon_control::math::wrap_angle;
 use echelon_control::trigger::TriggerStats;
-use echelon_lanes::{relane, Isa, LaneKernel, Lanes8, Real};
 use echelon_scenario::scenario::{MetricsParams, Scenario};
 use serde::{Deserialize, Serialize};
 
-/// Declares [`Metrics`] from one list of its fields, each with its value before the first
-/// step, and the moves of one agent out of a group and back in.
-macro_rules! metrics_fields {
-    ($($(#[$doc:meta])* $field:ident = $fresh:expr),* $(,)?) => {
-        /// Every metric of one agent (`L` = f64) or of the agents of one group side by side
-        /// (`L` = [`Lanes8`], lane l for the group's l-th agent), as the run goes. Counts are
-        /// whole numbers held as f64 (exact below 2⁵³ steps) and "none yet" is a sentinel, so
-        /// that every field is a lane value and one update serves both.
-        #[derive(Debug, Clone, Copy)]
-        struct Metrics<L> {
-            $($(#[$doc])* $field: L,)*
-        }
-
-        impl<L: Real> Metrics<L> {
-            /// Before the first step.
-            fn fresh() -> Self {
-                Self { $($field: L::splat($fresh),)* }
-            }
-
-            /// The same values in lane type `U` (a move: every lane keeps its bits).
-            #[inline(always)]
-            fn relane<U: Real<Array = L::Array>>(&self) -> Metrics<U> {
-                Metrics { $($field: relane(self.$field),)* }
-            }
-        }
-
-        impl Metrics<Lanes8> {
-            /// The agent of lane `l`.
-            #[inline(always)]
-            fn lane(&self, l: usize) -> Metrics<f64> {
-                Metrics { $($field: self.$field.0[l],)* }
-            }
-
-            /// Lane `l` set to the agent `one`.
-            #[inline(always)]
-            fn set_lane(&mut self, l: usize, one: &Metrics<f64>) {
-                $(self.$field.0[l] = one.$field;)*
-            }
-        }
-    };
-}
-
-metrics_fields!(
-    /// max_t |e_x|/b_x.
-    max_ratio_x = 0.0,
-    /// max_t |e_y|/b_y.
-    max_ratio_y = 0.0,
-    /// Steps with |e_x| ≥ b_x.
-    violations_x = 0.0,
-    /// Steps with |e_y| ≥ b_y.
-    violations_y = 0.0,
-    /// Steps with either.
-    violations = 0.0,
-    /// The first time either axis was outside (NaN: not yet).
-    first_violation = f64::NAN,
-    /// The last step at which |e_x| was outside the position tolerance (−1: never).
-    outside_x = -1.0,
-    /// The same for |e_y|.
-    outside_y = -1.0,
-    /// The same for the speed error and the speed tolerance.
-    outside_speed = -1.0,
-    /// The same for the heading error and the heading tolerance.
-    outside_heading = -1.0,
-    /// ∫T² dt.
-    thrust_effort = 0.0,
-    /// ∫τ² dt.
-    torque_effort = 0.0,
-    /// max |T|.
-    peak_thrust = 0.0,
-    /// max |τ|.
-    peak_torque = 0.0,
-    /// max |e_x| over the tail window.
-    tail_max_ex = 0.0,
-    /// max |e_y| over the tail window.
-    tail_max_ey = 0.0,
-    /// max of the formation error.
-    formation_max = 0.0,
-    /// max of the formation error over the tail window.
-    formation_tail_max = 0.0,
-    /// Σ|e_x|·h.
-    iae_x = 0.0,
-    /// Σ|e_y|·h.
-    iae_y = 0.0,
-    /// Σe_x²·h.
-    ise_x = 0.0,
-    /// Σe_y²·h.
-    ise_y = 0.0,
-    /// Σ|e_x|·h over t_k ≥ iae_from.
-    iae_x_after = 0.0,
-    /// Σ|e_y|·h over t_k ≥ iae_from.
-    iae_y_after = 0.0,
-    /// e_x at the last step observed.
-    last_e_x = 0.0,
-    /// e_y at the last step observed.
-    last_e_y = 0.0,
-    /// u − U_d at the last step observed.
-    last_speed_error = 0.0,
-    /// wrap(ψ − ψ_d) at the last step observed.
-    last_heading_error = 0.0,
-    /// The latest step's driving part, until the next step (or the summary) adds it: the
-    /// applied thrust and torque and e_x, e_y ([`StepInfo::drive_pending`]).
-    pending_thrust = 0.0,
-    /// See `pending_thrust`.
-    pending_torque = 0.0,
-    /// See `pending_thrust`.
-    pending_e_x = 0.0,
-    /// See `pending_thrust`.
-    pending_e_y = 0.0,
-);
-
-/// What one step's update of an agent (`L` = f64) or a group (`L` = [`Lanes8`]) reads from its
-/// frames.
+/// Settling tracker: the last step at which the signal was outside its tolerance
+/// (`u64::MAX`: none yet; half the bytes of an `Option`, and the accumulators are read and
+/// written every agent-step).
 #[derive(Debug, Clone, Copy)]
-struct Sample<L> {
-    e_x: L,
-    e_y: L,
-    b_x: L,
-    b_y: L,
-    u: L,
-    psi: L,
-    target_speed: L,
-    target_course: L,
-    thrust: L,
-    torque: L,
-    formation_error: L,
+struct Settle {
+    last_outside: u64,
 }
 
-impl<L: Real> Sample<L> {
-    /// The same values in lane type `U`.
-    #[inline(always)]
-    fn relane<U: Real<Array = L::Array>>(&self) -> Sample<U> {
-        Sample {
-            e_x: relane(self.e_x),
-            e_y: relane(self.e_y),
-            b_x: relane(self.b_x),
-            b_y: relane(self.b_y),
-            u: relane(self.u),
-            psi: relane(self.psi),
-            target_speed: relane(self.target_speed),
-            target_course: relane(self.target_course),
-            thrust: relane(self.thrust),
-            torque: relane(self.torque),
-            formation_error: relane(self.formation_error),
-        }
-    }
-}
-
-impl Sample<f64> {
-    fn of(a: &AgentFrame) -> Self {
-        let g = &a.control.guidance;
-        Self {
-            e_x: g.e_x,
-            e_y: g.e_y,
-            b_x: g.b_x,
-            b_y: g.b_y,
-            u: a.state.u,
-            psi: a.state.psi,
-            target_speed: a.target.speed,
-            target_course: a.target.course,
-            thrust: a.applied.thrust,
-            torque: a.applied.torque,
-            formation_error: a.formation_error,
-        }
-    }
-}
-
-impl Sample<Lanes8> {
-    fn of_group(v: &GroupValues) -> Self {
-        Self {
-            e_x: v.e_x,
-            e_y: v.e_y,
-            b_x: v.b_x,
-            b_y: v.b_y,
-            u: v.u,
-            psi: v.psi,
-            target_speed: v.target_speed,
-            target_course: v.target_course,
-            thrust: v.thrust,
-            torque: v.torque,
-            formation_error: v.formation_error,
-        }
-    }
-}
-
-/// `last_outside` (a step index, −1 for never) as a settle time: 0 if never outside, none if
-/// outside at the last step, else the time after the last step outside.
-fn settle_time(last_outside: f64, last_step: u64, h: f64) -> Option<f64> {
-    if last_outside < 0.0 {
-        Some(0.0)
-    } else if last_outside as u64 >= last_step {
-        None
-    } else {
-        Some((last_outside as u64 + 1) as f64 * h)
-    }
-}
-
-impl<L: Real> Metrics<L> {
-    /// Adds a driving step's effort and error integrals: the applied thrust and torque and
-    /// e_x, e_y of a step, and whether t_k ≥ `metrics.iae_from`.
-    #[inline(always)]
-    fn drive(&mut self, (th, tq, e_x, e_y): (L, L, L, L), after: bool, h: f64) {
-        let h = L::splat(h);
-        self.thrust_effort = self.thrust_effort + th * th * h;
-        self.torque_effort = self.torque_effort + tq * tq * h;
-        self.peak_thrust = self.peak_thrust.max(th.abs());
-        self.peak_torque = self.peak_torque.max(tq.abs());
-        self.iae_x = self.iae_x + e_x.abs() * h;
-        self.iae_y = self.iae_y + e_y.abs() * h;
-        self.ise_x = self.ise_x + e_x * e_x * h;
-        self.ise_y = self.ise_y + e_y * e_y * h;
-        if after {
-            self.iae_x_after = self.iae_x_after + e_x.abs() * h;
-            self.iae_y_after = self.iae_y_after + e_y.abs() * h;
-        }
-    }
-
-    /// The latest step's driving part.
-    #[inline(always)]
-    fn pending(&self) -> (L, L, L, L) {
-        (
-            self.pending_thrust,
-            self.pending_torque,
-            self.pending_e_x,
-            self.pending_e_y,
-        )
-    }
-
-    /// One step: the previous step's driving part is added first (this step shows it was not
-    /// final), this step's is held back.
-    #[inline(always)]
-    fn update(&mut self, s: &StepInfo, v: &Sample<L>) {
-        let (p, k, t, h) = (&s.params, s.clock.step, s.clock.t, s.clock.h);
-        let (zero, one) = (L::splat(0.0), L::splat(1.0));
-        if s.drive_pending {
-            self.drive(self.pending(), s.pending_after, h);
-        }
-        let ratio_x = v.e_x.abs() / v.b_x;
-        let ratio_y = v.e_y.abs() / v.b_y;
-        self.max_ratio_x = self.max_ratio_x.max(ratio_x);
-        self.max_ratio_y = self.max_ratio_y.max(ratio_y);
-        let (out_x, out_y) = (one.le(ratio_x), one.le(ratio_y));
-        self.violations_x = self.violations_x + L::select(out_x, one, zero);
-        self.violations_y = self.violations_y + L::select(out_y, one, zero);
-        let out = L::or(out_x, out_y);
-        self.violations = self.violations + L::select(out, one, zero);
-        // The first time: kept once it is a number (NaN is unequal to itself).
-        let first = self.first_violation;
-        let now = L::select(out, L::splat(t), first);
-        self.first_violation = L::select(first.eq(first), first, now);
-        let speed_error = v.u - v.target_speed;
-        let heading_error = wrap_angle(v.psi - v.target_course);
-        let step = L::splat(k as f64);
-        self.outside_x = mark(self.outside_x, step, v.e_x, p.position_tolerance);
-        self.outside_y = mark(self.outside_y, step, v.e_y, p.position_tolerance);
-        self.outside_speed = mark(self.outside_speed, step, speed_error, p.speed_tolerance);
-        self.outside_heading = mark(
-            self.outside_heading,
-            step,
-            heading_error,
-            p.heading_tolerance,
-        );
-        if !s.clock.is_final {
-            self.pending_thrust = v.thrust;
-            self.pending_torque = v.torque;
-            self.pending_e_x = v.e_x;
-            self.pending_e_y = v.e_y;
-        }
-        self.formation_max = self.formation_max.max(v.formation_error);
-        if t >= s.tail_start - 1e-9 * h {
-            self.tail_max_ex = self.tail_max_ex.max(v.e_x.abs());
-            self.tail_max_ey = self.tail_max_ey.max(v.e_y.abs());
-            self.formation_tail_max = self.formation_tail_max.max(v.formation_error);
-        }
-        self.last_e_x = v.e_x;
-        self.last_e_y = v.e_y;
-        self.last_speed_error = speed_error;
-        self.last_heading_error = heading_error;
-    }
-}
-
-/// `step` where |e| is outside `tolerance`, else `last` (a settle tracker's update). A function,
-/// not a closure: inside the group's kernel everything is inlined, to be compiled for its
-/// instruction set.
-#[inline(always)]
-fn mark<L: Real>(last: L, step: L, e: L, tolerance: f64) -> L {
-    L::select(L::splat(tolerance).lt(e.abs()), step, last)
-}
-
-/// One step of a group's metrics ([`Metrics::update`] over [`Lanes8`]) as a [`LaneKernel`],
-/// so that `Isa::run_lanes` compiles it for the processor's instruction set.
-struct GroupUpdate<'a> {
-    info: &'a StepInfo,
-    metrics: &'a mut Metrics<Lanes8>,
-    sample: Sample<Lanes8>,
-}
-
-impl LaneKernel for GroupUpdate<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn compute<L: Real<Array = [f64; GROUP]>>(self) {
-        let mut m: Metrics<L> = self.metrics.relane();
-        m.update(self.info, &self.sample.relane());
-        *self.metrics = m.relane();
-    }
-}
-
-/// The metrics of one group of [`GROUP`] agents ([`MetricsObserver`]'s [`AgentFold`] slot):
-/// the followers' vertex ids (0 where there is none: the leader, spare lanes) and their metrics.
-#[derive(Debug, Clone, Copy)]
-pub struct FollowerGroup {
-    ids: [usize; GROUP],
-    metrics: Metrics<Lanes8>,
-}
-
-impl Default for FollowerGroup {
+impl Default for Settle {
     fn default() -> Self {
         Self {
-            ids: [0; GROUP],
-            metrics: Metrics::fresh(),
+            last_outside: Self::NEVER,
         }
     }
 }
 
-impl FollowerGroup {
-    /// One step of the agent of lane `lane`: nothing for the leader (id 0).
-    #[inline]
-    fn update_one(&mut self, s: &StepInfo, lane: usize, a: &AgentFrame) {
-        if a.id == 0 {
-            return;
-        }
-        self.ids[lane] = a.id;
-        let mut one = self.metrics.lane(lane);
-        one.update(s, &Sample::of(a));
-        self.metrics.set_lane(lane, &one);
-    }
+impl Settle {
+    const NEVER: u64 = u64::MAX;
 
-    /// One step of every agent of the group at once (the leader's lane is updated too and its
-    /// id stays 0, which the summary skips).
-    #[inline]
-    fn update_group(&mut self, s: &StepInfo, v: &GroupValues) {
-        for (id, &new) in self.ids.iter_mut().zip(&v.ids).take(v.count) {
-            *id = new;
-        }
-        Isa::current().run_lanes(GroupUpdate {
-            info: s,
-            metrics: &mut self.metrics,
-            sample: Sample::of_group(v),
-        });
-    }
-}
-
-/// Observer that accumulates every metric of the followers as the run goes.
-///
-/// Its memory is fixed by the number of followers (one group of metrics per eight agents),
-/// whatever the horizon. In a parallel run large swarms are updated on the run's step workers
-/// (`Frame::spread`); each group reads only its own agents, so the result does not depend on
-/// the threads.
-#[derive(Debug, Clone)]
-pub struct MetricsObserver {
-    params: MetricsParams,
-    tail_start: f64,
-    /// The tail window clipped to the horizon \[s\].
-    tail_window: f64,
-    iae_from: f64,
-    /// One per group of agents in frame order.
-    groups: Vec<FollowerGroup>,
-    h: f64,
-    last_step: u64,
-    /// The time of the latest step observed \[s\].
-    last_t: f64,
-    /// Whether the latest step observed was final (its driving parts then drive nothing).
-    last_final: bool,
-    /// Whether the latest step held its driving parts back (it was not announced final), and
-    /// whether its t_k ≥ `metrics.iae_from`.
-    pending: Option<bool>,
-}
-
-impl MetricsObserver {
-    /// A fresh accumulator for `scenario`.
-    pub fn new(scenario: &Scenario) -> Self {
-        Self {
-            params: scenario.metrics,
-            tail_start: scenario.time.horizon - scenario.metrics.tail_window,
-            tail_window: scenario.metrics.tail_window.min(scenario.time.horizon),
-            iae_from: scenario.metrics.iae_from,
-            groups: Vec::new(),
-            h: scenario.time.h,
-            last_step: 0,
-            last_t: 0.0,
-            last_final: false,
-            pending: None,
+    fn update(&mut self, step: u64, outside: bool) {
+        if outside {
+            self.last_outside = step;
         }
     }
 
-    /// What every update of step `clock` reads; one group of metrics per eight agents from
-    /// now on.
-    fn step_info(&mut self, clock: &StepClock, agents: usize) -> StepInfo {
-        let groups = agents.div_ceil(GROUP);
-        if self.groups.len() != groups {
-            self.groups.resize(groups, FollowerGroup::default());
+    fn time(&self, last_step: u64, h: f64) -> Option<f64> {
+        match self.last_outside {
+            Self::NEVER => Some(0.0),
+            s if s >= last_step => None,
+            s => Some((s + 1) as f64 * h),
         }
-        let info = StepInfo {
-            params: self.params,
-            clock: *clock,
-            tail_start: self.tail_start,
-            drive_pending: self.pending.is_some(),
-            pending_after: self.pending.unwrap_or(false),
-        };
-        let after = clock.t >= self.iae_from - 1e-9 * clock.h;
-        self.pending = (!clock.is_final).then_some(after);
-        self.last_t = clock.t;
-        info
-    }
-
-    /// Notes the step just observed: its index, and whether it was final.
-    fn close_step(&mut self, frame: &Frame<'_>) {
-        self.last_step = frame.step;
-        self.last_final = frame.is_final;
-    }
-
-    /// Each follower's id and metrics as the summary reads them, in frame order: the latest
-    /// step's driving part added unless that step was final.
-    fn followers(&self) -> impl Iterator<Item = (usize, Metrics<f64>)> + '_ {
-        let settle = self.pending.filter(|_| !self.last_final);
-        self.groups.iter().flat_map(move |g| {
-            (0..GROUP).filter(|&l| g.ids[l] != 0).map(move |l| {
-                let mut m = g.metrics.lane(l);
-                if let Some(after) = settle {
-                    m.drive(m.pending(), after, self.h);
-                }
-                (g.ids[l], m)
-            })
-        })
     }
 }
 
-/// What every follower's update needs from the frame.
-#[derive(Clone, Copy)]
-pub struct StepInfo {
-    params: MetricsParams,
-    /// The step; in the fold, final only when announced (a bad command's step is settled by
-    /// the summary).
-    clock: StepClock,
-    tail_start: f64,
-    /// Whether the previous step held its driving parts back (every follower's alike), to be
-    /// added now; and whether its t_k ≥ `metrics.iae_from`.
-    drive_pending: bool,
-    pending_after: bool,
-}
+/// The time of a first occurrence, NaN until there is one (half the bytes of an `Option`).
+#[derive(Debug, Clone, Copy)]
+struct FirstTime(f64);
 
-/// Below this many followers the update runs on the calling thread: at about 50 ns a
-/// follower, handing fewer to other threads costs more than it saves.
-const SPREAD_MIN_FOLLOWERS: usize = 256;
-
-/// The metrics inside the step ([`crate::engine::Simulation::run_folded`]): each agent's
-/// metrics updated from its frame as soon as it is written, or a group's from its values in
-/// lanes. The same summary as observing the frames ([`Observer`]), bit for bit.
-impl AgentFold for MetricsObserver {
-    type Slot = FollowerGroup;
-    type Step = StepInfo;
-    fn begin(&mut self, clock: &StepClock, agents: usize) -> (StepInfo, &mut [FollowerGroup]) {
-        (self.step_info(clock, agents), &mut self.groups)
-    }
-    fn fold(step: &StepInfo, slot: &mut FollowerGroup, lane: usize, frame: &AgentFrame) {
-        slot.update_one(step, lane, frame);
-    }
-    fn fold_group(
-        step: &StepInfo,
-        slot: &mut FollowerGroup,
-        values: &GroupValues,
-        _: &[AgentFrame],
-    ) {
-        slot.update_group(step, values);
-    }
-    fn end(&mut self, frame: &Frame<'_>) {
-        self.close_step(frame);
+impl Default for FirstTime {
+    fn default() -> Self {
+        Self(f64::NAN)
     }
 }
 
-impl Observer for MetricsObserver {
-    fn observe(&mut self, frame: &Frame<'_>) {
-        let info = self.step_info(&frame.clock(), frame.agents.len());
-        let agents = frame.agents;
-        let spread = frame.spread;
-        let update = |groups: &mut [FollowerGroup], frames: &[AgentFrame]| {
-            for (group, frames) in groups.iter_mut().zip(frames.chunks(GROUP)) {
-                for (lane, a) in frames.iter().enumerate() {
-                    group.update_one(&info, lane, a);
-                }
-            }
-        };
-        if agents.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {
-            // Each group's metrics are its own: the parts may be updated anywhere.
-            let chunk = (agents.len() / (4 * spread.threads()))
-                .max(agents.len().div_ceil(MAX_PARTS))
-                .div_ceil(GROUP);
-            let parts = self
-                .groups
-                .chunks_mut(chunk)
-                .zip(agents.chunks(chunk * GROUP));
-            spread.parts(parts, |_, (groups, frames)| update(groups, frames));
-        } else {
-            update(&mut self.groups, agents);
+impl FirstTime {
+    fn note(&mut self, t: f64) {
+        if self.0.is_nan() {
+            self.0 = t;
         }
-        self.close_step(frame);
     }
+
+    fn get(self) -> Option<f64> {
+        (!self.0.is_nan()).then_some(self.0)
+    }
+}
+
+/// Bound tracker of one axis.
+#[derive(Debug, Clone, Copy, Default)]
+struct BoundAxis {
+    max_ratio: f64,
+    violation_steps: u64,
+}
+
+impl BoundAxis {
+    fn update(&mut self, e: f64, b: f64) -> bool {
+        let ratio = e.abs() / b;
+        self.max_ratio = self.max_ratio.max(ratio);
+        let outside = ratio >= 1.0;
+        if outside {
+            self.violation_steps += 1;
+        }
+        outside
+    }
+}
+
+/// What a step that drives the plant adds to the effort and the error integrals, kept until
+/// the next step shows the step was not final (a bad command makes a step final unannounced:
+/// its frame is recorded but drives nothing).
+#[derive(Debug, Clone, Copy, Default)]
+struct Driving {
+    thrust: f64,
+    torque: f64,
+    e_x: f64,
+    e_y: f64,
+    /// Whether t_k ≥ `metrics.iae_from`.
+    after: bool,
+}
+
+/// Every metric of one agent, as the run goes ([`MetricsObserver`]'s [`AgentFold`] slot). The
+/// leader's (id 0) stays empty.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FollowerAccumulator {
+    id: usize,
+    bound_x: BoundAxis,
+    bound_y: BoundAxis,
+    violation_steps: u64,
+    first_violation: FirstTime,
+    settle: [Settle; 4],
+    thrust_effort: f64,
+    torque_effort: f64,
+    peak_thrust: f64,
+    peak_torque: f64,
+    tail_max_ex: f64,
+    tail_max_ey: f64,
+    formation_max: f64,
+    formation_tail_max: f64,
+    integrals: TrackingIntegrals,
+    last: FinalErrors,
+    /// The latest step's driving part, until the next step (or the summary) adds it.
+    pending: Option<Driving>,
 }
 
 /// Errors at the last recorded step.
@@ -541,6 +144,205 @@ pub struct FinalErrors {
     pub speed_error: f64,
     /// wrap(ψ − ψ_ij,d) \[rad\].
     pub heading_error: f64,
+}
+
+/// Observer that accumulates every metric of the followers as the run goes.
+///
+/// Its memory is fixed by the number of followers (one accumulator each), whatever the
+/// horizon. In a parallel run large swarms are updated on the run's step workers
+/// (`Frame::spread`); each accumulator reads only its own follower, so the result does not
+/// depend on the threads.
+#[derive(Debug, Clone)]
+pub struct MetricsObserver {
+    params: MetricsParams,
+    tail_start: f64,
+    /// The tail window clipped to the horizon \[s\].
+    tail_window: f64,
+    iae_from: f64,
+    /// One per agent in frame order (the leader's unused).
+    agents: Vec<FollowerAccumulator>,
+    h: f64,
+    last_step: u64,
+    /// Whether the latest step observed was final (its driving parts then drive nothing).
+    last_final: bool,
+}
+
+impl MetricsObserver {
+    /// A fresh accumulator for `scenario`.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            params: scenario.metrics,
+            tail_start: scenario.time.horizon - scenario.metrics.tail_window,
+            tail_window: scenario.metrics.tail_window.min(scenario.time.horizon),
+            iae_from: scenario.metrics.iae_from,
+            agents: Vec::new(),
+            h: scenario.time.h,
+            last_step: 0,
+            last_final: false,
+        }
+    }
+
+    /// What every update of step `clock` reads; one accumulator per agent from now on.
+    fn step_info(&mut self, clock: &StepClock, agents: usize) -> StepInfo {
+        if self.agents.len() != agents {
+            self.agents.resize(agents, FollowerAccumulator::default());
+        }
+        StepInfo {
+            params: self.params,
+            clock: *clock,
+            iae_from: self.iae_from,
+            tail_start: self.tail_start,
+        }
+    }
+
+    /// Notes the step just observed: its index, and whether it was final.
+    fn close_step(&mut self, frame: &Frame<'_>) {
+        self.last_step = frame.step;
+        self.last_final = frame.is_final;
+    }
+}
+
+/// What every follower's update needs from the frame.
+#[derive(Clone, Copy)]
+pub struct StepInfo {
+    params: MetricsParams,
+    /// The step; in the fold, final only when announced (a bad command's step is settled by
+    /// the summary).
+    clock: StepClock,
+    iae_from: f64,
+    tail_start: f64,
+}
+
+impl FollowerAccumulator {
+    /// Adds a driving step's effort and error integrals.
+    #[inline]
+    fn drive(&mut self, d: Driving, h: f64) {
+        let (th, tq) = (d.thrust, d.torque);
+        self.thrust_effort += th * th * h;
+        self.torque_effort += tq * tq * h;
+        self.peak_thrust = self.peak_thrust.max(th.abs());
+        self.peak_torque = self.peak_torque.max(tq.abs());
+        let i = &mut self.integrals;
+        i.iae_x += d.e_x.abs() * h;
+        i.iae_y += d.e_y.abs() * h;
+        i.ise_x += d.e_x * d.e_x * h;
+        i.ise_y += d.e_y * d.e_y * h;
+        if d.after {
+            i.iae_x_after += d.e_x.abs() * h;
+            i.iae_y_after += d.e_y.abs() * h;
+        }
+    }
+
+    /// The accumulator as the summary reads it: the latest step's driving part added unless
+    /// that step was final.
+    fn settled(&self, last_final: bool, h: f64) -> Self {
+        let mut m = *self;
+        if let Some(d) = m.pending.take() {
+            if !last_final {
+                m.drive(d, h);
+            }
+        }
+        m
+    }
+
+    /// One step of agent `a`: nothing for the leader (id 0). The previous step's driving part
+    /// is added first (this step shows it was not final), this step's is held back.
+    #[inline]
+    fn update(&mut self, s: &StepInfo, a: &AgentFrame) {
+        if a.id == 0 {
+            return;
+        }
+        let (p, k, t, h) = (&s.params, s.clock.step, s.clock.t, s.clock.h);
+        let m = self;
+        m.id = a.id;
+        if let Some(d) = m.pending.take() {
+            m.drive(d, h);
+        }
+        let g = &a.control.guidance;
+        let out_x = m.bound_x.update(g.e_x, g.b_x);
+        let out_y = m.bound_y.update(g.e_y, g.b_y);
+        if out_x || out_y {
+            m.violation_steps += 1;
+            m.first_violation.note(t);
+        }
+        let speed_error = a.state.u - a.target.speed;
+        let heading_error = wrap_angle(a.state.psi - a.target.course);
+        m.settle[0].update(k, g.e_x.abs() > p.position_tolerance);
+        m.settle[1].update(k, g.e_y.abs() > p.position_tolerance);
+        m.settle[2].update(k, speed_error.abs() > p.speed_tolerance);
+        m.settle[3].update(k, heading_error.abs() > p.heading_tolerance);
+        if !s.clock.is_final {
+            m.pending = Some(Driving {
+                thrust: a.applied.thrust,
+                torque: a.applied.torque,
+                e_x: g.e_x,
+                e_y: g.e_y,
+                after: t >= s.iae_from - 1e-9 * h,
+            });
+        }
+        m.formation_max = m.formation_max.max(a.formation_error);
+        if t >= s.tail_start - 1e-9 * h {
+            m.tail_max_ex = m.tail_max_ex.max(g.e_x.abs());
+            m.tail_max_ey = m.tail_max_ey.max(g.e_y.abs());
+            m.formation_tail_max = m.formation_tail_max.max(a.formation_error);
+        }
+        m.last = FinalErrors {
+            t,
+            e_x: g.e_x,
+            e_y: g.e_y,
+            speed_error,
+            heading_error,
+        };
+    }
+}
+
+/// Below this many followers the update runs on the calling thread: at about 50 ns a
+/// follower, handing fewer to other threads costs more than it saves.
+const SPREAD_MIN_FOLLOWERS: usize = 256;
+
+/// The metrics inside the step ([`crate::engine::Simulation::run_folded`]): each agent's
+/// accumulator updated from its frame as soon as it is written. The same summary as observing
+/// the frames ([`Observer`]), bit for bit.
+impl AgentFold for MetricsObserver {
+    type Slot = FollowerAccumulator;
+    type Step = StepInfo;
+    fn begin(
+        &mut self,
+        clock: &StepClock,
+        agents: usize,
+    ) -> (StepInfo, &mut [FollowerAccumulator]) {
+        (self.step_info(clock, agents), &mut self.agents)
+    }
+    fn fold(step: &StepInfo, slot: &mut FollowerAccumulator, frame: &AgentFrame) {
+        slot.update(step, frame);
+    }
+    fn end(&mut self, frame: &Frame<'_>) {
+        self.close_step(frame);
+    }
+}
+
+impl Observer for MetricsObserver {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        let info = self.step_info(&frame.clock(), frame.agents.len());
+        let agents = frame.agents;
+        let spread = frame.spread;
+        if agents.len() >= SPREAD_MIN_FOLLOWERS && spread.threads() > 1 {
+            // Each agent's accumulator is its own: the parts may be updated anywhere.
+            let chunk =
+                (agents.len() / (4 * spread.threads())).max(agents.len().div_ceil(MAX_PARTS));
+            let parts = self.agents.chunks_mut(chunk).zip(agents.chunks(chunk));
+            spread.parts(parts, |_, (accumulators, frames)| {
+                for (m, a) in accumulators.iter_mut().zip(frames.iter()) {
+                    m.update(&info, a);
+                }
+            });
+        } else {
+            for (m, a) in self.agents.iter_mut().zip(agents) {
+                m.update(&info, a);
+            }
+        }
+        self.close_step(frame);
+    }
 }
 
 /// Bound margins of one follower (§7.4, §16.4 claim 1).
@@ -836,32 +638,32 @@ impl MetricsObserver {
         let network_of: std::collections::HashMap<usize, &NetworkStats> =
             network.iter().map(|(id, n)| (*id, n)).collect();
         let agents: Vec<AgentSummary> = self
-            .followers()
-            .map(|(id, m)| {
-                let (yaw, thrust) = by_id.get(&id).copied().unwrap_or_default();
+            .agents
+            .iter()
+            .filter(|m| m.id != 0)
+            .map(|m| {
+                let m = &m.settled(self.last_final, h);
+                let (yaw, thrust) = by_id.get(&m.id).copied().unwrap_or_default();
                 let heading = ChannelEvents::from_stats(&yaw, h);
                 let velocity = ChannelEvents::from_stats(&thrust, h);
                 let n = yaw.steps.max(1) as f64;
                 let trigger_ratio_mean = (yaw.events + thrust.events) as f64 / (2.0 * n);
-                // Counts held as f64 are whole numbers (exact below 2⁵³).
-                let violation_steps = m.violations as u64;
                 AgentSummary {
-                    id,
+                    id: m.id,
                     bound: BoundSummary {
-                        max_ratio_x: m.max_ratio_x,
-                        max_ratio_y: m.max_ratio_y,
-                        violation_steps,
-                        violation_steps_x: m.violations_x as u64,
-                        violation_steps_y: m.violations_y as u64,
-                        violation_time: violation_steps as f64 * h,
-                        first_violation_t: (!m.first_violation.is_nan())
-                            .then_some(m.first_violation),
+                        max_ratio_x: m.bound_x.max_ratio,
+                        max_ratio_y: m.bound_y.max_ratio,
+                        violation_steps: m.violation_steps,
+                        violation_steps_x: m.bound_x.violation_steps,
+                        violation_steps_y: m.bound_y.violation_steps,
+                        violation_time: m.violation_steps as f64 * h,
+                        first_violation_t: m.first_violation.get(),
                     },
                     settle: SettleSummary {
-                        x: settle_time(m.outside_x, self.last_step, h),
-                        y: settle_time(m.outside_y, self.last_step, h),
-                        speed: settle_time(m.outside_speed, self.last_step, h),
-                        heading: settle_time(m.outside_heading, self.last_step, h),
+                        x: m.settle[0].time(self.last_step, h),
+                        y: m.settle[1].time(self.last_step, h),
+                        speed: m.settle[2].time(self.last_step, h),
+                        heading: m.settle[3].time(self.last_step, h),
                     },
                     events: EventsSummary { heading, velocity },
                     trigger_ratio_mean,
@@ -877,23 +679,12 @@ impl MetricsObserver {
                         max_abs_e_y: m.tail_max_ey,
                     },
                     tracking: TrackingIntegrals {
-                        iae_x: m.iae_x,
-                        iae_y: m.iae_y,
-                        ise_x: m.ise_x,
-                        ise_y: m.ise_y,
                         iae_from: self.iae_from,
-                        iae_x_after: m.iae_x_after,
-                        iae_y_after: m.iae_y_after,
+                        ..m.integrals
                     },
-                    final_errors: FinalErrors {
-                        t: self.last_t,
-                        e_x: m.last_e_x,
-                        e_y: m.last_e_y,
-                        speed_error: m.last_speed_error,
-                        heading_error: m.last_heading_error,
-                    },
+                    final_errors: m.last,
                     network: network_of
-                        .get(&id)
+                        .get(&m.id)
                         .map(|n| NetworkSummary::of(n, (m.formation_max, m.formation_tail_max))),
                 }
             })
@@ -1052,9 +843,8 @@ mod tests {
                     is_final: k as u64 == n,
                 };
                 let (info, slots) = folded.begin(&clock, 4);
-                for (i, a) in agents.iter().enumerate() {
-                    let slot = &mut slots[i / GROUP];
-                    <MetricsObserver as AgentFold>::fold(&info, slot, i % GROUP, a);
+                for (slot, a) in slots.iter_mut().zip(agents) {
+                    <MetricsObserver as AgentFold>::fold(&info, slot, a);
                 }
                 folded.end(&frame(k));
             }

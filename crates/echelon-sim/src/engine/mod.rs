@@ -19,7 +19,6 @@ use echelon_control::guidance::{GuidanceParams, StepHints, TargetPoint};
 use echelon_control::lanes::{LaneController, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams, TriggerStats};
-use echelon_lanes::Lanes8;
 use echelon_model::disturbance::DisturbanceParams;
 use echelon_model::fault::FaultParams;
 use echelon_model::formation::DesiredMotion;
@@ -181,74 +180,19 @@ pub struct StepClock {
 /// handed to its slot as soon as it is written, while it is still in cache, on the thread that
 /// stepped the agent. No second pass over the frames, and in a parallel run no second hand-off
 /// to the workers (measured in docs/performance.md, "Observers inside the step"). Each slot
-/// reads only its own agents' frames, so the result does not depend on the threads.
-///
-/// A slot holds the agents of one group of [`GROUP`] in frame order (agents `8g..8g + 8` in
-/// slot g, the last one possibly short), the fast arithmetic's unit: a group of point masses
-/// is folded at once from its values in lanes ([`AgentFold::fold_group`]).
+/// reads only its own agent's frame, so the result does not depend on the threads.
 pub trait AgentFold {
-    /// What the fold keeps for one group of [`GROUP`] agents.
+    /// What the fold keeps for one agent.
     type Slot: Send;
     /// What every slot's update of one step reads.
     type Step: Sync;
-    /// Before step `clock`: what its updates share, and the slots, one per group of `agents`
-    /// (`agents.div_ceil(GROUP)` of them), or none for a fold with no per-agent work.
+    /// Before step `clock`: what its updates share, and the slots, one per agent in frame
+    /// order (`agents` of them), or none for a fold with no per-agent work.
     fn begin(&mut self, clock: &StepClock, agents: usize) -> (Self::Step, &mut [Self::Slot]);
-    /// The update of the agent in lane `lane` of the slot's group from its frame of the step.
-    fn fold(step: &Self::Step, slot: &mut Self::Slot, lane: usize, frame: &AgentFrame);
-    /// The update of a whole group (of `frames.len()` agents) whose values the engine holds in
-    /// lanes, given those values and the frames. By default each frame is folded with
-    /// [`AgentFold::fold`]; a fold may compute from `values` instead, all lanes at once.
-    fn fold_group(
-        step: &Self::Step,
-        slot: &mut Self::Slot,
-        values: &GroupValues,
-        frames: &[AgentFrame],
-    ) {
-        let _ = values;
-        for (lane, frame) in frames.iter().enumerate() {
-            Self::fold(step, slot, lane, frame);
-        }
-    }
+    /// One agent's update from its frame of the step.
+    fn fold(step: &Self::Step, slot: &mut Self::Slot, frame: &AgentFrame);
     /// After the step's observers: the whole frame (whether the step was final).
     fn end(&mut self, frame: &Frame<'_>);
-}
-
-/// Agents per [`AgentFold`] slot: the fast arithmetic's group.
-pub const GROUP: usize = LANES;
-
-/// Part of the frames of a group of agents as the fast arithmetic holds them, lane l for the
-/// group's l-th agent (lanes past `count` repeat the first agent's and mean nothing): what
-/// [`AgentFold::fold_group`] may compute from instead of the frames. Each value is the frame
-/// field of the same name.
-#[derive(Debug, Clone, Copy)]
-pub struct GroupValues {
-    /// The group's agents (the rest spare lanes).
-    pub count: usize,
-    /// `frame.id` of each.
-    pub ids: [usize; GROUP],
-    /// `frame.control.guidance`: e_x, e_y, b_x, b_y.
-    pub e_x: Lanes8,
-    /// See `e_x`.
-    pub e_y: Lanes8,
-    /// See `e_x`.
-    pub b_x: Lanes8,
-    /// See `e_x`.
-    pub b_y: Lanes8,
-    /// `frame.state.u`, `frame.state.psi`.
-    pub u: Lanes8,
-    /// See `u`.
-    pub psi: Lanes8,
-    /// `frame.target.speed`, `frame.target.course`.
-    pub target_speed: Lanes8,
-    /// See `target_speed`.
-    pub target_course: Lanes8,
-    /// `frame.applied.thrust`, `frame.applied.torque`.
-    pub thrust: Lanes8,
-    /// See `thrust`.
-    pub torque: Lanes8,
-    /// `frame.formation_error`.
-    pub formation_error: Lanes8,
 }
 
 /// No per-agent work in the step ([`Simulation::run`]).
@@ -261,7 +205,7 @@ impl AgentFold for NoFold {
     fn begin(&mut self, _: &StepClock, _: usize) -> ((), &mut [()]) {
         ((), &mut [])
     }
-    fn fold(_: &(), _: &mut (), _: usize, _: &AgentFrame) {}
+    fn fold(_: &(), _: &mut (), _: &AgentFrame) {}
     fn end(&mut self, _: &Frame<'_>) {}
 }
 
@@ -715,7 +659,7 @@ impl Simulation {
             .zip(next_trig.chunks_mut(chunk))
             .zip(chunks_or_empty(controllers, chunk))
             .zip(chunks_or_empty(lanes, chunk / LANES))
-            .zip(chunks_or_empty(slots, chunk / GROUP))
+            .zip(chunks_or_empty(slots, chunk))
             .map(|((((((a, f), n), nt), e), l), s)| (a, e, l, f, n, nt, s, None));
         Spread::on(workers)
             .parts(parts, |c, (a, e, l, f, n, nt, s, issue)| {
@@ -785,8 +729,8 @@ impl Simulation {
             };
             let (shared, slots) = fold.begin(&clock, self.agents.len());
             debug_assert!(
-                slots.is_empty() || slots.len() == self.agents.len().div_ceil(GROUP),
-                "a fold has one slot per group of agents or none"
+                slots.is_empty() || slots.len() == self.agents.len(),
+                "a fold has one slot per agent or none"
             );
             let issue =
                 self.step_all::<F>(&clock, reference, workers.as_deref_mut(), (&shared, slots));

@@ -3,7 +3,7 @@
 //! Each phase reads the step's shared [`StepContext`] and writes only the agent's own data.
 
 use super::issue::{Issue, IssueKind, Signal};
-use super::{AgentFold, AgentFrame, GroupValues, LumpedDisturbance, GROUP};
+use super::{AgentFold, AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
 use echelon_control::lanes::{pack, LaneController, LANES};
@@ -298,10 +298,7 @@ fn command_issue(
 /// a sum with a NaN in it is NaN. One vector pass for a group's checks, which one by one, agent by
 /// agent, were a share of the step (docs/performance.md).
 #[inline(always)]
-#[allow(
-    clippy::eq_op,
-    reason = "v − v is the test: 0 when v is finite, NaN otherwise"
-)]
+#[allow(clippy::eq_op, reason = "v − v is the test: 0 when v is finite, NaN otherwise")]
 fn all_finite<L: Lane>(values: &[L]) -> bool {
     let zero = L::splat(0.0);
     let sum = values.iter().fold(zero, |sum, &v| sum + (v - v));
@@ -714,12 +711,11 @@ pub(super) struct Chunk<'a, F: AgentFold> {
     pub(super) slots: &'a mut [F::Slot],
 }
 
-/// Hands agent `i`'s frame (of the chunk), just written, to its group's slot of the fold (if
-/// the fold has slots).
+/// Hands agent `i`'s frame, just written, to its slot of the fold (if the fold has slots).
 #[inline(always)]
 fn fold_into<F: AgentFold>(step: &F::Step, slots: &mut [F::Slot], i: usize, frame: &AgentFrame) {
-    if let Some(slot) = slots.get_mut(i / GROUP) {
-        F::fold(step, slot, i % GROUP, frame);
+    if let Some(slot) = slots.get_mut(i) {
+        F::fold(step, slot, frame);
     }
 }
 
@@ -880,25 +876,8 @@ fn step_chunk_lanes<F: AgentFold>(
             }
             // Folded only now, after the integration: read back at once, a frame's fields
             // (written one by one) waited on stores the loads could not be forwarded from.
-            if let Some(slot) = slots.get_mut(g) {
-                let frames = &group_frames[..count];
-                let lanes = |f: fn(&AgentFrame) -> f64| gather::<Lanes8>(count, |l| f(&frames[l]));
-                let values = GroupValues {
-                    count,
-                    ids: core::array::from_fn(|l| if l < count { frames[l].id } else { 0 }),
-                    e_x: outputs.guidance.e_x,
-                    e_y: outputs.guidance.e_y,
-                    b_x: outputs.guidance.b_x,
-                    b_y: outputs.guidance.b_y,
-                    u: lanes(|f| f.state.u),
-                    psi: lanes(|f| f.state.psi),
-                    target_speed: packed.target.speed,
-                    target_course: packed.target.course,
-                    thrust: gather(count, |l| applied[l].thrust),
-                    torque: gather(count, |l| applied[l].torque),
-                    formation_error: lanes(|f| f.formation_error),
-                };
-                F::fold_group(fold, slot, &values, frames);
+            for (i, frame) in group_frames.iter().enumerate() {
+                fold_into::<F>(fold, slots, start + i, frame);
             }
         } else {
             for (i, agent) in agents[start..end].iter_mut().enumerate() {
