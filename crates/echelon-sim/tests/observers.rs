@@ -9,6 +9,7 @@ mod common;
 use common::in_pool;
 
 use echelon_model::formation::{FormationPattern, GeneratedFormation, GraphPattern};
+use echelon_model::network::{Delay, Loss, NetworkParams};
 use echelon_scenario::scenario::{Arithmetic, FormationSpec, Scenario};
 use echelon_sim::engine::{
     AgentFrame, Frame, Observer, Parallelism, RunStatus, Simulation, Watched,
@@ -52,7 +53,8 @@ fn both_ways(s: &Scenario, mode: Parallelism) -> [(String, String); 2] {
         let mut sim = Simulation::new(&v).unwrap().with_parallelism(mode);
         let mut m = MetricsObserver::new(s);
         let status = sim.run(&mut [&mut m]);
-        let summary = m.summary(s, &status, &sim.trigger_stats());
+        let summary =
+            m.summary_with_network(s, &status, &sim.trigger_stats(), &sim.network_stats());
         (
             format!("{status:?}"),
             serde_json::to_string(&summary).unwrap(),
@@ -62,7 +64,8 @@ fn both_ways(s: &Scenario, mode: Parallelism) -> [(String, String); 2] {
         let mut sim = Simulation::new(&v).unwrap().with_parallelism(mode);
         let mut m = MetricsObserver::new(s);
         let status = sim.run_folded(&mut [], &mut m);
-        let summary = m.summary(s, &status, &sim.trigger_stats());
+        let summary =
+            m.summary_with_network(s, &status, &sim.trigger_stats(), &sim.network_stats());
         (
             format!("{status:?}"),
             serde_json::to_string(&summary).unwrap(),
@@ -72,14 +75,25 @@ fn both_ways(s: &Scenario, mode: Parallelism) -> [(String, String); 2] {
 }
 
 /// Inside the step or over the frames, serially or on three threads, in both arithmetics:
-/// the same summary, bit for bit, for a swarm that completes and for a run a bad command
-/// ends early (whose last step must not count as driving the plant).
+/// the same summary, bit for bit, for a swarm that completes (over a lossy, delayed network,
+/// whose summary carries the formation errors too) and for a run a bad command ends early
+/// (whose last step must not count as driving the plant).
 #[test]
 fn metrics_inside_the_step_summarise_as_metrics_over_the_frames() {
     for arithmetic in [Arithmetic::Exact, Arithmetic::Fast] {
-        let completed = swarm(150, 0.5, arithmetic);
+        let mut completed = swarm(150, 0.5, arithmetic);
+        completed.network = Some(NetworkParams {
+            delay: Delay::Constant { seconds: 0.02 },
+            loss: Loss::Bernoulli { p: 0.2 },
+            ..NetworkParams::default()
+        });
+        completed.validate().unwrap();
         let [observed, folded] = both_ways(&completed, Parallelism::Serial);
         assert!(observed.0.contains("Completed"), "{}", observed.0);
+        assert!(
+            observed.1.contains("formation_error_max"),
+            "the summary has the network"
+        );
         assert_eq!(observed, folded, "{arithmetic:?}");
         let parallel = in_pool(3, || both_ways(&completed, Parallelism::Parallel));
         assert_eq!(

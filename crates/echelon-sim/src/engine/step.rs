@@ -298,7 +298,10 @@ fn command_issue(
 /// a sum with a NaN in it is NaN. One vector pass for a group's checks, which one by one, agent by
 /// agent, were a share of the step (docs/performance.md).
 #[inline(always)]
-#[allow(clippy::eq_op, reason = "v − v is the test: 0 when v is finite, NaN otherwise")]
+#[allow(
+    clippy::eq_op,
+    reason = "v − v is the test: 0 when v is finite, NaN otherwise"
+)]
 fn all_finite<L: Lane>(values: &[L]) -> bool {
     let zero = L::splat(0.0);
     let sum = values.iter().fold(zero, |sum, &v| sum + (v - v));
