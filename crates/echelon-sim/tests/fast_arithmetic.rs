@@ -20,20 +20,27 @@ fn with_arithmetic(mut s: Scenario, arithmetic: Arithmetic) -> Scenario {
     s
 }
 
+/// The paper's scenario with `count` followers on random slots (seed `seed`) wired by nearest
+/// neighbours, `horizon` seconds long.
+fn random_swarm(count: usize, seed: u64, horizon: f64) -> Scenario {
+    let mut s = Scenario::paper();
+    s.formation = FormationSpec::Generated(GeneratedFormation {
+        pattern: FormationPattern::Random,
+        graph: GraphPattern::Nearest,
+        count,
+        seed,
+        ..GeneratedFormation::default()
+    });
+    s.time.horizon = horizon;
+    s
+}
+
 /// 255 followers (31 groups of eight and one of seven, whose spare lane is padding) on random
 /// slots wired by nearest neighbours: every byte of the time series and the summary are the
 /// serial loop's on pools of 1 to 4 threads, and the fast run is not the exact one.
 #[test]
 fn the_fast_arithmetic_gives_the_same_bytes_for_any_thread_count() {
-    let mut s = Scenario::paper();
-    s.formation = FormationSpec::Generated(GeneratedFormation {
-        pattern: FormationPattern::Random,
-        graph: GraphPattern::Nearest,
-        count: 255,
-        seed: 3,
-        ..GeneratedFormation::default()
-    });
-    s.time.horizon = 0.3;
+    let s = random_swarm(255, 3, 0.3);
     let fast = with_arithmetic(s.clone(), Arithmetic::Fast)
         .validated()
         .unwrap();
@@ -129,16 +136,7 @@ fn the_fast_arithmetic_follows_the_exact_one_over_the_first_second() {
 /// at that step and names that agent, serially and on two threads.
 #[test]
 fn the_lanes_stop_a_run_where_the_frames_pass_a_limit() {
-    let mut s = Scenario::paper();
-    s.formation = FormationSpec::Generated(GeneratedFormation {
-        pattern: FormationPattern::Random,
-        graph: GraphPattern::Nearest,
-        count: 61,
-        seed: 7,
-        ..GeneratedFormation::default()
-    });
-    s.time.horizon = 1.0;
-    let s = with_arithmetic(s, Arithmetic::Fast);
+    let s = with_arithmetic(random_swarm(61, 7, 1.0), Arithmetic::Fast);
     let free = tape(&s);
     type Pick = fn(&AgentFrame) -> f64;
     let yaw_rate: Pick = |f| f.state.r.abs();
