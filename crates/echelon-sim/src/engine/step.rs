@@ -304,8 +304,19 @@ fn command_issue(
 )]
 fn all_finite<L: Lane>(values: &[L]) -> bool {
     let zero = L::splat(0.0);
-    let sum = values.iter().fold(zero, |sum, &v| sum + (v - v));
+    // A loop, not a closure: called inside a kernel, all of it is to be inlined there.
+    let mut sum = zero;
+    for &v in values {
+        sum = sum + (v - v);
+    }
     L::all(sum.eq(zero))
+}
+
+/// Whether |v| ≤ `limit` in every lane: for a finite v the negation of [`state_issue`]'s
+/// |v| > limit.
+#[inline(always)]
+fn within<L: Lane>(v: L, limit: f64) -> L::Mask {
+    v.abs().le(L::splat(limit))
 }
 
 /// Phase 3: the event triggers (yaw, thrust) sample the commands. The final step is recorded
@@ -587,11 +598,9 @@ impl LaneKernel for LaneIntegration<'_, '_> {
             stage_disturbance(ctx, agents, 2),
         ];
         let n = rk4_step_with(&s, sin_cos, &input, &disturbance, ctx.h);
-        // `state_issue`'s limits as `!(limit < |v|)`, the same test for every finite v (a
-        // non-finite one fails `all_finite` first).
+        // `state_issue`'s limits lane-wise (a non-finite value fails `all_finite` first).
         let limits = ctx.limits;
         let (e_x, e_y): (L, L) = (relane(*errors.0), relane(*errors.1));
-        let within = |v: L, limit: f64| v.abs().le(L::splat(limit));
         let fine = all_finite(&[input.thrust, input.torque, n.x, n.y, n.psi, n.u, n.r])
             && L::all(L::and(
                 L::and(
