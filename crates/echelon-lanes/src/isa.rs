@@ -23,8 +23,8 @@ pub enum Isa {
 
 impl Isa {
     /// The instruction set to use on this processor: the widest it has (AVX-512, else AVX2,
-    /// else the baseline). Measured on the 2-core machine of docs/performance.md, "Which
-    /// instruction set by default": AVX-512 took 0.94–0.96× the time of AVX2 for point-mass
+    /// else the baseline). Measured on the 2-core machine of docs/performance.md ("Checks in
+    /// lanes, shared gains and the widest instruction set"): AVX-512 took 0.94–0.96× the time of AVX2 for point-mass
     /// and 6-DOF swarms of the current engine (an earlier engine there: 1.05–1.06×).
     /// `ECHELON_ISA=baseline|avx2|avx512` asks for one (for measuring and testing one against
     /// another, or where another is faster); one the processor lacks falls back to the
