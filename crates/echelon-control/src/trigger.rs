@@ -5,6 +5,8 @@
 //! command; otherwise the actuator keeps the held value v̄ (§11.3).
 
 use crate::config::{require_positive, ConfigError};
+use crate::lanes::LANES;
+use echelon_lanes::Lane;
 use serde::{Deserialize, Serialize};
 
 /// Which value enters tanh in the threshold (A13).
@@ -114,12 +116,15 @@ impl TriggerStats {
         (self.events >= 2).then(|| self.gap_sum as f64 / (self.events - 1) as f64)
     }
 
-    #[inline]
-    fn record(&mut self, step: u64, fired: bool) {
+    /// Counts one step; [`TriggerStats::record_event`] then counts it as an event too.
+    #[inline(always)]
+    fn count_step(&mut self) {
         self.steps += 1;
-        if !fired {
-            return;
-        }
+    }
+
+    /// Counts an event at `step` (after [`TriggerStats::count_step`] of that step).
+    #[inline(always)]
+    fn record_event(&mut self, step: u64) {
         if self.events > 0 {
             let gap = step - self.last_event_step;
             self.min_gap = if self.events == 1 {
@@ -153,38 +158,68 @@ pub struct EventTrigger {
     /// γ·tanh|v̄| + φ for the held value, refreshed at each event (the threshold of
     /// `TanhArgument::Held` changes only when v̄ does).
     held_threshold: f64,
-    started: bool,
     stats: TriggerStats,
+}
+
+/// One trigger's step (§11.3), whatever holds its state: an [`EventTrigger`], or a lane of
+/// [`TriggerLanes`]. It has not started (k = 0 is an event) while it has counted no event.
+#[inline(always)]
+fn sample_one(
+    (held, held_threshold, stats): (&mut f64, &mut f64, &mut TriggerStats),
+    params: &TriggerParams,
+    step: u64,
+    command: f64,
+) -> TriggerDecision {
+    let (fired, threshold) = if stats.events == 0 {
+        (true, f64::INFINITY)
+    } else {
+        let threshold = match params.tanh_arg {
+            TanhArgument::Held => *held_threshold,
+            TanhArgument::Current => params.threshold(*held, command),
+        };
+        let fire = match params.policy {
+            UpdatePolicy::EveryStep => true,
+            UpdatePolicy::Event => fires(*held, command, threshold),
+        };
+        (fire, threshold)
+    };
+    stats.count_step();
+    if fired {
+        fire_at((held, held_threshold, stats), params, step, command);
+    }
+    TriggerDecision {
+        held: *held,
+        fired,
+        threshold,
+    }
+}
+
+/// The event test |v_d − v̄| ≥ threshold, for one trigger or a group's in lanes (false where a
+/// value is NaN, either way).
+#[inline(always)]
+fn fires<L: Lane>(held: L, command: L, threshold: L) -> L::Mask {
+    threshold.le((command - held).abs())
+}
+
+/// An event at `step`: the actuator takes `command`, and its threshold is refreshed.
+#[inline(always)]
+fn fire_at(
+    (held, held_threshold, stats): (&mut f64, &mut f64, &mut TriggerStats),
+    params: &TriggerParams,
+    step: u64,
+    command: f64,
+) {
+    *held = command;
+    *held_threshold = params.threshold(command, command);
+    stats.record_event(step);
 }
 
 impl EventTrigger {
     /// Tests the command `command` at step index `step` (steps must be consecutive from 0).
     #[inline]
     pub fn sample(&mut self, params: &TriggerParams, step: u64, command: f64) -> TriggerDecision {
-        let (fired, threshold) = if !self.started {
-            (true, f64::INFINITY)
-        } else {
-            let threshold = match params.tanh_arg {
-                TanhArgument::Held => self.held_threshold,
-                TanhArgument::Current => params.threshold(self.held, command),
-            };
-            let fire = match params.policy {
-                UpdatePolicy::EveryStep => true,
-                UpdatePolicy::Event => (command - self.held).abs() >= threshold,
-            };
-            (fire, threshold)
-        };
-        if fired {
-            self.held = command;
-            self.held_threshold = params.threshold(command, command);
-            self.started = true;
-        }
-        self.stats.record(step, fired);
-        TriggerDecision {
-            held: self.held,
-            fired,
-            threshold,
-        }
+        let state = (&mut self.held, &mut self.held_threshold, &mut self.stats);
+        sample_one(state, params, step, command)
     }
 
     /// The value the actuator currently holds.
@@ -195,6 +230,87 @@ impl EventTrigger {
     /// Statistics so far.
     pub fn stats(&self) -> &TriggerStats {
         &self.stats
+    }
+}
+
+/// The triggers of one channel for [`LANES`] agents side by side (lane l: the group's agent l),
+/// the held values and thresholds each an array over the group, so that the group's events
+/// are decided in one vector pass ([`TriggerLanes::sample_lanes`]). Lane l behaves exactly as
+/// an [`EventTrigger`] fed lane l's commands.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TriggerLanes {
+    held: [f64; LANES],
+    held_threshold: [f64; LANES],
+    stats: [TriggerStats; LANES],
+}
+
+impl TriggerLanes {
+    /// [`EventTrigger::sample`] of lane `lane` alone.
+    #[inline]
+    pub fn sample(
+        &mut self,
+        lane: usize,
+        params: &TriggerParams,
+        step: u64,
+        command: f64,
+    ) -> TriggerDecision {
+        let state = (
+            &mut self.held[lane],
+            &mut self.held_threshold[lane],
+            &mut self.stats[lane],
+        );
+        sample_one(state, params, step, command)
+    }
+
+    /// [`TriggerLanes::sample`] of every lane, lane l testing `command`'s lane l: the tests in
+    /// one vector pass, then the events lane by lane. The same decisions and state, bit for bit.
+    #[inline(always)]
+    pub fn sample_lanes<L: Lane<Array = [f64; LANES]>>(
+        &mut self,
+        params: &TriggerParams,
+        step: u64,
+        command: L,
+    ) -> [TriggerDecision; LANES] {
+        let commands = command.to_lanes();
+        let started = self.stats.iter().all(|s| s.events > 0);
+        if !started || params.policy == UpdatePolicy::EveryStep {
+            // The first step (and the time-triggered reference): every lane fires.
+            return core::array::from_fn(|l| self.sample(l, params, step, commands[l]));
+        }
+        let threshold = match params.tanh_arg {
+            TanhArgument::Held => self.held_threshold,
+            TanhArgument::Current => {
+                core::array::from_fn(|l| params.threshold(self.held[l], commands[l]))
+            }
+        };
+        let fired = L::select(
+            fires(L::from_lanes(self.held), command, L::from_lanes(threshold)),
+            L::splat(1.0),
+            L::splat(0.0),
+        )
+        .to_lanes();
+        for (l, stats) in self.stats.iter_mut().enumerate() {
+            stats.count_step();
+            if fired[l] != 0.0 {
+                let state = (&mut self.held[l], &mut self.held_threshold[l], &mut *stats);
+                fire_at(state, params, step, commands[l]);
+            }
+        }
+        core::array::from_fn(|l| TriggerDecision {
+            held: self.held[l],
+            fired: fired[l] != 0.0,
+            threshold: threshold[l],
+        })
+    }
+
+    /// The value lane `lane`'s actuator currently holds.
+    pub fn held(&self, lane: usize) -> f64 {
+        self.held[lane]
+    }
+
+    /// Lane `lane`'s statistics so far.
+    pub fn stats(&self, lane: usize) -> &TriggerStats {
+        &self.stats[lane]
     }
 }
 
@@ -286,6 +402,56 @@ mod tests {
         }
         assert_eq!(trig.stats().events, 1);
         assert_eq!(trig.stats().mean_gap(), None);
+    }
+
+    #[test]
+    fn lanes_decide_as_one_trigger_per_lane() {
+        use echelon_lanes::Lanes8;
+        // Each lane its own command signal (phase and scale), ending in a NaN (which no test
+        // passes, so it is never taken): the group's vector pass and the lanes sampled one by
+        // one against independent triggers.
+        let signal = |l: usize, k: u64| {
+            if k > 1500 && (k + l as u64).is_multiple_of(97) {
+                f64::NAN
+            } else {
+                (1.0 + l as f64 * 0.3) * command(k + 37 * l as u64)
+            }
+        };
+        for tanh_arg in [TanhArgument::Held, TanhArgument::Current] {
+            for policy in [UpdatePolicy::Event, UpdatePolicy::EveryStep] {
+                let p = TriggerParams {
+                    tanh_arg,
+                    policy,
+                    ..TriggerParams::thrust_default()
+                };
+                let mut group = TriggerLanes::default();
+                let mut by_lane = TriggerLanes::default();
+                let mut alone = [EventTrigger::default(); LANES];
+                for k in 0..2000u64 {
+                    let c: [f64; LANES] = core::array::from_fn(|l| signal(l, k));
+                    let lanes = group.sample_lanes(&p, k, Lanes8::from_lanes(c));
+                    let same = |a: TriggerDecision, b: TriggerDecision| {
+                        a.held.to_bits() == b.held.to_bits()
+                            && a.threshold.to_bits() == b.threshold.to_bits()
+                            && a.fired == b.fired
+                    };
+                    for l in 0..LANES {
+                        let one = alone[l].sample(&p, k, c[l]);
+                        assert!(same(by_lane.sample(l, &p, k, c[l]), one));
+                        assert!(same(lanes[l], one), "lane {l}, step {k}");
+                    }
+                }
+                for (l, trig) in alone.iter().enumerate() {
+                    assert_eq!(group.stats(l), trig.stats());
+                    assert_eq!(group.held(l).to_bits(), trig.held().to_bits());
+                    assert!(trig.stats().events > 1);
+                }
+                for l in 0..LANES {
+                    assert_eq!(group.stats(l), by_lane.stats(l));
+                    assert_eq!(group.held(l).to_bits(), by_lane.held(l).to_bits());
+                }
+            }
+        }
     }
 
     #[test]

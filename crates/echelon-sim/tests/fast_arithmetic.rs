@@ -179,3 +179,58 @@ fn the_lanes_stop_a_run_where_the_frames_pass_a_limit() {
         }
     }
 }
+
+/// The trigger statistics the engine reports for each agent, recounted from its frames: the
+/// steps sampled (all but the final one), the events and the gaps between them. In the fast
+/// arithmetic the triggers of eight agents are a group decided in one vector pass; 29
+/// followers (three groups and a short one) on one and on two threads, and the exact
+/// arithmetic's per-agent triggers, must give every agent its own statistics.
+#[test]
+fn the_trigger_statistics_are_each_agents_own() {
+    use echelon_control::trigger::TriggerStats;
+    fn recount(tape: &Tape, agent: usize, fired: impl Fn(&AgentFrame) -> bool) -> TriggerStats {
+        let sampled = &tape.0[..tape.0.len() - 1];
+        let steps: Vec<u64> = (0..sampled.len() as u64)
+            .filter(|&k| fired(&sampled[k as usize][agent]))
+            .collect();
+        let gaps: Vec<u64> = steps.windows(2).map(|w| w[1] - w[0]).collect();
+        TriggerStats {
+            events: steps.len() as u64,
+            steps: sampled.len() as u64,
+            last_event_step: *steps.last().unwrap(),
+            min_gap: gaps.iter().copied().min().unwrap_or(0),
+            max_gap: gaps.iter().copied().max().unwrap_or(0),
+            gap_sum: gaps.iter().sum(),
+        }
+    }
+    for arithmetic in [Arithmetic::Fast, Arithmetic::Exact] {
+        let s = with_arithmetic(random_swarm(29, 11, 4.0), arithmetic);
+        let scenario = s.validated().unwrap();
+        for threads in [1, 2] {
+            let (tape, stats) = in_pool(threads, || {
+                let mut sim = Simulation::new(&scenario)
+                    .unwrap()
+                    .with_parallelism(Parallelism::Parallel);
+                let mut tape = Tape::default();
+                assert_eq!(sim.run(&mut [&mut tape]), RunStatus::Completed);
+                (tape, sim.trigger_stats())
+            });
+            assert_eq!(stats.len(), 29);
+            let mut distinct = std::collections::HashSet::new();
+            for (i, (id, yaw, thrust)) in stats.into_iter().enumerate() {
+                let what = format!("{arithmetic:?}, {threads} threads, agent {id}");
+                assert_eq!(tape.0[0][i].id, id, "{what}");
+                assert_eq!(yaw, recount(&tape, i, |f| f.yaw.fired), "{what}: yaw");
+                assert_eq!(
+                    thrust,
+                    recount(&tape, i, |f| f.thrust.fired),
+                    "{what}: thrust"
+                );
+                assert!(yaw.events > 1 && thrust.events > 1, "{what}");
+                distinct.insert((yaw.events, yaw.gap_sum, thrust.events, thrust.gap_sum));
+            }
+            // The agents fly different paths: their triggers do not all fire alike.
+            assert!(distinct.len() > 5, "{arithmetic:?}: {distinct:?}");
+        }
+    }
+}

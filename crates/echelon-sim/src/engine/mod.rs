@@ -30,7 +30,10 @@ use echelon_scenario::scenario::{
 };
 use issue::Issue;
 use serde::Serialize;
-use step::{Agent, Chunk, FaultSlot, SharedFault, StepContext, StepDisturbances, TargetSource};
+use step::{
+    Agent, Chunk, FaultSlot, GroupTriggers, SharedFault, StepContext, StepDisturbances,
+    TargetSource,
+};
 use workers::StepWorkers;
 pub use workers::{Parts, Spread, MAX_PARTS};
 
@@ -280,6 +283,9 @@ pub struct Simulation {
     limits: DivergenceLimits,
     parallelism: Parallelism,
     agents: Vec<Agent>,
+    /// The fast arithmetic's event triggers, `LANES` agents a group in frame order (empty in
+    /// the exact arithmetic, where each agent holds its own).
+    triggers: Vec<GroupTriggers>,
     /// The exact arithmetic's controllers, one per agent in frame order (empty in the fast
     /// arithmetic).
     controllers: Vec<Box<dyn AgentController>>,
@@ -439,6 +445,11 @@ impl Simulation {
                 ..AgentFrame::default()
             })
             .collect();
+        let triggers = if lanes.is_empty() {
+            Vec::new()
+        } else {
+            vec![GroupTriggers::default(); lanes.len()]
+        };
         let next = states.clone();
         let trig: Vec<(f64, f64)> = states.iter().map(|s| s.psi.sin_cos()).collect();
         let next_trig = trig.clone();
@@ -456,6 +467,7 @@ impl Simulation {
             limits: scenario.divergence,
             parallelism: Parallelism::Auto,
             agents,
+            triggers,
             controllers,
             lanes,
             point_masses,
@@ -507,7 +519,8 @@ impl Simulation {
     pub fn network_stats(&self) -> Vec<(usize, NetworkStats)> {
         self.agents
             .iter()
-            .filter_map(|a| {
+            .enumerate()
+            .filter_map(|(i, a)| {
                 let link = a.link.as_ref()?;
                 // Without an actuator channel every trigger event is an update.
                 let (updates, bytes) =
@@ -515,10 +528,8 @@ impl Simulation {
                         .as_ref()
                         .map(|c| c.updates())
                         .unwrap_or_else(|| {
-                            let events = [
-                                a.yaw_trigger.stats().events,
-                                a.thrust_trigger.stats().events,
-                            ];
+                            let (yaw, thrust) = self.trigger_stats_of(i);
+                            let events = [yaw.events, thrust.events];
                             (
                                 events,
                                 (events[0] + events[1]) * echelon_model::network::COMMAND_BYTES,
@@ -541,8 +552,23 @@ impl Simulation {
     pub fn trigger_stats(&self) -> Vec<(usize, TriggerStats, TriggerStats)> {
         self.agents
             .iter()
-            .map(|a| (a.id, *a.yaw_trigger.stats(), *a.thrust_trigger.stats()))
+            .enumerate()
+            .map(|(i, a)| {
+                let (yaw, thrust) = self.trigger_stats_of(i);
+                (a.id, yaw, thrust)
+            })
             .collect()
+    }
+
+    /// Trigger statistics (yaw, thrust) of the agent at frame index `i`.
+    fn trigger_stats_of(&self, i: usize) -> (TriggerStats, TriggerStats) {
+        match self.triggers.get(i / LANES) {
+            Some(group) => (*group.yaw.stats(i % LANES), *group.thrust.stats(i % LANES)),
+            None => {
+                let a = &self.agents[i];
+                (*a.yaw_trigger.stats(), *a.thrust_trigger.stats())
+            }
+        }
     }
 
     /// Disturbances at t, t + h/2 and t + h: the same for every follower (and for every
@@ -622,6 +648,7 @@ impl Simulation {
             kept: self.kept.as_deref(),
         };
         let agents = &mut self.agents;
+        let triggers = &mut self.triggers;
         let controllers = &mut self.controllers;
         let lanes = &mut self.lanes;
         let frames = &mut self.frames;
@@ -631,6 +658,7 @@ impl Simulation {
             let all = Chunk {
                 base: 0,
                 agents,
+                triggers,
                 controllers,
                 lanes,
                 frames,
@@ -654,18 +682,20 @@ impl Simulation {
         // The arithmetic not in use has no controllers: an empty slice for every chunk.
         let parts = agents
             .chunks_mut(chunk)
+            .zip(chunks_or_empty(triggers, chunk / LANES))
             .zip(frames.chunks_mut(chunk))
             .zip(next.chunks_mut(chunk))
             .zip(next_trig.chunks_mut(chunk))
             .zip(chunks_or_empty(controllers, chunk))
             .zip(chunks_or_empty(lanes, chunk / LANES))
             .zip(chunks_or_empty(slots, chunk))
-            .map(|((((((a, f), n), nt), e), l), s)| (a, e, l, f, n, nt, s, None));
+            .map(|(((((((a, t), f), n), nt), e), l), s)| ((a, t), e, l, f, n, nt, s, None));
         Spread::on(workers)
-            .parts(parts, |c, (a, e, l, f, n, nt, s, issue)| {
+            .parts(parts, |c, ((a, t), e, l, f, n, nt, s, issue)| {
                 let part = Chunk {
                     base: c * chunk,
                     agents: a,
+                    triggers: t,
                     controllers: e,
                     lanes: l,
                     frames: f,

@@ -6,10 +6,10 @@ use super::issue::{Issue, IssueKind, Signal};
 use super::{AgentFold, AgentFrame, LumpedDisturbance};
 use echelon_control::controller::{ControlInput, ControlOutput};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
-use echelon_control::lanes::{pack, LaneController, LANES};
+use echelon_control::lanes::{pack, LaneController, LaneVector, LANES};
 use echelon_control::law::AgentController;
 use echelon_control::relane::LaneSplit;
-use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerParams};
+use echelon_control::trigger::{EventTrigger, TriggerDecision, TriggerLanes, TriggerParams};
 use echelon_lanes::{relane, Isa, Lane, LaneKernel, Lanes8, Real};
 use echelon_model::fault::{ChannelFault, FaultParams};
 use echelon_model::formation::DesiredMotion;
@@ -44,6 +44,8 @@ pub(super) struct Agent {
     pub(super) id: usize,
     pub(super) is_follower: bool,
     pub(super) plant: Box<dyn Plant>,
+    /// The event triggers in the exact arithmetic (in the fast one, its group's
+    /// [`GroupTriggers`]).
     pub(super) yaw_trigger: EventTrigger,
     pub(super) thrust_trigger: EventTrigger,
     pub(super) fault: FaultSlot,
@@ -53,6 +55,17 @@ pub(super) struct Agent {
     pub(super) link: Option<Box<Channel>>,
     /// The channel from its held commands to its actuators (none: immediate).
     pub(super) command_line: Option<Box<CommandLine>>,
+}
+
+/// The event triggers (yaw, thrust) of `LANES` consecutive agents in the fast arithmetic, agent
+/// `LANES·g + l` in lane l of group g: the held values and thresholds of a group are arrays,
+/// whose events are decided in one vector pass. (The exact arithmetic keeps each agent's in
+/// its [`Agent`]: there, measured, the groups cost 5 % of the time with the same instructions;
+/// docs/performance.md.)
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct GroupTriggers {
+    pub(super) yaw: TriggerLanes,
+    pub(super) thrust: TriggerLanes,
 }
 
 /// Disturbance samples of one step for the RK4 stages (t, t + h/2, t + h).
@@ -319,10 +332,20 @@ fn within<L: Lane>(v: L, limit: f64) -> L::Mask {
     v.abs().le(L::splat(limit))
 }
 
-/// Phase 3: the event triggers (yaw, thrust) sample the commands. The final step is recorded
-/// but drives nothing: no trigger sample (§11.5, N samples). Always inlined: returned through
-/// memory, its two decisions were written field by field and read back whole, a store the
-/// load could not be forwarded from (a stall on every agent-step; docs/performance.md).
+/// What the triggers hold without sampling: the final step is recorded but drives nothing (no
+/// trigger sample; §11.5, N samples).
+fn hold(held: f64) -> TriggerDecision {
+    TriggerDecision {
+        held,
+        fired: false,
+        threshold: f64::NAN,
+    }
+}
+
+/// Phase 3 in the exact arithmetic: the agent's event triggers (yaw, thrust) sample its
+/// commands (not at the final step: [`hold`]). Always inlined: returned through memory, its two
+/// decisions were written field by field and read back whole, a store the load could not be
+/// forwarded from (a stall on every agent-step; docs/performance.md).
 #[inline(always)]
 fn trigger(
     ctx: &StepContext<'_>,
@@ -330,12 +353,10 @@ fn trigger(
     control: &ControlOutput,
 ) -> (TriggerDecision, TriggerDecision) {
     if ctx.is_final {
-        let hold = |trig: &EventTrigger| TriggerDecision {
-            held: trig.held(),
-            fired: false,
-            threshold: f64::NAN,
-        };
-        (hold(&agent.yaw_trigger), hold(&agent.thrust_trigger))
+        (
+            hold(agent.yaw_trigger.held()),
+            hold(agent.thrust_trigger.held()),
+        )
     } else {
         (
             agent
@@ -345,6 +366,27 @@ fn trigger(
                 .thrust_trigger
                 .sample(ctx.thrust_params, ctx.k, control.speed.command),
         )
+    }
+}
+
+/// Phase 3 for a whole group in the fast arithmetic: [`trigger`] for every lane, the events
+/// tested in one vector pass ([`TriggerLanes::sample_lanes`]).
+#[inline(always)]
+fn trigger_group(
+    ctx: &StepContext<'_>,
+    triggers: &mut GroupTriggers,
+    outputs: &ControlOutput<LaneVector>,
+) -> [(TriggerDecision, TriggerDecision); LANES] {
+    if ctx.is_final {
+        core::array::from_fn(|l| (hold(triggers.yaw.held(l)), hold(triggers.thrust.held(l))))
+    } else {
+        let yaw = triggers
+            .yaw
+            .sample_lanes(ctx.yaw_params, ctx.k, outputs.yaw.command);
+        let thrust = triggers
+            .thrust
+            .sample_lanes(ctx.thrust_params, ctx.k, outputs.speed.command);
+        core::array::from_fn(|l| (yaw[l], thrust[l]))
     }
 }
 
@@ -461,17 +503,19 @@ fn prepare(
     }
 }
 
-/// Phases 3–6 of agent `idx` given its commands: triggers and fault at t_k into `frame`, and
-/// (unless this is the final step) its state at t_k+1 into `next`.
+/// Phases 3–6 of agent `idx` given its commands: its triggers' decisions (from `decide`, see
+/// [`actuate_and_record`]) and fault at t_k into `frame`, and (unless this is the final step)
+/// its state at t_k+1 into `next`.
 fn finish(
     ctx: &StepContext<'_>,
-    idx: usize,
-    agent: &mut Agent,
+    (idx, agent): (usize, &mut Agent),
+    decide: impl FnOnce(&mut Agent, &ControlOutput) -> (TriggerDecision, TriggerDecision),
     prepared: (TargetPoint, Prepared),
     out: Out<'_>,
 ) -> Option<Issue> {
     let mut applied = PlantInput::default();
-    actuate_and_record(ctx, idx, agent, prepared, (out.frame, &mut applied));
+    let at = (idx, &mut *agent);
+    actuate_and_record(ctx, at, decide, prepared, (out.frame, &mut applied));
     let issue = command_issue(&out.frame.target, &out.frame.control, &applied);
     if ctx.is_final {
         return issue;
@@ -493,22 +537,22 @@ fn finish(
     })
 }
 
-/// Phases 3–5 of agent `idx` given its commands (already in `frame.control`): the triggers,
-/// the actuator channel and the fault at t_k, and the rest of what the observers see into
-/// `frame`; the inputs applied over
-/// [t_k, t_k+1) into `applied_out`. What may have gone wrong is checked after
-/// ([`command_issue`]).
+/// Phases 3–5 of agent `idx` given its commands (already in `frame.control`): its triggers'
+/// decisions (yaw, thrust) from `decide` (which samples them, or hands over those of its
+/// group's vector pass), the actuator channel and the fault at t_k, and the rest of what the
+/// observers see into `frame`; the inputs applied over [t_k, t_k+1) into `applied_out`. What
+/// may have gone wrong is checked after ([`command_issue`]). `decide` is called here, inlined
+/// (the store-forwarding stall of [`trigger`]).
 #[inline]
 fn actuate_and_record(
     ctx: &StepContext<'_>,
-    idx: usize,
-    agent: &mut Agent,
+    (idx, agent): (usize, &mut Agent),
+    decide: impl FnOnce(&mut Agent, &ControlOutput) -> (TriggerDecision, TriggerDecision),
     (target, prepared): (TargetPoint, Prepared),
     (frame, applied_out): (&mut AgentFrame, &mut PlantInput),
 ) {
     let s = ctx.states[idx];
-    let control = &frame.control;
-    let (yaw, thrust) = trigger(ctx, agent, control);
+    let (yaw, thrust) = decide(agent, &frame.control);
     // The actuator channel between the held commands and the actuators (input delay).
     let [torque_in, thrust_in] = match agent.command_line.as_mut() {
         None => [yaw.held, thrust.held],
@@ -692,7 +736,8 @@ fn step_agent(
     let mut input = ControlInput::default();
     let prepared = prepare(ctx, idx, agent, &mut input);
     out.frame.control = controller.step(&input, ctx.h);
-    finish(ctx, idx, agent, (input.target, prepared), out)
+    let decide = |agent: &mut Agent, control: &ControlOutput| trigger(ctx, agent, control);
+    finish(ctx, (idx, agent), decide, (input.target, prepared), out)
 }
 
 /// Keeps the first issue in (kind, index) order.
@@ -711,10 +756,13 @@ const PREFETCH_AHEAD: usize = 8;
 /// The agents of one chunk and where their steps write (agent `base + i` is `agents[i]`). In
 /// the exact arithmetic `controllers[i]` controls agent i of the chunk; in the fast one
 /// `lanes[g]` controls agents `8g..8g + 8` (`LANES` = 8; `base` is then a multiple of it). The other is
-/// empty. `slots[i]`, when there are slots, is agent i's in the run's [`AgentFold`].
+/// empty, and so are `triggers` in the exact one (in the fast one, agent i's triggers are lane
+/// `i % LANES` of `triggers[i / LANES]`). `slots[i]`, when there are slots, is agent i's in the
+/// run's [`AgentFold`].
 pub(super) struct Chunk<'a, F: AgentFold> {
     pub(super) base: usize,
     pub(super) agents: &'a mut [Agent],
+    pub(super) triggers: &'a mut [GroupTriggers],
     pub(super) controllers: &'a mut [Box<dyn AgentController>],
     pub(super) lanes: &'a mut [Box<dyn LaneController>],
     pub(super) frames: &'a mut [AgentFrame],
@@ -796,6 +844,7 @@ fn step_chunk_lanes<F: AgentFold>(
     let Chunk {
         base,
         agents,
+        triggers,
         lanes,
         frames,
         next,
@@ -842,6 +891,7 @@ fn step_chunk_lanes<F: AgentFold>(
         let packed = pack(&inputs);
         let outputs = lanes[g].step_lanes(&packed, ctx.h);
         outputs.split_into_by(group_frames, |f| &mut f.control);
+        let decisions = trigger_group(ctx, &mut triggers[g], &outputs);
         if ctx.lane_plants && !ctx.is_final {
             // What `command_issue` checks before the applied inputs, for the whole group.
             let commands_finite = all_finite(&[
@@ -857,7 +907,14 @@ fn step_chunk_lanes<F: AgentFold>(
             for (i, agent) in agents[start..end].iter_mut().enumerate() {
                 let prepared = (inputs[i].target, prepared[i]);
                 let out = (&mut group_frames[i], &mut applied[i]);
-                actuate_and_record(ctx, base + start + i, agent, prepared, out);
+                let at = (base + start + i, agent);
+                actuate_and_record(
+                    ctx,
+                    at,
+                    |_: &mut Agent, _: &ControlOutput| decisions[i],
+                    prepared,
+                    out,
+                );
             }
             let (group, next, next_trig) = (
                 &agents[start..end],
@@ -899,7 +956,9 @@ fn step_chunk_lanes<F: AgentFold>(
                     next: &mut next[k],
                     next_trig: &mut next_trig[k],
                 };
-                let issue = finish(ctx, base + k, agent, (inputs[i].target, prepared[i]), out);
+                let at = (base + k, agent);
+                let decide = |_: &mut Agent, _: &ControlOutput| decisions[i];
+                let issue = finish(ctx, at, decide, (inputs[i].target, prepared[i]), out);
                 fold_into::<F>(fold, slots, k, &group_frames[i]);
                 keep_first(&mut first, base + k, issue);
             }
