@@ -60,8 +60,8 @@ pub(super) struct Agent {
 /// The event triggers (yaw, thrust) of `LANES` consecutive agents in the fast arithmetic, agent
 /// `LANES·g + l` in lane l of group g: the held values and thresholds of a group are arrays,
 /// whose events are decided in one vector pass. (The exact arithmetic keeps each agent's in
-/// its [`Agent`]: there, measured, the groups cost 5 % of the time with the same instructions;
-/// docs/performance.md.)
+/// its [`Agent`]: there the groups measured 1.02–1.09× the time for 1 % fewer instructions;
+/// docs/performance.md, "Triggers in groups".)
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct GroupTriggers {
     pub(super) yaw: TriggerLanes,
