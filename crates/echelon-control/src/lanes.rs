@@ -173,6 +173,63 @@ mod tests {
         })
     }
 
+    /// `pack` puts every input's fields in its lane: the course's sin and cos from the hints
+    /// where given, from libm where not; the bounds only when every lane has the same.
+    #[test]
+    fn pack_puts_each_input_in_its_lane() {
+        use crate::bound::BoundValue;
+        let bound = |b: f64| BoundValue { b, b_dot: 0.0 };
+        let mut state = 5u64;
+        for round in 0..4 {
+            let mut inp = inputs(&mut state, 0.5);
+            for (l, i) in inp.iter_mut().enumerate() {
+                if l % 3 != 0 {
+                    i.hints.course_sin_cos = Some((0.1 * l as f64, -0.2));
+                }
+                // Rounds 0 and 1: one bound for all; rounds 2 and 3: lane 5's differs.
+                let b = if round >= 2 && l == 5 { 2.0 } else { 1.0 };
+                i.hints.bounds = Some((bound(b), bound(3.0)));
+            }
+            let p = pack(&inp);
+            let lanes = |v: LaneVector| v.to_array();
+            for (l, i) in inp.iter().enumerate() {
+                let got = [
+                    lanes(p.pose.x)[l],
+                    lanes(p.pose.y)[l],
+                    lanes(p.pose.psi)[l],
+                    lanes(p.pose.u)[l],
+                    lanes(p.yaw_rate)[l],
+                    lanes(p.target.x)[l],
+                    lanes(p.target.y)[l],
+                    lanes(p.target.course)[l],
+                    lanes(p.target.course_rate)[l],
+                    lanes(p.target.speed)[l],
+                ];
+                let want = [
+                    i.pose.x,
+                    i.pose.y,
+                    i.pose.psi,
+                    i.pose.u,
+                    i.yaw_rate,
+                    i.target.x,
+                    i.target.y,
+                    i.target.course,
+                    i.target.course_rate,
+                    i.target.speed,
+                ];
+                assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "lane {l}");
+                let (sin, cos) = i
+                    .hints
+                    .course_sin_cos
+                    .unwrap_or_else(|| i.target.course.sin_cos());
+                let (s, c) = p.hints.course_sin_cos.unwrap();
+                assert_eq!((lanes(s)[l], lanes(c)[l]), (sin, cos), "lane {l}");
+            }
+            assert_eq!(p.t, 0.5);
+            assert_eq!(p.hints.bounds.is_some(), round < 2, "round {round}");
+        }
+    }
+
     /// The law compiled for each instruction set this processor has (`Isa::run`: the
     /// baseline, AVX2, AVX-512) gives the same bits, step after step, for both lane laws, in
     /// every guidance mode.
