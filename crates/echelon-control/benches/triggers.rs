@@ -1,9 +1,10 @@
 //! The event triggers alone: 1 000 agents' yaw triggers sampled once per iteration, one
 //! agent at a time (`EventTrigger::sample`, what the exact arithmetic runs) against eight
 //! agents per call (`TriggerLanes::sample_lanes`, the fast arithmetic's groups), on commands
-//! that move from step to step and fire on about one step in eight (near the paper
-//! scenario's event ratios). Both give the same decisions (a unit test checks it); this
-//! measures what the vector test saves.
+//! that move from step to step and fire on about one step in nine (the paper scenario's yaw
+//! triggers fire on 5-15 % of the steps; the ratio is printed at the end). Both give the same
+//! decisions (a unit test checks it); this measures what the vector test saves. Each event
+//! costs a libm tanh (the new threshold) either way, so the more events, the less it saves.
 //!
 //! `cargo bench -p echelon-control --bench triggers`
 // criterion's macros generate undocumented items.
@@ -22,7 +23,7 @@ const STEPS: usize = 256;
 fn command(i: usize, k: usize) -> f64 {
     let t = k as f64 * 0.01;
     let phase = i as f64 * 0.37;
-    (1.0 + 0.3 * (i % 5) as f64) * (phase + 2.0 * t).sin()
+    (1.0 + 0.3 * (i % 5) as f64) * (phase + 0.8 * t).sin()
 }
 
 fn triggers(c: &mut Criterion) {
