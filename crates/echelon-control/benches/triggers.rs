@@ -2,7 +2,7 @@
 //! agent at a time (`EventTrigger::sample`, what the exact arithmetic runs) against eight
 //! agents per call (`TriggerLanes::sample_lanes`, the fast arithmetic's groups), on commands
 //! that move from step to step and fire on about one step in nine (the paper scenario's yaw
-//! triggers fire on 5-15 % of the steps; the ratio is printed at the end). Both give the same
+//! triggers fire on 5-12 % of the steps; the ratio is printed at the end). Both give the same
 //! decisions (a unit test checks it); this measures what the vector test saves. Each event
 //! costs a libm tanh (the new threshold) either way, so the more events, the less it saves.
 //!
