@@ -245,7 +245,8 @@ pub struct TriggerLanes {
 }
 
 impl TriggerLanes {
-    /// [`EventTrigger::sample`] of lane `lane` alone.
+    /// [`EventTrigger::sample`] of lane `lane` alone (`lane` < [`LANES`], as for every method
+    /// that takes a lane).
     #[inline]
     pub fn sample(
         &mut self,
