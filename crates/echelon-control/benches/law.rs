@@ -1,7 +1,7 @@
 //! The control law alone, exact against fast: 1 000 followers' controllers stepped once per
 //! iteration, one agent per call (`ProposedController<f64>`, libm) against `LANES` (eight) per
-//! call (`ProposedController<LaneVector>`, the fast functions), on inputs that move from step
-//! to step.
+//! call (`DetachedProposedController<LaneVector>`, the fast functions, their weights in one
+//! arena as the engine keeps them), on inputs that move from step to step.
 //! No engine around it: what the law's arithmetic costs, the ceiling of what batching the
 //! rest of the engine can gain from it (docs/performance.md, "Fast arithmetic"). Twice: agents
 //! whose errors differ widely, and a formation at rest (see [`input`]).
@@ -14,7 +14,7 @@ use echelon_control::cascade::CascadeParams;
 use echelon_control::controller::{ControlInput, FormationController};
 use echelon_control::guidance::{PlanarPose, StepHints, TargetPoint};
 use echelon_control::lanes::{pack, LaneController, LaneVector, LANES};
-use echelon_control::proposed::{ProposedController, ProposedParams};
+use echelon_control::proposed::{DetachedProposedController, ProposedController, ProposedParams};
 
 const AGENTS: usize = 1000;
 const H: f64 = 0.01;
@@ -75,16 +75,21 @@ fn law_on(c: &mut Criterion, group: &str, spread: f64) {
             sum
         })
     });
-    let mut fast =
-        vec![ProposedController::<LaneVector>::for_lanes(&cascade, &params); AGENTS / LANES];
+    let mut fast = vec![
+        DetachedProposedController::<LaneVector>::for_lanes(&cascade, &params);
+        AGENTS / LANES
+    ];
+    let len = LaneController::memory_len(&fast[0]);
+    let mut arena = vec![0.0; len * fast.len()];
     let mut k = 0;
     g.bench_function("fast", |b| {
         b.iter(|| {
             let step = &packed[k % packed.len()];
             k += 1;
             let mut sum = LaneVector::splat(0.0);
-            for (controller, input) in fast.iter_mut().zip(step) {
-                sum += LaneController::step_lanes(controller, black_box(input), H)
+            let groups = fast.iter_mut().zip(arena.chunks_exact_mut(len));
+            for ((controller, memory), input) in groups.zip(step) {
+                sum += LaneController::step_lanes(controller, memory, black_box(input), H)
                     .yaw
                     .command;
             }

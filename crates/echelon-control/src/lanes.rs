@@ -22,19 +22,31 @@ use echelon_lanes::{Isa, LaneKernel, Real};
 pub const LANES: usize = LaneVector::LANES;
 
 /// A controller of [`LANES`] agents at once, one per lane (the engine's fast arithmetic).
+///
+/// Its working memory, [`LaneController::memory_len`] f64s that start at zero, is kept by the
+/// caller and handed to every call: the engine keeps every group's in one arena, side by side
+/// in group order (the proposed law's RBF weights: 2 × 301 nodes × 8 lanes per group).
 pub trait LaneController: Send {
-    /// Computes the commands of every lane's agent at t_k and advances their states to
-    /// t_k + h ([`crate::controller::FormationController::step`] for every lane).
-    fn step_lanes(&mut self, input: &ControlInput<LaneVector>, h: f64)
-        -> ControlOutput<LaneVector>;
+    /// How many f64s of working memory every call takes.
+    fn memory_len(&self) -> usize;
 
-    /// A copy with its own state.
+    /// Computes the commands of every lane's agent at t_k and advances their states, and
+    /// `memory`, to t_k + h ([`crate::controller::FormationController::step`] for every lane).
+    fn step_lanes(
+        &mut self,
+        memory: &mut [f64],
+        input: &ControlInput<LaneVector>,
+        h: f64,
+    ) -> ControlOutput<LaneVector>;
+
+    /// A copy with its own state (its memory is the caller's to copy).
     fn clone_box(&self) -> Box<dyn LaneController>;
 
-    /// A hint that `step_lanes` is about to run: the controller may ask the processor to bring
-    /// its working memory into cache. Changes no result; nothing by default.
+    /// A hint that `step_lanes` on `memory` is about to run: the controller may ask the
+    /// processor to bring the part of it the step will use into cache. Changes no result;
+    /// nothing by default.
     #[inline]
-    fn prefetch(&self) {}
+    fn prefetch(&self, _memory: &[f64]) {}
 }
 
 /// A law written over [`echelon_lanes::Real`] whose lane step can be compiled for the
@@ -43,28 +55,41 @@ pub trait LaneController: Send {
 /// all of it (what stays a call would run each of `Avx2x8`'s intrinsics out of line).
 /// Every such law is a [`LaneController`] (stepped with [`Isa::current`]).
 pub trait LaneLaw: Clone + Send + 'static {
+    /// [`LaneController::memory_len`]; none by default.
+    #[inline]
+    fn memory_len(&self) -> usize {
+        0
+    }
+
     /// The law's step for every lane ([`LaneController::step_lanes`]), always inlined,
     /// computed in lane type `L` (its state kept as [`LaneVector`], moved in and out:
     /// [`crate::relane`]).
     fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
+        memory: &mut [f64],
         input: &ControlInput<L>,
         h: f64,
     ) -> ControlOutput<L>;
 
     /// [`LaneController::prefetch`]; nothing by default.
     #[inline]
-    fn prefetch_lanes(&self) {}
+    fn prefetch_lanes(&self, _memory: &[f64]) {}
 }
 
 impl<C: LaneLaw> LaneController for C {
     #[inline]
+    fn memory_len(&self) -> usize {
+        LaneLaw::memory_len(self)
+    }
+
+    #[inline]
     fn step_lanes(
         &mut self,
+        memory: &mut [f64],
         input: &ControlInput<LaneVector>,
         h: f64,
     ) -> ControlOutput<LaneVector> {
-        step_on(Isa::current(), self, input, h)
+        step_on(Isa::current(), self, memory, input, h)
     }
 
     fn clone_box(&self) -> Box<dyn LaneController> {
@@ -72,14 +97,15 @@ impl<C: LaneLaw> LaneController for C {
     }
 
     #[inline]
-    fn prefetch(&self) {
-        self.prefetch_lanes();
+    fn prefetch(&self, memory: &[f64]) {
+        self.prefetch_lanes(memory);
     }
 }
 
 /// One call of a lane law, as the computation [`Isa::run`] compiles.
 struct LaneStep<'a, C> {
     law: &'a mut C,
+    memory: &'a mut [f64],
     input: &'a ControlInput<LaneVector>,
     h: f64,
 }
@@ -89,20 +115,61 @@ impl<C: LaneLaw> LaneKernel for LaneStep<'_, C> {
     #[inline(always)]
     fn compute<L: Real<Array = [f64; LANES]>>(self) -> ControlOutput<LaneVector> {
         let input = self.input.relane::<L>();
-        self.law.step_inlined(&input, self.h).relane()
+        self.law.step_inlined(self.memory, &input, self.h).relane()
     }
 }
 
-/// `law`'s step for every lane, compiled for `isa` (the baseline where the processor lacks it):
-/// what a [`LaneController`] runs, with [`Isa::current`].
+/// `law`'s step for every lane on its working memory `memory`, compiled for `isa` (the
+/// baseline where the processor lacks it): what a [`LaneController`] runs, with
+/// [`Isa::current`].
 #[inline]
 pub fn step_on<C: LaneLaw>(
     isa: Isa,
     law: &mut C,
+    memory: &mut [f64],
     input: &ControlInput<LaneVector>,
     h: f64,
 ) -> ControlOutput<LaneVector> {
-    isa.run_lanes(LaneStep { law, input, h })
+    isa.run_lanes(LaneStep {
+        law,
+        memory,
+        input,
+        h,
+    })
+}
+
+/// A lane controller with its own working memory: the controller of one group of [`LANES`]
+/// agents outside the engine's arena (tests, benchmarks, a single group).
+pub struct LaneGroup {
+    controller: Box<dyn LaneController>,
+    memory: Vec<f64>,
+}
+
+impl LaneGroup {
+    /// `controller` with its memory at zero.
+    pub fn new(controller: Box<dyn LaneController>) -> Self {
+        let memory = vec![0.0; controller.memory_len()];
+        Self { controller, memory }
+    }
+
+    /// [`LaneController::step_lanes`] on this group's memory.
+    pub fn step(&mut self, input: &ControlInput<LaneVector>, h: f64) -> ControlOutput<LaneVector> {
+        self.controller.step_lanes(&mut self.memory, input, h)
+    }
+
+    /// The working memory as it stands.
+    pub fn memory(&self) -> &[f64] {
+        &self.memory
+    }
+}
+
+impl Clone for LaneGroup {
+    fn clone(&self) -> Self {
+        Self {
+            controller: self.controller.clone_box(),
+            memory: self.memory.clone(),
+        }
+    }
 }
 
 /// The [`LANES`] inputs side by side. They must be of one step (one `t`). A course whose sin and
@@ -143,7 +210,7 @@ mod tests {
     use crate::controller::FormationController;
     use crate::envelope::Envelope;
     use crate::guidance::{GuidanceMode, PlanarPose, TargetPoint};
-    use crate::proposed::{ProposedController, ProposedParams};
+    use crate::proposed::{DetachedProposedController, ProposedController, ProposedParams};
     use crate::test_support::splitmix;
 
     /// A follower near its slot on a circle, with a made-up yaw-rate and speed response (the
@@ -267,8 +334,9 @@ mod tests {
             let smc = FixedTimeSmcParams::default();
             let mut proposed: Vec<_> = isas
                 .iter()
-                .map(|_| ProposedController::<LaneVector>::for_lanes(&cascade, &params))
+                .map(|_| DetachedProposedController::<LaneVector>::for_lanes(&cascade, &params))
                 .collect();
+            let mut weights = vec![vec![0.0; proposed[0].weights_len()]; isas.len()];
             let mut baseline: Vec<_> = isas
                 .iter()
                 .map(|_| FixedTimeSmcController::<LaneVector>::for_lanes(&cascade, &smc))
@@ -278,8 +346,9 @@ mod tests {
                 let input = pack(&inputs(&mut state, 0.01 * f64::from(k)));
                 let mut first = None;
                 for (i, isa) in isas.iter().enumerate() {
-                    let p = bits(&step_on(*isa, &mut proposed[i], &input, 0.01));
-                    let b = bits(&step_on(*isa, &mut baseline[i], &input, 0.01));
+                    let p = &mut proposed[i];
+                    let p = bits(&step_on(*isa, p, &mut weights[i], &input, 0.01));
+                    let b = bits(&step_on(*isa, &mut baseline[i], &mut [], &input, 0.01));
                     let want = first.get_or_insert_with(|| (p.clone(), b.clone()));
                     assert!(*want == (p, b), "{mode:?} step {k}: {isa:?} differs");
                 }
@@ -293,15 +362,18 @@ mod tests {
     fn an_agent_gets_the_same_bits_in_any_lane() {
         let cascade = CascadeParams::default();
         let params = ProposedParams::default();
-        let mut forward = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
-        let mut backward = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
+        let group = || {
+            let law = DetachedProposedController::<LaneVector>::for_lanes(&cascade, &params);
+            LaneGroup::new(Box::new(law))
+        };
+        let (mut forward, mut backward) = (group(), group());
         let mut state = 11u64;
         for k in 0..300 {
             let inp = inputs(&mut state, 0.01 * f64::from(k));
             let mut reversed = inp;
             reversed.reverse();
-            let a = forward.step_lanes(&pack(&inp), 0.01).split();
-            let b = backward.step_lanes(&pack(&reversed), 0.01).split();
+            let a = forward.step(&pack(&inp), 0.01).split();
+            let b = backward.step(&pack(&reversed), 0.01).split();
             for l in 0..LANES {
                 let (x, y) = (a[l], b[LANES - 1 - l]);
                 assert_eq!(
@@ -346,14 +418,15 @@ mod tests {
                 cascade.guidance.mode = mode;
                 cascade.envelope = envelope;
                 let params = ProposedParams::default();
-                let mut lanes = ProposedController::<LaneVector>::for_lanes(&cascade, &params);
+                let law = DetachedProposedController::<LaneVector>::for_lanes(&cascade, &params);
+                let mut lanes = LaneGroup::new(Box::new(law));
                 let mut alone: [ProposedController; LANES] =
                     core::array::from_fn(|_| ProposedController::new(&cascade, &params));
                 let mut state = 5u64;
                 let mut worst = 0.0f64;
                 for k in 0..100 {
                     let inp = inputs(&mut state, 0.01 * f64::from(k));
-                    let together = lanes.step_lanes(&pack(&inp), 0.01).split();
+                    let together = lanes.step(&pack(&inp), 0.01).split();
                     for l in 0..LANES {
                         let one = alone[l].step(&inp[l], 0.01);
                         for (a, b) in [

@@ -8,7 +8,7 @@ use crate::controller::{ControlInput, ControlOutput, FormationController, InnerL
 use crate::lanes::LaneController;
 use crate::lanes::{LaneLaw, LaneVector, LANES};
 use crate::law::{Law, LawVariant, RobustTerm, RobustTerms};
-use crate::rbf::{RbfBasis, RbfGains, RbfLayout, RbfNetwork};
+use crate::rbf::{DetachedRbfNetwork, RbfBasis, RbfGains, RbfLayout};
 use crate::trigger::UpdatePolicy;
 use echelon_lanes::Real;
 use serde::{Deserialize, Serialize};
@@ -270,30 +270,32 @@ impl ProposedParams {
     }
 }
 
-/// Runtime state of one inner loop: estimate and network (its command filter lives in the
-/// shared [`CommandChain`], its gains in the controller's [`Shared`]).
+/// Runtime state of one inner loop: estimate and network, but for the network's weights,
+/// which its caller keeps (its command filter lives in the shared [`CommandChain`], its gains
+/// in the controller's [`Shared`]).
 #[derive(Debug, Clone)]
 struct InnerLoop<T: Real> {
     estimate: SigmaModEstimator<T>,
-    network: RbfNetwork<T>,
+    network: DetachedRbfNetwork<T>,
 }
 
 impl<T: Real> InnerLoop<T> {
     fn new(basis: Arc<RbfBasis>) -> Self {
         Self {
             estimate: SigmaModEstimator::default(),
-            network: RbfNetwork::with_basis(basis),
+            network: DetachedRbfNetwork::with_basis(basis),
         }
     }
 
     /// Law of §9.5 / §10 for measured value `x`, reference `x_d` and filter derivative
     /// `reference_rate` (Y₂ or Z₂); `extra` is added to the command (the optional cross-term).
-    /// Advances the estimate and the network. Computed in lane type `L` (the state's own, or
-    /// another of the same width: [`crate::relane`]).
+    /// Advances the estimate and the network (its weights `weights`). Computed in lane type `L`
+    /// (the state's own, or another of the same width: [`crate::relane`]).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn step<L: Real<Array = T::Array>>(
         &mut self,
+        weights: &mut [f64],
         g: &ResolvedLoopGains,
         x: L,
         x_d: L,
@@ -312,7 +314,8 @@ impl<T: Real> InnerLoop<T> {
             NetworkInput::Command => x_d,
         };
         let network_output = if use_network {
-            self.network.step_as(&g.network, network_input, error, h)
+            self.network
+                .step_as(weights, &g.network, network_input, error, h)
         } else {
             zero
         };
@@ -337,12 +340,25 @@ impl<T: Real> InnerLoop<T> {
 }
 
 /// The proposed controller of one follower (`T = f64`, the exact arithmetic), or of one
-/// follower per lane (`T` SIMD lanes: several agents per call with the fast functions).
+/// follower per lane (`T` SIMD lanes: several agents per call with the fast functions): a
+/// [`DetachedProposedController`] and its networks' weights.
 ///
 /// A clone has its own state (filters, estimates, weights) but shares the parameters and the
 /// RBF basis with the original, so cloning one controller per agent keeps one copy of them.
 #[derive(Debug, Clone)]
 pub struct ProposedController<T: Real = f64> {
+    detached: DetachedProposedController<T>,
+    /// Both networks' weights ([`DetachedProposedController::weights_len`]).
+    weights: Vec<f64>,
+}
+
+/// The proposed controller without its networks' weights, which its caller keeps and hands to
+/// every call ([`DetachedProposedController::weights_len`] of them, zero at the start: the
+/// yaw-rate network's, then the speed network's, each as [`DetachedRbfNetwork`] stores them).
+/// The engine's fast arithmetic runs one per group of [`LANES`] agents, their weights in one
+/// arena ([`LaneLaw::memory_len`]); [`ProposedController`] keeps its own.
+#[derive(Debug, Clone)]
+pub struct DetachedProposedController<T: Real = f64> {
     shared: Arc<Shared>,
     chain: CommandChain<T>,
     heading_estimate: SigmaModEstimator<T>,
@@ -373,6 +389,47 @@ impl ProposedController {
 impl<T: Real> ProposedController<T> {
     /// Controllers at rest, one per lane of `T` (as [`ProposedController::new`]).
     pub fn for_lanes(cascade: &CascadeParams, params: &ProposedParams) -> Self {
+        let detached = DetachedProposedController::for_lanes(cascade, params);
+        Self {
+            weights: vec![0.0; detached.weights_len()],
+            detached,
+        }
+    }
+
+    /// The parameters this controller runs with.
+    pub fn params(&self) -> &ProposedParams {
+        self.detached.params()
+    }
+
+    /// Asks the processor to bring the networks' working weights into cache (see
+    /// [`DetachedRbfNetwork::prefetch`]). Changes nothing.
+    #[inline]
+    pub fn prefetch_networks(&self) {
+        self.detached.prefetch_networks(&self.weights);
+    }
+
+    /// ‖Â_r‖ and ‖Â_u‖ of each lane's agent (diagnostics; touches every weight).
+    pub fn network_norms(&self) -> (T, T) {
+        self.detached.network_norms(&self.weights)
+    }
+
+    /// Computes the commands at t_k and advances the internal state to t_k + h, for every
+    /// lane's agent at once ([`FormationController::step`] for one), in lane type `L`
+    /// ([`DetachedProposedController::step_as`]).
+    #[inline(always)]
+    pub fn step_as<L: Real<Array = T::Array>>(
+        &mut self,
+        input: &ControlInput<L>,
+        h: f64,
+    ) -> ControlOutput<L> {
+        self.detached.step_as(&mut self.weights, input, h)
+    }
+}
+
+impl<T: Real> DetachedProposedController<T> {
+    /// Controllers at rest, one per lane of `T` (as [`ProposedController::new`]), their
+    /// weights kept by the caller.
+    pub fn for_lanes(cascade: &CascadeParams, params: &ProposedParams) -> Self {
         // Both networks have the same layout: one basis serves them.
         let basis = Arc::new(RbfBasis::new(params.network));
         Self {
@@ -389,38 +446,48 @@ impl<T: Real> ProposedController<T> {
         }
     }
 
+    /// How many weights every call takes: both networks' ([`DetachedRbfNetwork::weights_len`]
+    /// each).
+    pub fn weights_len(&self) -> usize {
+        self.yaw.network.weights_len() + self.speed.network.weights_len()
+    }
+
     /// The parameters this controller runs with.
     pub fn params(&self) -> &ProposedParams {
         &self.shared.params
     }
 
-    /// Asks the processor to bring the networks' working weights into cache (see
-    /// [`RbfNetwork::prefetch`]). Changes nothing.
+    /// Asks the processor to bring the working part of `weights` into cache (see
+    /// [`DetachedRbfNetwork::prefetch`]). Changes nothing.
     #[inline]
-    pub fn prefetch_networks(&self) {
-        self.yaw.network.prefetch();
-        self.speed.network.prefetch();
+    pub fn prefetch_networks(&self, weights: &[f64]) {
+        let (yaw, speed) = weights.split_at(weights.len() / 2);
+        self.yaw.network.prefetch(yaw);
+        self.speed.network.prefetch(speed);
     }
 
-    /// ‖Â_r‖ and ‖Â_u‖ of each lane's agent (diagnostics; touches every weight).
-    pub fn network_norms(&self) -> (T, T) {
+    /// ‖Â_r‖ and ‖Â_u‖ of each lane's agent, of `weights` (diagnostics; touches every one).
+    pub fn network_norms(&self, weights: &[f64]) -> (T, T) {
+        let (yaw, speed) = weights.split_at(weights.len() / 2);
         (
-            self.yaw.network.weight_norms(),
-            self.speed.network.weight_norms(),
+            self.yaw.network.weight_norms(yaw),
+            self.speed.network.weight_norms(speed),
         )
     }
 
-    /// Computes the commands at t_k and advances the internal state to t_k + h, for every
-    /// lane's agent at once ([`FormationController::step`] for one). Computed in lane type
-    /// `L`, the state's own or another of the same width: the state moves into `L` and back
-    /// ([`crate::relane`]), so every lane gets the same bits whichever `L` computes it. Always
-    /// inlined, so that the fast arithmetic's call compiles it for the instruction set.
+    /// Computes the commands at t_k and advances the internal state and `weights` to t_k + h,
+    /// for every lane's agent at once ([`FormationController::step`] for one). Computed in lane
+    /// type `L`, the state's own or another of the same width: the state moves into `L` and
+    /// back ([`crate::relane`]), so every lane gets the same bits whichever `L` computes it.
+    /// Always inlined, so that the fast arithmetic's call compiles it for the instruction set.
     #[inline(always)]
     pub fn step_as<L: Real<Array = T::Array>>(
         &mut self,
+        weights: &mut [f64],
         input: &ControlInput<L>,
         h: f64,
     ) -> ControlOutput<L> {
+        debug_assert_eq!(weights.len(), self.weights_len());
         let shared = &*self.shared;
         let (p, c) = (&shared.params, &shared.cascade);
         let zero = L::splat(0.0);
@@ -445,7 +512,9 @@ impl<T: Real> ProposedController<T> {
         } else {
             zero
         };
+        let (yaw_weights, speed_weights) = weights.split_at_mut(weights.len() / 2);
         let yaw = self.yaw.step(
+            yaw_weights,
             &shared.yaw_gains,
             input.yaw_rate,
             refs.yaw_rate_demand,
@@ -457,6 +526,7 @@ impl<T: Real> ProposedController<T> {
             h,
         );
         let speed = self.speed.step(
+            speed_weights,
             &shared.speed_gains,
             input.pose.u,
             refs.heading.guidance.u_d,
@@ -497,26 +567,32 @@ impl FormationController for ProposedController {
     }
 
     /// Asks the processor to bring the networks' working weights into cache (see
-    /// [`RbfNetwork::prefetch`]). Changes nothing.
+    /// [`DetachedRbfNetwork::prefetch`]). Changes nothing.
     #[inline]
     fn prefetch(&self) {
         self.prefetch_networks();
     }
 }
 
-impl LaneLaw for ProposedController<LaneVector> {
+impl LaneLaw for DetachedProposedController<LaneVector> {
+    /// Both networks' weights, for every lane.
+    fn memory_len(&self) -> usize {
+        self.weights_len()
+    }
+
     #[inline(always)]
     fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
+        memory: &mut [f64],
         input: &ControlInput<L>,
         h: f64,
     ) -> ControlOutput<L> {
-        ProposedController::step_as(self, input, h)
+        DetachedProposedController::step_as(self, memory, input, h)
     }
 
     #[inline]
-    fn prefetch_lanes(&self) {
-        self.prefetch_networks();
+    fn prefetch_lanes(&self, memory: &[f64]) {
+        self.prefetch_networks(memory);
     }
 }
 
@@ -636,9 +712,9 @@ impl Law for ProposedController {
     }
 
     fn lanes(cascade: &CascadeParams, params: &ProposedParams) -> Option<Box<dyn LaneController>> {
-        Some(Box::new(ProposedController::<LaneVector>::for_lanes(
-            cascade, params,
-        )))
+        Some(Box::new(
+            DetachedProposedController::<LaneVector>::for_lanes(cascade, params),
+        ))
     }
 }
 

@@ -474,20 +474,31 @@ fn update_lane(
 }
 
 /// The adaptive network (one per lane for SIMD lanes: the networks of several agents side by
-/// side). Weights are stored as Â_j = scale · w_j so that the leakage, which shrinks every
-/// weight by (1 − h k₂) each step, is one multiplication of `scale`; the scale depends only on
-/// the gains and the step, so the lanes share it.
+/// side), owning its weights: a [`DetachedRbfNetwork`] and the weights it steps. Weights are
+/// stored as Â_j = scale · w_j so that the leakage, which shrinks every weight by (1 − h k₂)
+/// each step, is one multiplication of `scale`; the scale depends only on the gains and the
+/// step, so the lanes share it.
 ///
 /// The basis is immutable and shared (`Arc`): a clone of a network, or networks built with
 /// [`RbfNetwork::with_basis`], use one copy of it, so a swarm of controllers keeps a single hot
 /// copy in cache and each network carries only its weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfNetwork<T = f64> {
-    basis: Arc<RbfBasis>,
-    /// The stored weights w, node by node: node j of lane l at `j·lanes + l`. Neighbouring
-    /// agents' windows mostly sit on the same nodes (near zero error), where the lanes' weights
-    /// share cache lines and one vector walk updates them all.
+    detached: DetachedRbfNetwork<T>,
+    /// The stored weights w ([`DetachedRbfNetwork::weights_len`] of them).
     stored: Vec<f64>,
+}
+
+/// An adaptive network whose weights live in a slice its caller keeps: the basis, the running
+/// scale and where each lane last looked, without the weights. Each method takes the weights,
+/// [`DetachedRbfNetwork::weights_len`] of them, node by node: node j of lane l at
+/// `j·lanes + l`. Neighbouring agents' windows mostly sit on the same nodes (near zero error),
+/// where the lanes' weights share cache lines and one vector walk updates them all. The
+/// engine's fast arithmetic keeps every group's weights in one arena this way; an
+/// [`RbfNetwork`] keeps its own. Weights start at zero (§15.4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetachedRbfNetwork<T = f64> {
+    basis: Arc<RbfBasis>,
     scale: f64,
     /// First node of each lane's latest window (where its next step will most likely look).
     last_lo: [u32; MAX_LANES],
@@ -502,7 +513,7 @@ impl RbfNetwork {
 
     /// Weight Â_j (0-based).
     pub fn weight(&self, j: usize) -> f64 {
-        self.scale * self.stored[j]
+        self.detached.scale * self.stored[j]
     }
 
     /// Euclidean norm ‖Â‖ (touches every weight; for diagnostics, not the step loop).
@@ -513,80 +524,48 @@ impl RbfNetwork {
     /// Number of nodes active at `x` (≈ 18 for the paper's layout).
     pub fn active_nodes(&self, x: f64) -> usize {
         let mut n = 0;
-        self.basis.for_each_active(x, |_, _| n += 1);
+        self.basis().for_each_active(x, |_, _| n += 1);
         n
     }
 
     /// Network output ÂᵀS(x) with the current weights.
     pub fn output(&self, x: f64) -> f64 {
         let mut acc = 0.0;
-        self.basis
+        self.basis()
             .for_each_active(x, |j, s| acc += self.stored[j] * s);
-        self.scale * acc
+        self.detached.scale * acc
     }
 }
 
 impl<T: Real> RbfNetwork<T> {
     /// Networks (one per lane) with all weights zero on a shared basis.
     pub fn with_basis(basis: Arc<RbfBasis>) -> Self {
-        let lanes = T::Array::default().as_ref().len();
-        assert!(lanes <= MAX_LANES, "at most {MAX_LANES} lanes");
-        let nodes = basis.layout.nodes;
+        let detached = DetachedRbfNetwork::with_basis(basis);
         Self {
-            basis,
-            stored: vec![0.0; nodes * lanes],
-            scale: 1.0,
-            last_lo: [0; MAX_LANES],
-            lanes: PhantomData,
+            stored: vec![0.0; detached.weights_len()],
+            detached,
         }
     }
 
     /// The shared basis (to build more networks on it).
     pub fn shared_basis(&self) -> &Arc<RbfBasis> {
-        &self.basis
+        &self.detached.basis
     }
 
     /// The basis S(x) of this network.
     pub fn basis(&self) -> &RbfBasis {
-        &self.basis
+        &self.detached.basis
     }
 
     /// ‖Â‖ of each lane's network (touches every weight; for diagnostics).
     pub fn weight_norms(&self) -> T {
-        let mut norms = T::Array::default();
-        let lanes = norms.as_ref().len();
-        for (lane, norm) in norms.as_mut().iter_mut().enumerate() {
-            let weights = self.stored.iter().skip(lane).step_by(lanes);
-            *norm = self.scale * weights.map(|w| w * w).sum::<f64>().sqrt();
-        }
-        T::from_lanes(norms)
+        self.detached.weight_norms(&self.stored)
     }
 
-    /// A hint that [`RbfNetwork::step`] is about to run: asks the processor to bring the weights
-    /// of every lane's latest window into cache. Changes nothing; a no-op off x86-64.
+    /// A hint that [`RbfNetwork::step`] is about to run ([`DetachedRbfNetwork::prefetch`]).
     #[inline]
     pub fn prefetch(&self) {
-        let lanes = T::Array::default().as_ref().len();
-        let len = self.basis.offsets.len();
-        let last = &self.last_lo[..lanes];
-        let (lo, hi) = last
-            .iter()
-            .fold((u32::MAX, 0), |(lo, hi), &l| (lo.min(l), hi.max(l)));
-        let window = |lo: usize, hi: usize| self.stored.get(lo * lanes..(hi + len) * lanes);
-        let (lo, hi) = (lo as usize, hi as usize);
-        if hi - lo <= len {
-            // The lanes' windows overlap (the usual case): their union.
-            if let Some(w) = window(lo, hi).or_else(|| self.stored.get(lo * lanes..)) {
-                crate::hint::prefetch(w);
-            }
-        } else {
-            for &l in last {
-                let l = l as usize;
-                if let Some(w) = window(l, l).or_else(|| self.stored.get(l * lanes..)) {
-                    crate::hint::prefetch(w);
-                }
-            }
-        }
+        self.detached.prefetch(&self.stored);
     }
 
     /// Returns ÂᵀS(x) with the current weights, then advances the weights by one explicit-Euler
@@ -594,19 +573,79 @@ impl<T: Real> RbfNetwork<T> {
     /// network sees its own x and e.
     #[inline(always)]
     pub fn step(&mut self, gains: &RbfGains, x: T, error: T, h: f64) -> T {
-        self.step_as(gains, x, error, h)
+        self.detached.step_as(&mut self.stored, gains, x, error, h)
+    }
+}
+
+impl<T: Real> DetachedRbfNetwork<T> {
+    /// Networks (one per lane) on a shared basis, their weights (all zero) kept by the caller.
+    pub fn with_basis(basis: Arc<RbfBasis>) -> Self {
+        let lanes = T::Array::default().as_ref().len();
+        assert!(lanes <= MAX_LANES, "at most {MAX_LANES} lanes");
+        Self {
+            basis,
+            scale: 1.0,
+            last_lo: [0; MAX_LANES],
+            lanes: PhantomData,
+        }
     }
 
-    /// [`RbfNetwork::step`] computed in lane type `W` of the same width (the weights are
-    /// stored as f64, whatever the lane type: see [`crate::relane`]).
+    /// How many weights the methods take: one per node and lane.
+    pub fn weights_len(&self) -> usize {
+        self.basis.layout.nodes * T::Array::default().as_ref().len()
+    }
+
+    /// ‖Â‖ of each lane's network, of these weights (touches every one; for diagnostics).
+    pub fn weight_norms(&self, stored: &[f64]) -> T {
+        let mut norms = T::Array::default();
+        let lanes = norms.as_ref().len();
+        for (lane, norm) in norms.as_mut().iter_mut().enumerate() {
+            let weights = stored.iter().skip(lane).step_by(lanes);
+            *norm = self.scale * weights.map(|w| w * w).sum::<f64>().sqrt();
+        }
+        T::from_lanes(norms)
+    }
+
+    /// A hint that a step on `stored` is about to run: asks the processor to bring the weights
+    /// of every lane's latest window into cache. Changes nothing; a no-op off x86-64.
+    #[inline]
+    pub fn prefetch(&self, stored: &[f64]) {
+        let lanes = T::Array::default().as_ref().len();
+        let len = self.basis.offsets.len();
+        let last = &self.last_lo[..lanes];
+        let (lo, hi) = last
+            .iter()
+            .fold((u32::MAX, 0), |(lo, hi), &l| (lo.min(l), hi.max(l)));
+        let window = |lo: usize, hi: usize| stored.get(lo * lanes..(hi + len) * lanes);
+        let (lo, hi) = (lo as usize, hi as usize);
+        if hi - lo <= len {
+            // The lanes' windows overlap (the usual case): their union.
+            if let Some(w) = window(lo, hi).or_else(|| stored.get(lo * lanes..)) {
+                crate::hint::prefetch(w);
+            }
+        } else {
+            for &l in last {
+                let l = l as usize;
+                if let Some(w) = window(l, l).or_else(|| stored.get(l * lanes..)) {
+                    crate::hint::prefetch(w);
+                }
+            }
+        }
+    }
+
+    /// [`RbfNetwork::step`] on the weights `stored` ([`DetachedRbfNetwork::weights_len`] of
+    /// them), computed in lane type `W` of the same width (the weights are stored as f64,
+    /// whatever the lane type: see [`crate::relane`]).
     #[inline(always)]
     pub fn step_as<W: Real<Array = T::Array>>(
         &mut self,
+        stored: &mut [f64],
         gains: &RbfGains,
         x: W,
         error: W,
         h: f64,
     ) -> W {
+        debug_assert_eq!(stored.len(), self.weights_len());
         let old_scale = self.scale;
         let new_scale = old_scale * (1.0 - h * gains.leak);
         let push = (W::splat(h * gains.learn) * error / W::splat(new_scale)).to_lanes();
@@ -618,7 +657,7 @@ impl<T: Real> RbfNetwork<T> {
             // Every lane on the same nearest centre: one walk over all of them.
             // Node counts are at most 10⁶ (RbfLayout::validate).
             self.last_lo[..lanes].fill((centre.nearest - centre.below) as u32);
-            update_shared(&mut self.stored, centre, tail, W::from_lanes(push))
+            update_shared(stored, centre, tail, W::from_lanes(push))
         } else {
             let centres = basis.centres(x);
             let centres = &centres[..lanes];
@@ -628,12 +667,12 @@ impl<T: Real> RbfNetwork<T> {
                 }
             }
             match shared_centre::<W>(centres) {
-                Some(centre) => update_shared(&mut self.stored, centre, tail, W::from_lanes(push)),
+                Some(centre) => update_shared(stored, centre, tail, W::from_lanes(push)),
                 None => {
                     for (lane, (sum, c)) in acc.as_mut().iter_mut().zip(centres).enumerate() {
                         if let Some(c) = *c {
                             let push = push.as_ref()[lane];
-                            *sum = update_lane(&mut self.stored, (lanes, lane), c, tail, push);
+                            *sum = update_lane(stored, (lanes, lane), c, tail, push);
                         }
                     }
                     W::from_lanes(acc)
@@ -642,7 +681,7 @@ impl<T: Real> RbfNetwork<T> {
         };
         self.scale = new_scale;
         if self.scale < RENORMALISE_BELOW {
-            for w in &mut self.stored {
+            for w in stored.iter_mut() {
                 *w *= self.scale;
             }
             self.scale = 1.0;

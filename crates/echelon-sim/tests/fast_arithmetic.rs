@@ -234,3 +234,52 @@ fn the_trigger_statistics_are_each_agents_own() {
         }
     }
 }
+
+/// The fast arithmetic keeps every group's RBF weights in one arena, a slice per group of
+/// eight agents: each group must learn from its own agents only. 29 followers (three groups
+/// and a short one) on random slots, on one thread and on two (chunks of the arena handed to
+/// each), follow the exact arithmetic, where every agent owns its weights, over the first
+/// 0.4 s to 1e-9 in every network output, command and state, with networks that have learnt
+/// something; one slice shared or misplaced would mix the learning of other agents into them.
+#[test]
+fn every_group_learns_in_its_own_part_of_the_arena() {
+    let s = random_swarm(29, 5, 0.4);
+    let exact = tape(&s);
+    let fast = with_arithmetic(s, Arithmetic::Fast).validated().unwrap();
+    for threads in [1, 2] {
+        let fast = in_pool(threads, || {
+            let mut sim = Simulation::new(&fast)
+                .unwrap()
+                .with_parallelism(Parallelism::Parallel);
+            let mut tape = Tape::default();
+            assert_eq!(sim.run(&mut [&mut tape]), RunStatus::Completed);
+            tape
+        });
+        assert_eq!(exact.0.len(), fast.0.len());
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        for (k, (a, b)) in exact.0.iter().zip(&fast.0).enumerate() {
+            assert_eq!(a.len(), 29);
+            for (x, y) in a.iter().zip(b) {
+                let what = format!("{threads} threads, step {k}, agent {}", x.id);
+                assert_eq!(x.yaw.fired, y.yaw.fired, "{what}");
+                assert_eq!(x.thrust.fired, y.thrust.fired, "{what}");
+                let (p, q) = (&x.control, &y.control);
+                for (u, v) in [
+                    (p.yaw.network_output, q.yaw.network_output),
+                    (p.speed.network_output, q.speed.network_output),
+                    (p.yaw.command, q.yaw.command),
+                    (p.speed.command, q.speed.command),
+                    (x.state.psi, y.state.psi),
+                    (x.state.u, y.state.u),
+                ] {
+                    worst = worst.max((u - v).abs() / u.abs().max(1.0));
+                }
+                largest = largest
+                    .max(p.yaw.network_output.abs())
+                    .max(p.speed.network_output.abs());
+            }
+        }
+        assert!(worst <= 1e-9, "{threads} threads: {worst:e}");
+        assert!(largest > 1e-3, "the networks learnt nothing ({largest:e})");
+    }
+}

@@ -333,10 +333,12 @@ impl FormationController for FixedTimeSmcController {
     }
 }
 
+/// No working memory: the whole state is in the controller.
 impl LaneLaw for FixedTimeSmcController<LaneVector> {
     #[inline(always)]
     fn step_inlined<L: Real<Array = [f64; LANES]>>(
         &mut self,
+        _memory: &mut [f64],
         input: &ControlInput<L>,
         h: f64,
     ) -> ControlOutput<L> {

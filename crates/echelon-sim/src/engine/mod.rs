@@ -292,6 +292,11 @@ pub struct Simulation {
     /// The fast arithmetic's controllers, one per `LANES` (eight) agents in frame order (empty in the
     /// exact arithmetic).
     lanes: Vec<Box<dyn LaneController>>,
+    /// The working memory of the fast arithmetic's controllers (the proposed law's RBF
+    /// weights), one arena: group g's `lane_memory_len` f64s from `g · lane_memory_len`.
+    lane_memory: Vec<f64>,
+    /// [`LaneController::memory_len`] of every group's controller (0 in the exact arithmetic).
+    lane_memory_len: usize,
     /// Whether every agent flies the bare point mass, whose RK4 the fast arithmetic then runs
     /// `LANES` agents at a time (`echelon_model::plant::Plant::is_point_mass`).
     point_masses: bool,
@@ -435,6 +440,8 @@ impl Simulation {
                 (Vec::new(), groups)
             }
         };
+        let lane_memory_len = lanes.first().map_or(0, |l| l.memory_len());
+        let lane_memory = vec![0.0; lanes.len() * lane_memory_len];
         progress(total, total);
         // A frame's id never changes: set once, so that the frames of agents nobody watches
         // still say whose they are.
@@ -470,6 +477,8 @@ impl Simulation {
             triggers,
             controllers,
             lanes,
+            lane_memory,
+            lane_memory_len,
             point_masses,
             states,
             next,
@@ -651,6 +660,8 @@ impl Simulation {
         let triggers = &mut self.triggers;
         let controllers = &mut self.controllers;
         let lanes = &mut self.lanes;
+        let lane_memory = &mut self.lane_memory;
+        let memory_len = self.lane_memory_len;
         let frames = &mut self.frames;
         let next = &mut self.next;
         let next_trig = &mut self.next_trig;
@@ -661,6 +672,8 @@ impl Simulation {
                 triggers,
                 controllers,
                 lanes,
+                memory: lane_memory,
+                memory_len,
                 frames,
                 next,
                 next_trig,
@@ -688,16 +701,21 @@ impl Simulation {
             .zip(next_trig.chunks_mut(chunk))
             .zip(chunks_or_empty(controllers, chunk))
             .zip(chunks_or_empty(lanes, chunk / LANES))
+            .zip(chunks_or_empty(lane_memory, chunk / LANES * memory_len))
             .zip(chunks_or_empty(slots, chunk))
-            .map(|(((((((a, t), f), n), nt), e), l), s)| ((a, t), e, l, f, n, nt, s, None));
+            .map(|((((((((a, t), f), n), nt), e), l), m), s)| {
+                ((a, t), e, (l, m), f, n, nt, s, None)
+            });
         Spread::on(workers)
-            .parts(parts, |c, ((a, t), e, l, f, n, nt, s, issue)| {
+            .parts(parts, |c, ((a, t), e, (l, m), f, n, nt, s, issue)| {
                 let part = Chunk {
                     base: c * chunk,
                     agents: a,
                     triggers: t,
                     controllers: e,
                     lanes: l,
+                    memory: m,
+                    memory_len,
                     frames: f,
                     next: n,
                     next_trig: nt,

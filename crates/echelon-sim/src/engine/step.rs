@@ -757,7 +757,8 @@ const PREFETCH_AHEAD: usize = 8;
 /// the exact arithmetic `controllers[i]` controls agent i of the chunk; in the fast one
 /// `lanes[g]` controls agents `8g..8g + 8` (`LANES` = 8; `base` is then a multiple of it). The other is
 /// empty, and so are `triggers` in the exact one (in the fast one, agent i's triggers are lane
-/// `i % LANES` of `triggers[i / LANES]`). `slots[i]`, when there are slots, is agent i's in the
+/// `i % LANES` of `triggers[i / LANES]`, and `lanes[g]`'s working memory is
+/// `memory[g · memory_len..][..memory_len]`). `slots[i]`, when there are slots, is agent i's in the
 /// run's [`AgentFold`].
 pub(super) struct Chunk<'a, F: AgentFold> {
     pub(super) base: usize,
@@ -765,6 +766,8 @@ pub(super) struct Chunk<'a, F: AgentFold> {
     pub(super) triggers: &'a mut [GroupTriggers],
     pub(super) controllers: &'a mut [Box<dyn AgentController>],
     pub(super) lanes: &'a mut [Box<dyn LaneController>],
+    pub(super) memory: &'a mut [f64],
+    pub(super) memory_len: usize,
     pub(super) frames: &'a mut [AgentFrame],
     pub(super) next: &'a mut [PointMassState],
     pub(super) next_trig: &'a mut [(f64, f64)],
@@ -846,6 +849,8 @@ fn step_chunk_lanes<F: AgentFold>(
         agents,
         triggers,
         lanes,
+        memory,
+        memory_len,
         frames,
         next,
         next_trig,
@@ -868,7 +873,8 @@ fn step_chunk_lanes<F: AgentFold>(
             echelon_control::hint::prefetch(&**further);
         }
         if let Some(upcoming) = lanes.get(g + ahead) {
-            upcoming.prefetch();
+            let at = (g + ahead) * memory_len;
+            upcoming.prefetch(memory.get(at..at + memory_len).unwrap_or_default());
         }
         let start = g * LANES;
         let end = (start + LANES).min(agents.len());
@@ -889,7 +895,8 @@ fn step_chunk_lanes<F: AgentFold>(
             inputs[l] = inputs[0];
         }
         let packed = pack(&inputs);
-        let outputs = lanes[g].step_lanes(&packed, ctx.h);
+        let group_memory = &mut memory[g * memory_len..(g + 1) * memory_len];
+        let outputs = lanes[g].step_lanes(group_memory, &packed, ctx.h);
         outputs.split_into_by(group_frames, |f| &mut f.control);
         let decisions = trigger_group(ctx, &mut triggers[g], &outputs);
         if ctx.lane_plants && !ctx.is_final {
