@@ -35,7 +35,7 @@ use step::{
     TargetSource,
 };
 use workers::StepWorkers;
-pub use workers::{Parts, Spread, MAX_PARTS};
+pub use workers::{Spread, MAX_PARTS};
 
 /// The true lumped disturbance ϑ = (applied − held) + d acting on each input channel (§4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -692,6 +692,8 @@ impl Simulation {
             .max(agents.len().div_ceil(MAX_PARTS))
             .max(16)
             .next_multiple_of(LANES);
+        // Each chunk's first issue in (kind, index) order.
+        let mut issues: [Option<(usize, Issue)>; MAX_PARTS] = [None; MAX_PARTS];
         // The arithmetic not in use has no controllers: an empty slice for every chunk.
         let parts = agents
             .chunks_mut(chunk)
@@ -703,28 +705,29 @@ impl Simulation {
             .zip(chunks_or_empty(lanes, chunk / LANES))
             .zip(chunks_or_empty(lane_memory, chunk / LANES * memory_len))
             .zip(chunks_or_empty(slots, chunk))
-            .map(|((((((((a, t), f), n), nt), e), l), m), s)| {
-                ((a, t), e, (l, m), f, n, nt, s, None)
+            .zip(issues.iter_mut())
+            .map(|(((((((((a, t), f), n), nt), e), l), m), s), i)| {
+                ((a, t), e, (l, m), f, n, nt, s, i)
             });
-        Spread::on(workers)
-            .parts(parts, |c, ((a, t), e, (l, m), f, n, nt, s, issue)| {
-                let part = Chunk {
-                    base: c * chunk,
-                    agents: a,
-                    triggers: t,
-                    controllers: e,
-                    lanes: l,
-                    memory: m,
-                    memory_len,
-                    frames: f,
-                    next: n,
-                    next_trig: nt,
-                    slots: s,
-                };
-                *issue = step::step_chunk::<F>(&ctx, fold, part);
-            })
+        Spread::on(workers).parts(parts, |c, ((a, t), e, (l, m), f, n, nt, s, issue)| {
+            let part = Chunk {
+                base: c * chunk,
+                agents: a,
+                triggers: t,
+                controllers: e,
+                lanes: l,
+                memory: m,
+                memory_len,
+                frames: f,
+                next: n,
+                next_trig: nt,
+                slots: s,
+            };
+            **issue = step::step_chunk::<F>(&ctx, fold, part);
+        });
+        issues
             .into_iter()
-            .filter_map(|p| p.7)
+            .flatten()
             .min_by_key(|(i, x)| (x.kind, *i))
     }
 

@@ -314,17 +314,6 @@ impl<'scope> StepWorkers<'scope> {
 /// work allocates nothing).
 pub const MAX_PARTS: usize = 64;
 
-/// The parts of a spread piece of work, given back after it (up to [`MAX_PARTS`]).
-pub struct Parts<P>([Option<P>; MAX_PARTS]);
-
-impl<P> IntoIterator for Parts<P> {
-    type Item = P;
-    type IntoIter = std::iter::Flatten<std::array::IntoIter<Option<P>, MAX_PARTS>>;
-    fn into_iter(self) -> Self::IntoIter {
-        self.0.into_iter().flatten()
-    }
-}
-
 /// Spreads per-agent work over a parallel run's step workers: the engine's steps, and any
 /// observer's (each [`super::Frame`] carries one). Outside a parallel run, or for a step the
 /// run chose to take on one thread, the work runs on the calling thread, in order.
@@ -364,12 +353,14 @@ impl<'a> Spread<'a> {
 
     /// Calls `f(i, part)` for every part (the first [`MAX_PARTS`] of `parts`, the rest
     /// dropped unused: cut the work into at most that many), each exactly once, on whichever
-    /// thread is free, and gives the parts back in order.
+    /// thread is free. What a part computes it writes through what it borrows: the parts are
+    /// not given back, so that no array of them is copied each step (it was 1–2 % of a
+    /// 1 000-agent step on two threads, docs/performance.md).
     pub fn parts<P: Send>(
         &self,
         parts: impl IntoIterator<Item = P>,
         f: impl Fn(usize, &mut P) + Sync,
-    ) -> Parts<P> {
+    ) {
         let mut slots: [Option<Mutex<P>>; MAX_PARTS] = std::array::from_fn(|_| None);
         let mut count = 0;
         for (slot, part) in slots.iter_mut().zip(parts) {
@@ -385,7 +376,6 @@ impl<'a> Spread<'a> {
             Some(w) if count > 1 => w.for_each(count, &run),
             _ => (0..count).for_each(run),
         }
-        Parts(slots.map(|s| s.map(|m| m.into_inner().unwrap_or_else(PoisonError::into_inner))))
     }
 }
 
