@@ -354,8 +354,8 @@ impl<'a> Spread<'a> {
     /// Calls `f(i, part)` for every part (the first [`MAX_PARTS`] of `parts`, the rest
     /// dropped unused: cut the work into at most that many), each exactly once, on whichever
     /// thread is free. What a part computes it writes through what it borrows: the parts are
-    /// not given back, so that no array of them is copied each step (it was 1–2 % of a
-    /// 1 000-agent step on two threads, docs/performance.md).
+    /// not given back, so that no array of them is copied each step (giving them back cost
+    /// about 3 % of a 1 000-agent step on two threads, docs/performance.md).
     pub fn parts<P: Send>(
         &self,
         parts: impl IntoIterator<Item = P>,
