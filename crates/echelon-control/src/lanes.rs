@@ -139,7 +139,7 @@ pub fn step_on<C: LaneLaw>(
 }
 
 /// A lane controller with its own working memory: the controller of one group of [`LANES`]
-/// agents outside the engine's arena (tests, benchmarks, a single group).
+/// agents outside the engine's arena (tests, a single group).
 pub struct LaneGroup {
     controller: Box<dyn LaneController>,
     memory: Vec<f64>,
@@ -155,20 +155,6 @@ impl LaneGroup {
     /// [`LaneController::step_lanes`] on this group's memory.
     pub fn step(&mut self, input: &ControlInput<LaneVector>, h: f64) -> ControlOutput<LaneVector> {
         self.controller.step_lanes(&mut self.memory, input, h)
-    }
-
-    /// The working memory as it stands.
-    pub fn memory(&self) -> &[f64] {
-        &self.memory
-    }
-}
-
-impl Clone for LaneGroup {
-    fn clone(&self) -> Self {
-        Self {
-            controller: self.controller.clone_box(),
-            memory: self.memory.clone(),
-        }
     }
 }
 
