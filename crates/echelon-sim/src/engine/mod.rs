@@ -293,10 +293,9 @@ pub struct Simulation {
     /// exact arithmetic).
     lanes: Vec<Box<dyn LaneController>>,
     /// The working memory of the fast arithmetic's controllers (the proposed law's RBF
-    /// weights), one arena: group g's `lane_memory_len` f64s from `g · lane_memory_len`.
+    /// weights), one arena: group g's [`LaneController::memory_len`] f64s (the same for every
+    /// group, clones of one controller) from g times that.
     lane_memory: Vec<f64>,
-    /// [`LaneController::memory_len`] of every group's controller (0 in the exact arithmetic).
-    lane_memory_len: usize,
     /// Whether every agent flies the bare point mass, whose RK4 the fast arithmetic then runs
     /// `LANES` agents at a time (`echelon_model::plant::Plant::is_point_mass`).
     point_masses: bool,
@@ -440,8 +439,7 @@ impl Simulation {
                 (Vec::new(), groups)
             }
         };
-        let lane_memory_len = lanes.first().map_or(0, |l| l.memory_len());
-        let lane_memory = vec![0.0; lanes.len() * lane_memory_len];
+        let lane_memory = vec![0.0; lanes.len() * lanes.first().map_or(0, |l| l.memory_len())];
         progress(total, total);
         // A frame's id never changes: set once, so that the frames of agents nobody watches
         // still say whose they are.
@@ -478,7 +476,6 @@ impl Simulation {
             controllers,
             lanes,
             lane_memory,
-            lane_memory_len,
             point_masses,
             states,
             next,
@@ -659,9 +656,9 @@ impl Simulation {
         let agents = &mut self.agents;
         let triggers = &mut self.triggers;
         let controllers = &mut self.controllers;
+        let memory_len = self.lanes.first().map_or(0, |l| l.memory_len());
         let lanes = &mut self.lanes;
         let lane_memory = &mut self.lane_memory;
-        let memory_len = self.lane_memory_len;
         let frames = &mut self.frames;
         let next = &mut self.next;
         let next_trig = &mut self.next_trig;
